@@ -1,0 +1,58 @@
+"""The command-line contract every app shares (DESIGN.md section 4).
+
+    --scenario NAME [--scenario-file F] [--scenario-text YAML] [--duration S] [--seed N]
+    [--meshcat | --no-meshcat] [--html PATH] [--report PATH] [--quiet]
+
+Bad input exits with status 2 and one line naming what is wrong; no traceback.
+"""
+
+import argparse
+import sys
+from pathlib import Path
+
+from quad_drake.common.config_loading import ConfigError
+
+
+def add_scenario_arguments(parser: argparse.ArgumentParser, *, default_scenario=None,
+                           meshcat_default=False):
+    parser.add_argument("--scenario", default=default_scenario, required=default_scenario is None,
+                        help="name of a scenario in the scenario file")
+    parser.add_argument("--scenario-file", type=Path, default=None,
+                        help="YAML file of named scenarios (default: apps/scenarios.yaml)")
+    parser.add_argument("--scenario-text", default="",
+                        help="YAML merged over the named scenario, e.g. 'robot: {name: go1}'")
+    parser.add_argument("--duration", type=float, default=None,
+                        help="simulated seconds (default: the scenario's duration)")
+    parser.add_argument("--seed", type=int, default=None, help="random seed (default: scenario's)")
+    parser.add_argument("--meshcat", dest="meshcat", action="store_true", default=meshcat_default,
+                        help="serve the 3D view in the browser (prints the URL)")
+    parser.add_argument("--no-meshcat", dest="meshcat", action="store_false",
+                        help="no browser view")
+    parser.add_argument("--html", type=Path, default=None,
+                        help="write a self-contained Meshcat replay (HTML) here")
+    parser.add_argument("--report", type=Path, default=None, help="write the report JSON here")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def fail(message: str):
+    """One clear line on stderr and exit status 2."""
+    print(f"error: {message}", file=sys.stderr)
+    raise SystemExit(2)
+
+
+def scenario_from_arguments(args):
+    """The validated Scenario the arguments name (exits 2 on bad input)."""
+    from quad_drake.scenario import load_scenario
+
+    if args.duration is not None and args.duration <= 0:
+        fail(f"--duration: must be > 0, got {args.duration}")
+    try:
+        scenario = load_scenario(scenario_name=args.scenario, scenario_file=args.scenario_file,
+                                 scenario_text=args.scenario_text)
+    except ConfigError as error:
+        fail(str(error))
+    if args.seed is not None:
+        scenario.seed = args.seed  # the flag wins over the YAML
+    if args.duration is not None:
+        scenario.duration = args.duration
+    return scenario

@@ -1,0 +1,1 @@
+"""Shared utilities: typed config loading with clear errors, callback timing."""

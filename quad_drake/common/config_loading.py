@@ -1,0 +1,136 @@
+"""Typed YAML loading with one clear error naming the offending key.
+
+Drake's `yaml_load_typed` does the loading; before it, `check_yaml_against_schema` walks the
+YAML node tree along the schema and reports unknown keys, wrong scalar types and unknown
+`!Tag`s with the full key path (`terrain.step_height: expected a number, got 'abc'`).
+It also lets an untagged mapping refine a tagged default (`terrain: {step_depth: 0.25}`
+over a `!Stairs` scenario), which Drake's Python loader would otherwise read as the first
+variant of the union.
+"""
+
+import dataclasses
+import io
+import types
+import typing
+
+import yaml
+from pydrake.common.yaml import yaml_load_typed
+
+
+class ConfigError(ValueError):
+    """Bad configuration input; the message names the key."""
+
+
+def _fields(schema) -> dict:
+    """{field name: type} for a dataclass or a Drake bound config struct."""
+    if dataclasses.is_dataclass(schema):
+        hints = typing.get_type_hints(schema)
+        return {field.name: hints[field.name] for field in dataclasses.fields(schema)}
+    if hasattr(schema, "__fields__"):
+        return {field.name: field.type for field in schema.__fields__}
+    return {}
+
+
+def _is_union(annotation) -> bool:
+    return typing.get_origin(annotation) in (typing.Union, types.UnionType)
+
+
+def _describe(node) -> str:
+    if isinstance(node, yaml.ScalarNode):
+        return repr(node.value)
+    return "a mapping" if isinstance(node, yaml.MappingNode) else "a list"
+
+
+_SCALAR_KINDS = {
+    "tag:yaml.org,2002:int": "int",
+    "tag:yaml.org,2002:float": "float",
+    "tag:yaml.org,2002:bool": "bool",
+    "tag:yaml.org,2002:str": "str",
+    "tag:yaml.org,2002:null": "null",
+}
+
+
+def _check(node, annotation, default, path: str):
+    key = path or "<top level>"
+    origin = typing.get_origin(annotation)
+    if _is_union(annotation):
+        options = [option for option in typing.get_args(annotation) if option is not type(None)]
+        if isinstance(node, yaml.ScalarNode) and node.value in ("null", "~", ""):
+            if type(None) in typing.get_args(annotation):
+                return
+        if isinstance(node, yaml.MappingNode) and len(options) > 1:
+            if not node.tag.startswith("!") or node.tag.startswith("!!"):
+                if default is None or type(default) not in options:
+                    names = ", ".join(f"!{option.__name__}" for option in options)
+                    raise ConfigError(f"{key}: needs a type tag, one of {names}")
+                node.tag = f"!{type(default).__name__}"
+            chosen = next((option for option in options
+                           if option.__name__ == node.tag[1:]), None)
+            if chosen is None:
+                names = ", ".join(f"!{option.__name__}" for option in options)
+                raise ConfigError(f"{key}: unknown type {node.tag} (choose one of {names})")
+            same = default is not None and type(default) is chosen
+            _check_mapping(node, chosen, default if same else None, path)
+            return
+        if len(options) == 1:
+            _check(node, options[0], default, path)
+        return
+    if origin in (list, typing.List):
+        if not isinstance(node, yaml.SequenceNode):
+            raise ConfigError(f"{key}: expected a list, got {_describe(node)}")
+        (item_type,) = typing.get_args(annotation) or (typing.Any,)
+        for index, item in enumerate(node.value):
+            _check(item, item_type, None, f"{path}[{index}]")
+        return
+    if origin in (dict, typing.Dict):
+        if not isinstance(node, yaml.MappingNode):
+            raise ConfigError(f"{key}: expected a mapping, got {_describe(node)}")
+        return
+    if annotation in (float, int, bool, str):
+        if not isinstance(node, yaml.ScalarNode):
+            raise ConfigError(f"{key}: expected a {annotation.__name__}, got {_describe(node)}")
+        kind = _SCALAR_KINDS.get(node.tag, "other")  # compose resolved the implicit tag
+        ok = {
+            float: kind in ("int", "float"),
+            int: kind == "int",
+            bool: kind == "bool",
+            str: kind == "str",
+        }[annotation]
+        if not ok:
+            wanted = {float: "a number", int: "a whole number", bool: "true or false",
+                      str: "a string"}[annotation]
+            raise ConfigError(f"{key}: expected {wanted}, got {_describe(node)}")
+        return
+    if _fields(annotation):
+        _check_mapping(node, annotation, default, path)
+
+
+def _check_mapping(node, schema, default, path: str):
+    key = path or "<top level>"
+    if not isinstance(node, yaml.MappingNode):
+        raise ConfigError(f"{key}: expected a mapping, got {_describe(node)}")
+    fields = _fields(schema)
+    for key_node, value_node in node.value:
+        name = key_node.value
+        child_path = f"{path}.{name}" if path else name
+        if name not in fields:
+            known = ", ".join(sorted(fields))
+            raise ConfigError(f"{child_path}: unknown key (known keys here: {known})")
+        child_default = getattr(default, name, None) if default is not None else None
+        _check(value_node, fields[name], child_default, child_path)
+
+
+def load_typed(*, schema, data: str, defaults=None, path: str = ""):
+    """yaml_load_typed(schema, data, defaults) with key-naming errors (ConfigError)."""
+    try:
+        root = yaml.compose(io.StringIO(data), Loader=yaml.SafeLoader)
+    except yaml.YAMLError as error:
+        raise ConfigError(f"{path or 'yaml'}: not valid YAML ({error.problem})") from None
+    if root is None:
+        return defaults if defaults is not None else schema()
+    _check_mapping(root, schema, defaults, path)
+    text = yaml.serialize(root, Dumper=yaml.SafeDumper)
+    try:
+        return yaml_load_typed(schema=schema, data=text, defaults=defaults)
+    except Exception as error:  # noqa: BLE001  (a residual case the checker missed)
+        raise ConfigError(f"{path or 'yaml'}: {error}") from None

@@ -1,0 +1,54 @@
+"""Wall-clock timing of LeafSystem callbacks, reported per system name.
+
+Every project LeafSystem wraps its callbacks with `timed(name)`; the report's `timing`
+section and apps/bench.py read `timing_summary()`. This is instrumentation of the process
+(like a profiler), not state of any system, so it lives in one registry per process.
+"""
+
+import collections
+import functools
+import time
+
+import numpy as np
+
+_SAMPLES = collections.defaultdict(list)
+
+
+def timed(name: str):
+    """Decorator recording each call's duration under `name`."""
+
+    def decorate(callback):
+        samples = _SAMPLES[name]
+
+        @functools.wraps(callback)
+        def wrapper(*args, **kwargs):
+            start = time.perf_counter()
+            try:
+                return callback(*args, **kwargs)
+            finally:
+                samples.append(time.perf_counter() - start)
+
+        return wrapper
+
+    return decorate
+
+
+def reset_timing():
+    for samples in _SAMPLES.values():
+        samples.clear()
+
+
+def timing_summary() -> dict:
+    """{name: {count, median_ms, p99_ms, total_s}} for every name with samples."""
+    summary = {}
+    for name, samples in sorted(_SAMPLES.items()):
+        if not samples:
+            continue
+        values = np.asarray(samples)
+        summary[name] = {
+            "count": int(values.size),
+            "median_ms": float(np.median(values) * 1e3),
+            "p99_ms": float(np.percentile(values, 99) * 1e3),
+            "total_s": float(values.sum()),
+        }
+    return summary

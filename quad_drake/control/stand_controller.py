@@ -1,0 +1,122 @@
+"""Stand controller: rise from whatever crouch the robot starts in, then hold the stance.
+
+The controller of F1, before the MPC exists. It uses only the joint encoders. At start it
+latches the measured joint angles, computes where the feet are in the base frame B and
+plans a straight, smooth (quintic) rise of the base to the nominal height above the mean
+foot height, trunk level, feet where they are (so a foot on a step stays on the step). Each
+tick it sends the joint targets of that plan (leg inverse kinematics) with a feed-forward
+torque that carries the robot's weight:
+
+    tau_ff,i = -J_i(q)^T [0, 0, f_i],   sum f_i = m g,  sum f_i (p_BF,i - p_BC)_xy = 0
+
+(the least-norm vertical forces that hold the centre of mass C without moment; J_i is the
+foot Jacobian in B, m the model's total mass).
+"""
+
+import dataclasses
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from quad_drake.common.timing import timed
+from quad_drake.control import motor_command
+from quad_drake.robot.leg_kinematics import (
+    foot_positions_in_base,
+    inverse_kinematics,
+    leg_jacobians_in_base,
+)
+
+GRAVITY = 9.81
+
+
+@dataclasses.dataclass
+class StandControllerParams:
+    """rise_duration [s]: time to go from the start crouch to the nominal stance.
+    period [s]: control period (500 Hz, as the paper's low-level loop).
+    height_offset [m]: added to the model's nominal base height."""
+
+    rise_duration: float = 1.0
+    period: float = 0.002
+    height_offset: float = 0.0
+
+    def validate(self):
+        if self.rise_duration <= 0:
+            raise ValueError("controller.stand.rise_duration: must be > 0")
+        if not 0 < self.period <= 0.02:
+            raise ValueError("controller.stand.period: must be in (0, 0.02] s")
+
+
+def _quintic(s):
+    """Smooth 0->1 profile with zero velocity and acceleration at both ends; and d/ds."""
+    s = np.clip(s, 0.0, 1.0)
+    return 10 * s**3 - 15 * s**4 + 6 * s**5, 30 * s**2 - 60 * s**3 + 30 * s**4
+
+
+class StandController(LeafSystem):
+    """Joint-space stand controller (see module docstring).
+
+    .. pydrake_system::
+
+        name: stand_controller
+        input_ports:
+        - joint_positions
+        - joint_velocities
+        output_ports:
+        - motor_command
+
+    motor_command is [q_des, v_des, tau_ff] (36, project order), updated at `period`.
+    """
+
+    def __init__(self, *, robot, params: StandControllerParams):
+        super().__init__()
+        self.set_name("stand_controller")
+        self._robot = robot
+        self._params = params
+        self._target_height = robot.nominal_base_height - robot.foot_radius + params.height_offset
+        self.joint_positions_input = self.DeclareVectorInputPort("joint_positions", 12)
+        self.joint_velocities_input = self.DeclareVectorInputPort("joint_velocities", 12)
+        # State: the feet in B at start (12) and the command (36).
+        self._start_feet = self.DeclareDiscreteState(12)
+        self._command = self.DeclareDiscreteState(motor_command.MOTOR_COMMAND_SIZE)
+        self.DeclareInitializationDiscreteUpdateEvent(self._calc_initialize)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            params.period, 0.0, timed("stand_controller")(self._calc_update))
+        self.motor_command_output = self.DeclareStateOutputPort("motor_command", self._command)
+
+    def _calc_initialize(self, context, state):
+        q = self.joint_positions_input.Eval(context)
+        start = foot_positions_in_base(self._robot, q)
+        state.get_mutable_vector(self._start_feet).SetFromVector(start.reshape(12))
+        self._write_command(state, start, time=0.0)
+
+    def _calc_update(self, context, state):
+        start = context.get_discrete_state(self._start_feet).get_value().reshape(4, 3)
+        self._write_command(state, start, time=context.get_time())
+
+    def _write_command(self, state, start, time: float):
+        robot = self._robot
+        # Target: same feet, base at the nominal height above their mean height.
+        lift = self._target_height + start[:, 2].mean()
+        target = start.copy()
+        target[:, 2] -= lift
+        s, ds = _quintic(time / self._params.rise_duration)
+        p_BF = start + s * (target - start)
+        v_BF = (ds / self._params.rise_duration) * (target - start)
+        if time >= self._params.rise_duration:
+            v_BF[:] = 0.0
+        q_desired = inverse_kinematics(robot, p_BF)
+        jacobians = leg_jacobians_in_base(robot, q_desired)
+        v_desired = np.concatenate(
+            [np.linalg.solve(jacobians[leg], v_BF[leg]) for leg in range(4)])
+        forces = self._weight_distribution(p_BF)
+        tau = np.concatenate(
+            [-jacobians[leg].T @ np.array([0.0, 0.0, forces[leg]]) for leg in range(4)])
+        state.get_mutable_vector(self._command).SetFromVector(
+            motor_command.pack(q_desired, v_desired, tau))
+
+    def _weight_distribution(self, p_BF) -> np.ndarray:
+        p_BC = self._robot.p_BCom_nominal
+        equations = np.vstack([np.ones(4), p_BF[:, 0] - p_BC[0], p_BF[:, 1] - p_BC[1]])
+        rhs = np.array([self._robot.mass * GRAVITY, 0.0, 0.0])
+        forces = np.linalg.lstsq(equations, rhs, rcond=None)[0]
+        return np.clip(forces, 0.0, None)

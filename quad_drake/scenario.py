@@ -1,0 +1,204 @@
+"""Scenarios: one `Scenario` dataclass, loaded from YAML, and the Diagram it describes.
+
+Follows Drake's examples/hardware_sim: `load_scenario` reads a named scenario from
+apps/scenarios.yaml (or another file), merges `--scenario-text` over it and validates it;
+`make_diagram` builds the one Diagram (plant, sensors, controller, motor drivers,
+monitors, visualisation) that simulation, analysis and export all use.
+"""
+
+import dataclasses
+import io
+import typing
+from pathlib import Path
+
+import yaml
+from pydrake.common.yaml import yaml_dump_typed
+from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Role
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.systems.analysis import SimulatorConfig
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import LogVectorOutput
+
+from quad_drake.common.config_loading import ConfigError, load_typed
+from quad_drake.control.motor_drivers import MotorDrivers
+from quad_drake.control.stand_controller import StandController, StandControllerParams
+from quad_drake.robot.drake_plant import MotorConfig, add_robot_to_plant
+from quad_drake.robot.index_maps import IndexMaps
+from quad_drake.robot.model import Robot, RobotConfig
+from quad_drake.sensors.joint_encoders import JointEncoderParams, JointEncoders
+from quad_drake.simulation.fall_monitor import FallCriteria, FallMonitor
+from quad_drake.simulation.initial_state import InitialState
+from quad_drake.terrain.terrains import Flat, TerrainError, TerrainVariant
+
+DEFAULT_SCENARIO_FILE = Path(__file__).resolve().parent.parent / "apps" / "scenarios.yaml"
+
+
+@dataclasses.dataclass
+class ControllerConfig:
+    """The controller's components' parameters (F2-F5 add gait, MPC, WBIC, ...)."""
+
+    stand: StandControllerParams = dataclasses.field(default_factory=StandControllerParams)
+
+
+@dataclasses.dataclass
+class SensorsConfig:
+    encoders: JointEncoderParams = dataclasses.field(default_factory=JointEncoderParams)
+
+
+@dataclasses.dataclass
+class VisualizationConfig:
+    """publish_period [s]: Meshcat frame period (also the HTML replay's frame rate)."""
+
+    publish_period: float = 1.0 / 32.0
+
+
+def _default_plant_config():
+    # 1 kHz, point contact, SAP's lagged approximation (needed for the implicit joint PD).
+    return MultibodyPlantConfig(time_step=0.001, contact_model="point",
+                                discrete_contact_approximation="lagged")
+
+
+@dataclasses.dataclass
+class Scenario:
+    """Everything one simulation needs. Units SI; angles in degrees where named *_deg.
+
+    friction: Coulomb coefficient of every terrain-robot contact.
+    duration [s]: simulated time. seed: for every random choice (noise, sweeps).
+    stop_on_fall: end the simulation at the first fall (the report says when and why).
+    """
+
+    robot: RobotConfig = dataclasses.field(default_factory=RobotConfig)
+    terrain: TerrainVariant = dataclasses.field(default_factory=Flat)
+    initial_state: InitialState = dataclasses.field(default_factory=InitialState)
+    controller: ControllerConfig = dataclasses.field(default_factory=ControllerConfig)
+    sensors: SensorsConfig = dataclasses.field(default_factory=SensorsConfig)
+    actuators: MotorConfig = dataclasses.field(default_factory=MotorConfig)
+    friction: float = 0.8
+    duration: float = 5.0
+    seed: int = 0
+    stop_on_fall: bool = True
+    fall: FallCriteria = dataclasses.field(default_factory=FallCriteria)
+    plant_config: MultibodyPlantConfig = dataclasses.field(default_factory=_default_plant_config)
+    simulator_config: SimulatorConfig = dataclasses.field(default_factory=SimulatorConfig)
+    visualization: VisualizationConfig = dataclasses.field(default_factory=VisualizationConfig)
+
+    def validate(self):
+        """Raises ConfigError naming the key of the first impossible value."""
+        checks = [self.robot.validate, self.terrain.validate, self.initial_state.validate,
+                  self.controller.stand.validate, self.sensors.encoders.validate,
+                  self.actuators.validate if hasattr(self.actuators, "validate") else None]
+        for check in filter(None, checks):
+            try:
+                check()
+            except (TerrainError, ValueError) as error:
+                raise ConfigError(str(error)) from None
+        if not 0.0 < self.friction <= 3.0:
+            raise ConfigError(f"friction: must be in (0, 3], got {self.friction}")
+        if self.duration <= 0:
+            raise ConfigError(f"duration: must be > 0, got {self.duration}")
+        if self.plant_config.time_step <= 0:
+            raise ConfigError("plant_config.time_step: must be > 0 (a discrete plant)")
+        if self.plant_config.discrete_contact_approximation not in ("sap", "similar", "lagged"):
+            raise ConfigError(
+                "plant_config.discrete_contact_approximation: must be sap, similar or lagged "
+                "(the motors' implicit PD needs SAP)")
+
+
+def scenario_names(scenario_file: Path = DEFAULT_SCENARIO_FILE) -> typing.List[str]:
+    with open(scenario_file) as stream:
+        root = yaml.compose(stream, Loader=yaml.SafeLoader)
+    return [key.value for key, _ in root.value]
+
+
+def load_scenario(*, scenario_name: str, scenario_file=None, scenario_text: str = "") -> Scenario:
+    """The named scenario from scenario_file, with scenario_text (YAML) merged over it."""
+    path = Path(scenario_file) if scenario_file else DEFAULT_SCENARIO_FILE
+    if not path.exists():
+        raise ConfigError(f"--scenario-file: {path} does not exist")
+    with open(path) as stream:
+        try:
+            root = yaml.compose(stream, Loader=yaml.SafeLoader)
+        except yaml.YAMLError as error:
+            raise ConfigError(f"{path}: not valid YAML ({error})") from None
+    named = {key.value: value for key, value in (root.value if root else [])}
+    if scenario_name not in named:
+        raise ConfigError(f"--scenario: unknown scenario '{scenario_name}' in {path.name} "
+                          f"(known: {', '.join(named)})")
+    scenario = load_typed(schema=Scenario, data=yaml.serialize(named[scenario_name]))
+    if scenario_text:
+        scenario = load_typed(schema=Scenario, data=scenario_text, defaults=scenario)
+    scenario.validate()
+    return scenario
+
+
+def dump_scenario(scenario: Scenario, name: str) -> str:
+    """The resolved scenario as YAML, under its name (loadable with --scenario-file)."""
+    body = yaml_dump_typed(scenario)
+    return f"{name}:\n" + "".join(f"  {line}\n" for line in body.splitlines())
+
+
+@dataclasses.dataclass
+class SimulationDiagram:
+    """The built Diagram and handles into it."""
+
+    diagram: object
+    plant: object
+    scene_graph: object
+    model_instance: object
+    robot: Robot
+    index_maps: IndexMaps
+    terrain: object
+    state_logger: object
+    fall_monitor: FallMonitor
+    controller: object
+    visualizer: typing.Optional[object] = None
+
+
+def make_diagram(scenario: Scenario, *, meshcat: typing.Optional[Meshcat] = None,
+                 log_period: float = 0.01) -> SimulationDiagram:
+    """Builds the scenario's Diagram (see DESIGN.md section 1)."""
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
+    robot = Robot(scenario.robot)
+    instance = add_robot_to_plant(plant, scene_graph, robot, friction=scenario.friction,
+                                  motors=scenario.actuators)
+    scenario.terrain.add_to_plant(plant, scenario.friction)
+    plant.Finalize()
+    index_maps = IndexMaps(robot=robot, plant=plant, model_instance=instance)
+
+    encoders = builder.AddSystem(
+        JointEncoders(index_maps=index_maps, params=scenario.sensors.encoders))
+    builder.Connect(plant.get_state_output_port(), encoders.plant_state_input)
+
+    controller = builder.AddSystem(
+        StandController(robot=robot, params=scenario.controller.stand))
+    builder.Connect(encoders.joint_positions_output, controller.joint_positions_input)
+    builder.Connect(encoders.joint_velocities_output, controller.joint_velocities_input)
+
+    drivers = builder.AddSystem(MotorDrivers(index_maps=index_maps))
+    builder.Connect(controller.motor_command_output, drivers.motor_command_input)
+    builder.Connect(drivers.desired_state_output, plant.get_desired_state_input_port(instance))
+    builder.Connect(drivers.actuation_output, plant.get_actuation_input_port(instance))
+
+    fall_monitor = builder.AddSystem(FallMonitor(
+        plant=plant, model_instance=instance, index_maps=index_maps,
+        terrain=scenario.terrain, criteria=scenario.fall))
+    builder.Connect(plant.get_state_output_port(), fall_monitor.plant_state_input)
+    builder.Connect(plant.get_contact_results_output_port(), fall_monitor.contact_results_input)
+
+    state_logger = LogVectorOutput(plant.get_state_output_port(), builder, log_period)
+    state_logger.set_name("state_logger")
+
+    visualizer = None
+    if meshcat is not None:
+        visualizer = MeshcatVisualizer.AddToBuilder(
+            builder, scene_graph, meshcat,
+            MeshcatVisualizerParams(publish_period=scenario.visualization.publish_period,
+                                    role=Role.kIllustration))
+    diagram = builder.Build()
+    diagram.set_name("quad_drake_sim")
+    return SimulationDiagram(
+        diagram=diagram, plant=plant, scene_graph=scene_graph, model_instance=instance,
+        robot=robot, index_maps=index_maps, terrain=scenario.terrain,
+        state_logger=state_logger, fall_monitor=fall_monitor, controller=controller,
+        visualizer=visualizer)

@@ -1,0 +1,1 @@
+"""Simulation: the scenario's Diagram, fall monitoring, running and the report."""

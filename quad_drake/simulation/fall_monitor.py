@@ -1,0 +1,104 @@
+"""Detects a fall as DESIGN.md defines it, from the plant's (ground-truth) state.
+
+A fall is: trunk, hip or thigh touching the terrain; |roll| or |pitch| > 60 deg; or the
+base lower than 0.12 m above the terrain beneath it. The first fall is latched with its
+time and reason; the simulation runner stops there when the scenario asks it to.
+"""
+
+import dataclasses
+import math
+
+import numpy as np
+from pydrake.common.value import Value
+from pydrake.math import RollPitchYaw
+from pydrake.common.eigen_geometry import Quaternion
+from pydrake.multibody.plant import ContactResults
+from pydrake.systems.framework import LeafSystem
+
+from quad_drake.common.timing import timed
+
+
+@dataclasses.dataclass
+class FallCriteria:
+    """max_tilt_deg: |roll| or |pitch| beyond this is a fall. min_base_height [m]: base
+    origin height above the terrain beneath it. period [s]: how often it checks."""
+
+    max_tilt_deg: float = 60.0
+    min_base_height: float = 0.12
+    period: float = 0.005
+
+
+@dataclasses.dataclass
+class FallRecord:
+    fell: bool = False
+    time: float = math.nan
+    reason: str = ""
+
+
+class FallMonitor(LeafSystem):
+    """Latches the first fall (see module docstring).
+
+    .. pydrake_system::
+
+        name: fall_monitor
+        input_ports:
+        - plant_state
+        - contact_results
+        output_ports:
+        - fall_record
+
+    fall_record is a FallRecord (abstract): fell, time, reason.
+    """
+
+    def __init__(self, *, plant, model_instance, index_maps, terrain, criteria: FallCriteria):
+        super().__init__()
+        self.set_name("fall_monitor")
+        self._index_maps = index_maps
+        self._terrain = terrain
+        self._criteria = criteria
+        robot_bodies = [plant.get_body(index) for index in plant.GetBodyIndices(model_instance)]
+        # Feet and calves may touch the terrain (a calf on a stair nose is a stumble);
+        # anything else (trunk, hips, thighs, rotors, shoulders) is a fall.
+        self._forbidden = {
+            body.index(): body.name() for body in robot_bodies
+            if not (body.name().endswith("_foot") or body.name().endswith("_calf"))
+        }
+        self._world = plant.world_body().index()
+        self.plant_state_input = self.DeclareVectorInputPort(
+            "plant_state", index_maps.nq + index_maps.nv)
+        self.contact_results_input = self.DeclareAbstractInputPort(
+            "contact_results", Value(ContactResults()))
+        self._record = self.DeclareAbstractState(Value(FallRecord()))
+        self.DeclarePeriodicUnrestrictedUpdateEvent(
+            criteria.period, 0.0, timed("fall_monitor")(self._calc_check))
+        self.fall_record_output = self.DeclareStateOutputPort("fall_record", self._record)
+
+    def _calc_check(self, context, state):
+        if context.get_abstract_state(self._record).get_value().fell:
+            return
+        reason = self._fall_reason(context)
+        if reason:
+            state.get_mutable_abstract_state(self._record).set_value(
+                FallRecord(fell=True, time=context.get_time(), reason=reason))
+
+    def _fall_reason(self, context) -> str:
+        x = self.plant_state_input.Eval(context)
+        quaternion_wxyz, p_WB = self._index_maps.base_pose(x[: self._index_maps.nq])
+        rpy = RollPitchYaw(Quaternion(quaternion_wxyz / np.linalg.norm(quaternion_wxyz)))
+        limit = math.radians(self._criteria.max_tilt_deg)
+        if abs(rpy.roll_angle()) > limit:
+            return f"roll {math.degrees(rpy.roll_angle()):.0f} deg beyond +-{self._criteria.max_tilt_deg:.0f}"
+        if abs(rpy.pitch_angle()) > limit:
+            return f"pitch {math.degrees(rpy.pitch_angle()):.0f} deg beyond +-{self._criteria.max_tilt_deg:.0f}"
+        clearance = p_WB[2] - float(self._terrain.height_at(p_WB[0], p_WB[1]))
+        if clearance < self._criteria.min_base_height:
+            return (f"base {clearance:.3f} m above the terrain, below "
+                    f"{self._criteria.min_base_height} m")
+        contacts = self.contact_results_input.Eval(context)
+        for index in range(contacts.num_point_pair_contacts()):
+            info = contacts.point_pair_contact_info(index)
+            for body, other in ((info.bodyA_index(), info.bodyB_index()),
+                                (info.bodyB_index(), info.bodyA_index())):
+                if body in self._forbidden and other == self._world:
+                    return f"{self._forbidden[body]} touched the terrain"
+        return ""

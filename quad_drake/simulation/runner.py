@@ -1,0 +1,112 @@
+"""Runs a scenario: initial state, simulation (with progress), report, replay, outputs."""
+
+import dataclasses
+import json
+import sys
+import time
+import typing
+from pathlib import Path
+
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+
+from quad_drake.common.timing import reset_timing
+from quad_drake.scenario import Scenario, dump_scenario, make_diagram
+from quad_drake.simulation.initial_state import initial_configuration
+from quad_drake.simulation.report import build_report
+
+
+@dataclasses.dataclass
+class RunOptions:
+    """How to run (not what): outputs, pacing, display."""
+
+    duration: typing.Optional[float] = None
+    meshcat: typing.Optional[object] = None
+    html_path: typing.Optional[Path] = None
+    report_path: typing.Optional[Path] = None
+    realtime_rate: float = 0.0
+    progress: bool = False
+
+
+class _Progress:
+    def __init__(self, duration: float, enabled: bool):
+        self._duration = duration
+        self._enabled = enabled
+        self._start = time.perf_counter()
+
+    def update(self, sim_time: float, final: bool = False):
+        if not self._enabled:
+            return
+        elapsed = time.perf_counter() - self._start
+        fraction = min(sim_time / self._duration, 1.0)
+        bar = "#" * int(30 * fraction) + "-" * (30 - int(30 * fraction))
+        rate = sim_time / elapsed if elapsed > 0 else 0.0
+        sys.stderr.write(f"\r[{bar}] {sim_time:5.1f}/{self._duration:.1f} s sim, "
+                         f"{rate:4.1f}x real time")
+        if final:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+
+def prepare_simulator(scenario: Scenario, sim):
+    """A Simulator over sim.diagram with the robot in its initial crouch."""
+    simulator = Simulator(sim.diagram)
+    ApplySimulatorConfig(scenario.simulator_config, simulator)
+    context = simulator.get_mutable_context()
+    plant_context = sim.plant.GetMyMutableContextFromRoot(context)
+    X_WB, joint_positions = initial_configuration(sim.robot, scenario.terrain,
+                                                  scenario.initial_state)
+    floating_body = sim.plant.GetBodyByName(sim.robot.floating_body_name, sim.model_instance)
+    sim.plant.SetFreeBodyPose(plant_context, floating_body, X_WB)
+    q = sim.plant.GetPositions(plant_context)
+    q[sim.index_maps.drake_q_joints] = joint_positions
+    sim.plant.SetPositions(plant_context, q)
+    return simulator
+
+
+def run_scenario(scenario: Scenario, name: str, options: RunOptions) -> dict:
+    """Simulates the scenario and returns its report (also written where asked)."""
+    reset_timing()
+    duration = options.duration if options.duration is not None else scenario.duration
+    sim = make_diagram(scenario, meshcat=options.meshcat)
+    simulator = prepare_simulator(scenario, sim)
+    simulator.set_target_realtime_rate(options.realtime_rate)
+    context = simulator.get_mutable_context()
+    monitor_context = sim.fall_monitor.GetMyContextFromRoot(context)
+    recording = sim.visualizer is not None and options.html_path is not None
+    if recording:
+        sim.visualizer.StartRecording(set_transforms_while_recording=True)
+    progress = _Progress(duration, options.progress)
+    wall_start = time.perf_counter()
+    simulator.Initialize()
+    chunk = 0.1
+    while context.get_time() < duration - 1e-9:
+        simulator.AdvanceTo(min(context.get_time() + chunk, duration))
+        progress.update(context.get_time())
+        record = sim.fall_monitor.fall_record_output.Eval(monitor_context)
+        if record.fell and scenario.stop_on_fall:
+            break
+    wall_time = time.perf_counter() - wall_start
+    progress.update(context.get_time(), final=True)
+    log = sim.state_logger.FindLog(context)
+    report = build_report(
+        name=name, scenario=scenario, sim=sim, times=log.sample_times(), states=log.data(),
+        fall_record=sim.fall_monitor.fall_record_output.Eval(monitor_context),
+        wall_time_s=wall_time,
+        settle_time_s=scenario.controller.stand.rise_duration + 0.5)
+    if recording:
+        sim.visualizer.StopRecording()
+        sim.visualizer.PublishRecording()
+        options.html_path.parent.mkdir(parents=True, exist_ok=True)
+        options.html_path.write_text(options.meshcat.StaticHtml())
+        _write_scenario_next_to(options.html_path, scenario, name)
+    if options.report_path is not None:
+        options.report_path.parent.mkdir(parents=True, exist_ok=True)
+        options.report_path.write_text(json.dumps(report, indent=2) + "\n")
+        _write_scenario_next_to(options.report_path, scenario, name)
+    return report
+
+
+def _write_scenario_next_to(path: Path, scenario: Scenario, name: str):
+    """The resolved scenario, so every output says exactly what produced it."""
+    target = path.with_name(path.stem + ".scenario.yaml")
+    target.write_text(dump_scenario(scenario, name))

@@ -1,0 +1,1 @@
+"""Meshcat: the browser view, replays and (later) overlays."""
