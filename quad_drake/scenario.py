@@ -21,7 +21,8 @@ from pydrake.systems.primitives import LogVectorOutput
 
 from quad_drake.common.config_loading import ConfigError, load_typed
 from quad_drake.control.motor_drivers import MotorDrivers
-from quad_drake.control.stand_controller import StandController, StandControllerParams
+from quad_drake.control.controller_diagram import make_controller_diagram
+from quad_drake.control.stand_controller import StandControllerParams
 from quad_drake.robot.drake_plant import MotorConfig, add_robot_to_plant
 from quad_drake.robot.index_maps import IndexMaps
 from quad_drake.robot.model import Robot, RobotConfig
@@ -171,12 +172,14 @@ def make_diagram(scenario: Scenario, *, meshcat: typing.Optional[Meshcat] = None
     builder.Connect(plant.get_state_output_port(), encoders.plant_state_input)
 
     controller = builder.AddSystem(
-        StandController(robot=robot, params=scenario.controller.stand))
-    builder.Connect(encoders.joint_positions_output, controller.joint_positions_input)
-    builder.Connect(encoders.joint_velocities_output, controller.joint_velocities_input)
+        make_controller_diagram(robot=robot, config=scenario.controller))
+    builder.Connect(encoders.joint_positions_output,
+                    controller.GetInputPort("joint_positions"))
+    builder.Connect(encoders.joint_velocities_output,
+                    controller.GetInputPort("joint_velocities"))
 
     drivers = builder.AddSystem(MotorDrivers(index_maps=index_maps))
-    builder.Connect(controller.motor_command_output, drivers.motor_command_input)
+    builder.Connect(controller.GetOutputPort("motor_command"), drivers.motor_command_input)
     builder.Connect(drivers.desired_state_output, plant.get_desired_state_input_port(instance))
     builder.Connect(drivers.actuation_output, plant.get_actuation_input_port(instance))
 

@@ -1,0 +1,165 @@
+"""Benchmarks: medians over repeats, and ratios to a baseline measured in the same run.
+
+    python apps/bench.py [plant|loop|all] [--repeats N] [--sim-seconds S] [--json PATH]
+
+plant: the plant-only real-time factor -- the A1 standing on the stairs terrain, 1 ms, point
+    contact, held by the motors' implicit PD towards a constant posture, no Python systems.
+    This is the baseline every later performance ratio divides by.
+loop: the closed-loop real-time factor of a scenario's whole Diagram (default: stand; the
+    trot scenario once F2 lands), reported as a ratio to `plant` from the same run.
+
+Each benchmark runs in its own process (so peak memory is its own); the table and the JSON
+give {name: {median_ms, p99_ms, count, ...}} and loop: {realtime_factor,
+ratio_to_plant_only, peak_rss_mb}.
+"""
+
+import argparse
+import json
+import multiprocessing
+import resource
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def _peak_rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def _plant_only(sim_seconds: float, repeats: int) -> dict:
+    from pydrake.multibody.plant import AddMultibodyPlant
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    from quad_drake.robot.drake_plant import add_robot_to_plant
+    from quad_drake.robot.index_maps import IndexMaps
+    from quad_drake.robot.model import Robot
+    from quad_drake.scenario import load_scenario
+    from quad_drake.simulation.initial_state import initial_configuration
+
+    scenario = load_scenario(scenario_name="stairs_blind_15cm",
+                             scenario_text="initial_state: {crouch_fraction: 1.0}")
+    step_times, factors = [], []
+    for _ in range(repeats):
+        builder = DiagramBuilder()
+        plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
+        robot = Robot(scenario.robot)
+        instance = add_robot_to_plant(plant, scene_graph, robot, friction=scenario.friction,
+                                      motors=scenario.actuators)
+        scenario.terrain.add_to_plant(plant, scenario.friction)
+        plant.Finalize()
+        maps = IndexMaps(robot=robot, plant=plant, model_instance=instance)
+        posture = robot.nominal_joint_positions[maps.actuator_from_project]
+        desired = builder.AddSystem(ConstantVectorSource(np.concatenate([posture, np.zeros(12)])))
+        builder.Connect(desired.get_output_port(), plant.get_desired_state_input_port(instance))
+        zero = builder.AddSystem(ConstantVectorSource(np.zeros(12)))
+        builder.Connect(zero.get_output_port(), plant.get_actuation_input_port(instance))
+        diagram = builder.Build()
+        simulator = Simulator(diagram)
+        plant_context = plant.GetMyMutableContextFromRoot(simulator.get_mutable_context())
+        X_WB, joints = initial_configuration(robot, scenario.terrain, scenario.initial_state)
+        plant.SetFreeBodyPose(plant_context, plant.GetBodyByName(robot.floating_body_name), X_WB)
+        q = plant.GetPositions(plant_context)
+        q[maps.drake_q_joints] = joints
+        plant.SetPositions(plant_context, q)
+        simulator.Initialize()
+        start = time.perf_counter()
+        simulator.AdvanceTo(sim_seconds)
+        wall = time.perf_counter() - start
+        factors.append(sim_seconds / wall)
+        step_times.append(wall / (sim_seconds / scenario.plant_config.time_step))
+    return {
+        "median_ms": float(np.median(step_times) * 1e3),
+        "p99_ms": float(np.percentile(step_times, 99) * 1e3),
+        "count": repeats,
+        "realtime_factor": float(np.median(factors)),
+        "realtime_factor_all": [float(f) for f in factors],
+        "what": "plant-only 1 ms step (A1 standing on stairs, implicit PD), per step",
+        "peak_rss_mb": _peak_rss_mb(),
+    }
+
+
+def _closed_loop(sim_seconds: float, repeats: int, scenario_name: str) -> dict:
+    from quad_drake.scenario import load_scenario
+    from quad_drake.simulation.runner import RunOptions, run_scenario
+
+    scenario = load_scenario(scenario_name=scenario_name)
+    factors, reports = [], []
+    for _ in range(repeats):
+        report = run_scenario(scenario, scenario_name, RunOptions(duration=sim_seconds))
+        factors.append(report["realtime_factor"])
+        reports.append(report)
+    step_ms = [1e3 * sim_seconds / f / (sim_seconds / scenario.plant_config.time_step)
+               for f in factors]
+    return {
+        "median_ms": float(np.median(step_ms)),
+        "p99_ms": float(np.percentile(step_ms, 99)),
+        "count": repeats,
+        "realtime_factor": float(np.median(factors)),
+        "realtime_factor_all": [float(f) for f in factors],
+        "scenario": scenario_name,
+        "what": f"closed loop '{scenario_name}', wall time per 1 ms plant step",
+        "fell": any(report["fell"] for report in reports),
+        "timing": reports[-1]["timing"],
+        "peak_rss_mb": _peak_rss_mb(),
+    }
+
+
+def _worker(queue, kind, kwargs):
+    try:
+        result = {"plant": _plant_only, "loop": _closed_loop}[kind](**kwargs)
+        queue.put((kind, result, None))
+    except Exception as error:  # noqa: BLE001 (reported in the table)
+        queue.put((kind, None, repr(error)))
+
+
+def _run_isolated(kind: str, **kwargs) -> dict:
+    context = multiprocessing.get_context("spawn")
+    queue = context.Queue()
+    process = context.Process(target=_worker, args=(queue, kind, kwargs))
+    process.start()
+    _, result, error = queue.get()
+    process.join()
+    if error:
+        raise RuntimeError(f"benchmark {kind} failed: {error}")
+    return result
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("which", nargs="?", default="all", choices=["plant", "loop", "all"])
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--sim-seconds", type=float, default=3.0)
+    parser.add_argument("--loop-scenario", default="stand")
+    parser.add_argument("--json", type=Path, default=None)
+    args = parser.parse_args(argv)
+    if args.repeats < 1 or args.sim_seconds <= 0:
+        print("error: --repeats must be >= 1 and --sim-seconds > 0", file=sys.stderr)
+        raise SystemExit(2)
+    results = {}
+    # The baseline is always measured, so every ratio divides by this run's number.
+    results["plant"] = _run_isolated("plant", sim_seconds=args.sim_seconds, repeats=args.repeats)
+    if args.which in ("loop", "all"):
+        loop = _run_isolated("loop", sim_seconds=args.sim_seconds, repeats=args.repeats,
+                             scenario_name=args.loop_scenario)
+        loop["ratio_to_plant_only"] = loop["realtime_factor"] / results["plant"]["realtime_factor"]
+        results["loop"] = loop
+    print(f"{'benchmark':<10} {'median_ms':>10} {'p99_ms':>8} {'count':>6} {'RTF':>6} "
+          f"{'ratio':>6} {'peak MB':>8}  what")
+    for name, row in results.items():
+        ratio = row.get("ratio_to_plant_only", 1.0 if name == "plant" else float("nan"))
+        print(f"{name:<10} {row['median_ms']:>10.4f} {row['p99_ms']:>8.4f} {row['count']:>6d} "
+              f"{row['realtime_factor']:>6.2f} {ratio:>6.2f} {row['peak_rss_mb']:>8.0f}  "
+              f"{row['what']}")
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(results, indent=2) + "\n")
+        print(f"wrote {args.json}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,62 @@
+"""The main job: the A1 at the stairs, in the browser, at real-time pace.
+
+Starts Meshcat (prints its URL), simulates the default stairs scenario at real time so a
+person can watch, writes the HTML replay and the report, prints where they are and a
+one-line verdict. Interactive: keeps the page served until Enter or Ctrl-C; not a terminal:
+exits when done.
+
+Until the locomotion controller lands (issues F2-F4) the robot rises from a crouch and
+stands at the foot of the stairs; the verdict says the climb has not happened.
+
+    python apps/stairs.py [--scenario NAME] [--out DIR] [--fast] [other simulate flags]
+"""
+
+import argparse
+import sys
+from pathlib import Path
+
+from quad_drake.cli import add_scenario_arguments, scenario_from_arguments
+from quad_drake.simulation.report import verdict
+from quad_drake.simulation.runner import RunOptions, run_scenario
+from quad_drake.visualization.meshcat_server import start_meshcat
+
+DEFAULT_SCENARIO = "stairs_blind_15cm"
+
+
+def run(*, scenario, name, options: RunOptions) -> dict:
+    return run_scenario(scenario, name, options)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_scenario_arguments(parser, default_scenario=DEFAULT_SCENARIO, meshcat_default=True)
+    parser.add_argument("--out", type=Path, default=Path("out"),
+                        help="folder for the replay, report and resolved scenario")
+    parser.add_argument("--fast", action="store_true", help="do not pace at real time")
+    args = parser.parse_args(argv)
+    scenario = scenario_from_arguments(args)
+    html_path = args.html or args.out / f"{args.scenario}.html"
+    report_path = args.report or args.out / f"{args.scenario}.json"
+    meshcat = start_meshcat(announce=args.meshcat)
+    interactive = sys.stdin.isatty() and sys.stdout.isatty()
+    options = RunOptions(
+        meshcat=meshcat, html_path=html_path, report_path=report_path,
+        realtime_rate=0.0 if args.fast else 1.0,
+        progress=not args.quiet and sys.stderr.isatty())
+    report = run(scenario=scenario, name=args.scenario, options=options)
+    print(f"replay: {html_path}")
+    print(f"report: {report_path}")
+    if report["steps_climbed"] == 0 and not report["fell"]:
+        print("note: the locomotion controller (F2-F4) is not in yet; the robot stands at the "
+              "foot of the stairs")
+    print(verdict(report))
+    if interactive and args.meshcat:
+        try:
+            input(f"Meshcat still serving at {meshcat.web_url()} - press Enter to quit. ")
+        except (KeyboardInterrupt, EOFError):
+            print()
+
+
+if __name__ == "__main__":
+    main()
