@@ -105,17 +105,26 @@ def _convert_mesh(source: Path, target: Path, max_faces: int) -> None:
     _write_obj(mesh, target)
 
 
+def _binary_stl_bounds(path: Path):
+    """(min, max) corners of a binary STL's vertices (numpy only, for --check)."""
+    import numpy as np
+
+    data = path.read_bytes()
+    count = int(np.frombuffer(data, dtype="<u4", count=1, offset=80)[0])
+    record = np.dtype([("normal", "<f4", 3), ("vertices", "<f4", (3, 3)), ("attribute", "<u2")])
+    vertices = np.frombuffer(data, dtype=record, count=count, offset=84)["vertices"].reshape(-1, 3)
+    return vertices.min(axis=0).astype(float), vertices.max(axis=0).astype(float)
+
+
 def _foot_sphere(collision: ET.Element, share: Path) -> None:
     """Replaces a mesh foot by the sphere that bounds it, for point contact."""
-    import trimesh
-
     geometry = collision.find("geometry")
     mesh_element = geometry.find("mesh")
     if mesh_element is None:
         return
-    mesh = trimesh.load(_resolve(mesh_element.get("filename"), share), force="mesh")
-    center = mesh.bounds.mean(axis=0)
-    radius = float((mesh.bounds[1] - mesh.bounds[0]).mean() / 2)
+    lower, upper = _binary_stl_bounds(_resolve(mesh_element.get("filename"), share))
+    center = (lower + upper) / 2
+    radius = float((upper - lower).mean() / 2)
     geometry.remove(mesh_element)
     ET.SubElement(geometry, "sphere", radius=f"{radius:.4f}")
     origin = collision.find("origin")

@@ -12,14 +12,13 @@ import typing
 from pathlib import Path
 
 import yaml
-from pydrake.common.yaml import yaml_dump_typed
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Role
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.systems.analysis import SimulatorConfig
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from quad_drake.common.config_loading import ConfigError, load_typed
+from quad_drake.common.config_loading import ConfigError, dump_typed, load_typed
 from quad_drake.control.motor_drivers import MotorDrivers
 from quad_drake.control.controller_diagram import make_controller_diagram
 from quad_drake.control.stand_controller import StandControllerParams
@@ -134,7 +133,7 @@ def load_scenario(*, scenario_name: str, scenario_file=None, scenario_text: str 
 
 def dump_scenario(scenario: Scenario, name: str) -> str:
     """The resolved scenario as YAML, under its name (loadable with --scenario-file)."""
-    body = yaml_dump_typed(scenario)
+    body = dump_typed(scenario)
     return f"{name}:\n" + "".join(f"  {line}\n" for line in body.splitlines())
 
 

@@ -114,7 +114,7 @@ def _check_mapping(node, schema, default, path: str):
         name = key_node.value
         child_path = f"{path}.{name}" if path else name
         if name not in fields:
-            known = ", ".join(sorted(fields))
+            known = ", ".join(sorted(fields)) or "none"
             raise ConfigError(f"{child_path}: unknown key (known keys here: {known})")
         child_default = getattr(default, name, None) if default is not None else None
         _check(value_node, fields[name], child_default, child_path)
@@ -134,3 +134,29 @@ def load_typed(*, schema, data: str, defaults=None, path: str = ""):
         return yaml_load_typed(schema=schema, data=text, defaults=defaults)
     except Exception as error:  # noqa: BLE001  (a residual case the checker missed)
         raise ConfigError(f"{path or 'yaml'}: {error}") from None
+
+
+def _tag_unions(node, value):
+    """Sets the !Tag of every union-typed field in the node tree (Drake's dumper omits the
+    tag of a union's first type, which the loader then could not tell apart)."""
+    if not isinstance(node, yaml.MappingNode):
+        return
+    fields = _fields(type(value))
+    for key_node, value_node in node.value:
+        name = key_node.value
+        if name not in fields:
+            continue
+        child = getattr(value, name)
+        if _is_union(fields[name]) and dataclasses.is_dataclass(child):
+            value_node.tag = f"!{type(child).__name__}"
+        if _fields(type(child)):
+            _tag_unions(value_node, child)
+
+
+def dump_typed(value) -> str:
+    """yaml_dump_typed(value) with every union member tagged, so load_typed re-reads it."""
+    from pydrake.common.yaml import yaml_dump_typed
+
+    root = yaml.compose(yaml_dump_typed(value), Loader=yaml.SafeLoader)
+    _tag_unions(root, value)
+    return yaml.serialize(root, Dumper=yaml.SafeDumper)

@@ -106,11 +106,9 @@ class StandController(LeafSystem):
             v_BF[:] = 0.0
         q_desired = inverse_kinematics(robot, p_BF)
         jacobians = leg_jacobians_in_base(robot, q_desired)
-        v_desired = np.concatenate(
-            [np.linalg.solve(jacobians[leg], v_BF[leg]) for leg in range(4)])
-        forces = self._weight_distribution(p_BF)
-        tau = np.concatenate(
-            [-jacobians[leg].T @ np.array([0.0, 0.0, forces[leg]]) for leg in range(4)])
+        v_desired = np.linalg.solve(jacobians, v_BF[:, :, None]).reshape(12)
+        # tau_leg = -J^T [0, 0, f]: minus f times the Jacobian's z row.
+        tau = (-jacobians[:, 2, :] * self._weight_distribution(p_BF)[:, None]).reshape(12)
         state.get_mutable_vector(self._command).SetFromVector(
             motor_command.pack(q_desired, v_desired, tau))
 
@@ -118,5 +116,6 @@ class StandController(LeafSystem):
         p_BC = self._robot.p_BCom_nominal
         equations = np.vstack([np.ones(4), p_BF[:, 0] - p_BC[0], p_BF[:, 1] - p_BC[1]])
         rhs = np.array([self._robot.mass * GRAVITY, 0.0, 0.0])
-        forces = np.linalg.lstsq(equations, rhs, rcond=None)[0]
+        # Least-norm solution of the 3x4 system: A^T (A A^T)^-1 b.
+        forces = equations.T @ np.linalg.solve(equations @ equations.T, rhs)
         return np.clip(forces, 0.0, None)

@@ -58,8 +58,10 @@ def leg_jacobians_in_base(robot, joint_positions) -> np.ndarray:
 def inverse_kinematics(robot, p_BF) -> np.ndarray:
     """Joint angles (12, project order) that put each foot centre at p_BF (4x3).
 
-    Knee-backward solution (calf angle negative), as on the Unitree robots. Targets out of
-    reach are pulled onto the reachable workspace (the leg straightens towards them).
+    Knee-backward solution (calf angle negative), as on the Unitree robots, with the foot
+    below the hip in the leg's plane (the locomotion workspace; a foot folded above the
+    hip gets the mirrored hip angle, outside the joint limits). Targets out of reach are
+    pulled onto the reachable workspace (the leg straightens towards them).
     """
     p_BF = np.asarray(p_BF, dtype=float).reshape(4, 3)
     p_BH, offset, l1, l2 = _leg_constants(robot)

@@ -117,7 +117,8 @@ class Stairs:
         _require(self.landing_depth > 0.0, "landing_depth",
                  f"must be > 0, got {self.landing_depth}")
         _require(abs(self.yaw_deg) < 90.0, "yaw_deg", f"must be within +-90, got {self.yaw_deg}")
-        far_end = abs(self.start_x) + self.num_steps * self.step_depth + self.landing_depth
+        far_end = (abs(self.start_x) + (self.num_steps - 1) * self.step_depth
+                   + self.landing_depth)
         _require(far_end + self.width / 2 < GROUND_HALF_EXTENT, "step_depth",
                  f"the stairs reach {far_end:.2f} m from the origin, past the "
                  f"{GROUND_HALF_EXTENT:.0f} m ground")
@@ -250,6 +251,8 @@ class Slope:
         _require(self.landing_depth > 0.0, "landing_depth",
                  f"must be > 0, got {self.landing_depth}")
         far_end = abs(self.start_x) + self.length + self.landing_depth
+        _require(self.width / 2 < GROUND_HALF_EXTENT, "width",
+                 f"must fit on the {2 * GROUND_HALF_EXTENT:.0f} m ground, got {self.width}")
         _require(far_end < GROUND_HALF_EXTENT, "length",
                  f"the slope reaches {far_end:.2f} m, past the {GROUND_HALF_EXTENT:.0f} m ground")
 
