@@ -26,9 +26,10 @@ from quad_drake.visualization.meshcat_server import start_meshcat
 CHROMIUM = "/usr/bin/chromium"
 WINDOW = (800, 600)  # width, height [px]
 
-# "--enable-unsafe-swiftshader" (with ANGLE's SwiftShader backend) is what gives WebGL in
-# headless Chromium without a GPU; "--use-gl=swiftshader" alone leaves WebGL unavailable
-# (blank page) in current Chromium.
+# WebGL without a GPU is SwiftShader (software). "--use-angle=swiftshader" with
+# "--enable-unsafe-swiftshader" asks for it explicitly (newer Chromium no longer falls back
+# to it silently); "--use-gl=swiftshader" without "--enable-unsafe-swiftshader" leaves
+# WebGL unavailable (a blank page), which the uniform-screenshot check below reports.
 CHROMIUM_FLAGS = [
     "--headless=new", "--no-sandbox", "--disable-gpu",
     "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
