@@ -3,7 +3,8 @@
     python apps/bench.py [plant|loop|all] [--repeats N] [--sim-seconds S] [--json PATH]
 
 plant: the plant-only real-time factor -- the A1 standing on the stairs terrain, 1 ms, point
-    contact, held by the motors' implicit PD towards a constant posture, no Python systems.
+    contact, held by Drake's implicit actuator PD towards a constant posture, no Python
+    systems.
     This is the baseline every later performance ratio divides by.
 loop: the closed-loop real-time factor of a scenario's whole Diagram (default: stand; the
     trot scenario once F2 lands), reported as a ratio to `plant` from the same run.
@@ -30,6 +31,7 @@ def _peak_rss_mb() -> float:
 
 def _plant_only(sim_seconds: float, repeats: int) -> dict:
     from pydrake.multibody.plant import AddMultibodyPlant
+    from pydrake.multibody.tree import PdControllerGains
     from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import ConstantVectorSource
@@ -47,8 +49,10 @@ def _plant_only(sim_seconds: float, repeats: int) -> dict:
         builder = DiagramBuilder()
         plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
         robot = Robot(scenario.robot)
-        instance = add_robot_to_plant(plant, scene_graph, robot, friction=scenario.friction,
-                                      motors=scenario.actuators)
+        instance = add_robot_to_plant(plant, scene_graph, robot, friction=scenario.friction)
+        for joint_name in robot.joint_names:
+            plant.GetJointActuatorByName(f"{joint_name}_motor", instance).set_controller_gains(
+                PdControllerGains(p=60.0, d=2.0))
         scenario.terrain.add_to_plant(plant, scenario.friction)
         plant.Finalize()
         maps = IndexMaps(robot=robot, plant=plant, model_instance=instance)

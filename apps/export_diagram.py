@@ -15,7 +15,9 @@ import sys
 from pathlib import Path
 
 from quad_drake.cli import fail
+from quad_drake.planning.commands import Teleop
 from quad_drake.scenario import load_scenario, make_diagram, scenario_names
+from quad_drake.visualization.meshcat_server import start_meshcat
 
 DIAGRAMS_DIR = Path(__file__).resolve().parent.parent / "diagrams"
 MAX_DEPTH = 2
@@ -61,7 +63,10 @@ def export(names, out_dir: Path):
     out_dir.mkdir(parents=True, exist_ok=True)
     dot = shutil.which("dot")
     for name in names:
-        sim = make_diagram(load_scenario(scenario_name=name))
+        scenario = load_scenario(scenario_name=name)
+        # The browser-driven scenario's command source lives on a Meshcat page.
+        meshcat = start_meshcat(announce=False) if isinstance(scenario.command, Teleop) else None
+        sim = make_diagram(scenario, meshcat=meshcat)
         dot_text = normalized_graphviz(sim.diagram)
         dot_path = out_dir / f"{name}.dot"
         dot_path.write_text(dot_text)

@@ -19,10 +19,14 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
 from quad_drake.common.config_loading import ConfigError, dump_typed, load_typed
-from quad_drake.control.motor_drivers import MotorDrivers
-from quad_drake.control.controller_diagram import make_controller_diagram
-from quad_drake.control.stand_controller import StandControllerParams
-from quad_drake.robot.drake_plant import MotorConfig, add_robot_to_plant
+from quad_drake.control.controller_diagram import ControllerConfig, make_controller_diagram
+from quad_drake.estimation.ground_truth import GroundTruthEstimator
+from quad_drake.planning.commands import CommandVariant, ScriptedCommandSource, Stand, Teleop
+from quad_drake.planning.teleop_command import TeleopCommandSource
+from quad_drake.sensors.foot_force import FootForceParams, add_foot_force_sensors
+from quad_drake.sensors.imu import ImuParams, add_imu
+from quad_drake.control.motor_drivers import MotorDriverConfig, MotorDrivers
+from quad_drake.robot.drake_plant import add_robot_to_plant
 from quad_drake.robot.index_maps import IndexMaps
 from quad_drake.robot.model import Robot, RobotConfig
 from quad_drake.sensors.joint_encoders import JointEncoderParams, JointEncoders
@@ -34,15 +38,10 @@ DEFAULT_SCENARIO_FILE = Path(__file__).resolve().parent.parent / "apps" / "scena
 
 
 @dataclasses.dataclass
-class ControllerConfig:
-    """The controller's components' parameters (F2-F5 add gait, MPC, WBIC, ...)."""
-
-    stand: StandControllerParams = dataclasses.field(default_factory=StandControllerParams)
-
-
-@dataclasses.dataclass
 class SensorsConfig:
     encoders: JointEncoderParams = dataclasses.field(default_factory=JointEncoderParams)
+    imu: ImuParams = dataclasses.field(default_factory=ImuParams)
+    foot_force: FootForceParams = dataclasses.field(default_factory=FootForceParams)
 
 
 @dataclasses.dataclass
@@ -70,9 +69,10 @@ class Scenario:
     robot: RobotConfig = dataclasses.field(default_factory=RobotConfig)
     terrain: TerrainVariant = dataclasses.field(default_factory=Flat)
     initial_state: InitialState = dataclasses.field(default_factory=InitialState)
+    command: CommandVariant = dataclasses.field(default_factory=Stand)
     controller: ControllerConfig = dataclasses.field(default_factory=ControllerConfig)
     sensors: SensorsConfig = dataclasses.field(default_factory=SensorsConfig)
-    actuators: MotorConfig = dataclasses.field(default_factory=MotorConfig)
+    actuators: MotorDriverConfig = dataclasses.field(default_factory=MotorDriverConfig)
     friction: float = 0.8
     duration: float = 5.0
     seed: int = 0
@@ -85,9 +85,10 @@ class Scenario:
     def validate(self):
         """Raises ConfigError naming the key of the first impossible value."""
         checks = [self.robot.validate, self.terrain.validate, self.initial_state.validate,
-                  self.controller.stand.validate, self.sensors.encoders.validate,
-                  self.actuators.validate if hasattr(self.actuators, "validate") else None]
-        for check in filter(None, checks):
+                  self.command.validate, self.controller.validate,
+                  self.sensors.encoders.validate, self.sensors.imu.validate,
+                  self.sensors.foot_force.validate, self.actuators.validate]
+        for check in checks:
             try:
                 check()
             except (TerrainError, ValueError) as error:
@@ -101,7 +102,7 @@ class Scenario:
         if self.plant_config.discrete_contact_approximation not in ("sap", "similar", "lagged"):
             raise ConfigError(
                 "plant_config.discrete_contact_approximation: must be sap, similar or lagged "
-                "(the motors' implicit PD needs SAP)")
+                "(Drake 1.58's discrete solvers)")
 
 
 def scenario_names(scenario_file: Path = DEFAULT_SCENARIO_FILE) -> typing.List[str]:
@@ -152,6 +153,22 @@ class SimulationDiagram:
     fall_monitor: FallMonitor
     controller: object
     visualizer: typing.Optional[object] = None
+    loggers: typing.Dict[str, object] = dataclasses.field(default_factory=dict)
+    """Signal logs for the report: command, reference (first MPC row), estimate, mpc."""
+
+
+def _with_known_start(scenario: Scenario, robot) -> ControllerConfig:
+    """The controller config with the estimator told where the robot starts (the one
+    thing a real robot is told too: its start pose on the map)."""
+    from quad_drake.simulation.initial_state import initial_configuration
+
+    X_WB, _ = initial_configuration(robot, scenario.terrain, scenario.initial_state)
+    p_WF = X_WB.multiply(robot.nominal_p_BF.T).T
+    ground = scenario.terrain.height_at(p_WF[:, 0], p_WF[:, 1])
+    kalman = dataclasses.replace(
+        scenario.controller.kalman, initial_x=scenario.initial_state.x,
+        initial_y=scenario.initial_state.y, initial_ground_height=float(ground.min()))
+    return dataclasses.replace(scenario.controller, kalman=kalman)
 
 
 def make_diagram(scenario: Scenario, *, meshcat: typing.Optional[Meshcat] = None,
@@ -160,8 +177,7 @@ def make_diagram(scenario: Scenario, *, meshcat: typing.Optional[Meshcat] = None
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
     robot = Robot(scenario.robot)
-    instance = add_robot_to_plant(plant, scene_graph, robot, friction=scenario.friction,
-                                  motors=scenario.actuators)
+    instance = add_robot_to_plant(plant, scene_graph, robot, friction=scenario.friction)
     scenario.terrain.add_to_plant(plant, scenario.friction)
     plant.Finalize()
     index_maps = IndexMaps(robot=robot, plant=plant, model_instance=instance)
@@ -170,16 +186,42 @@ def make_diagram(scenario: Scenario, *, meshcat: typing.Optional[Meshcat] = None
         JointEncoders(index_maps=index_maps, params=scenario.sensors.encoders))
     builder.Connect(plant.get_state_output_port(), encoders.plant_state_input)
 
-    controller = builder.AddSystem(
-        make_controller_diagram(robot=robot, config=scenario.controller))
-    builder.Connect(encoders.joint_positions_output,
-                    controller.GetInputPort("joint_positions"))
-    builder.Connect(encoders.joint_velocities_output,
-                    controller.GetInputPort("joint_velocities"))
+    imu = add_imu(builder, plant=plant, robot=robot, index_maps=index_maps,
+                  params=scenario.sensors.imu)
+    foot_forces = add_foot_force_sensors(
+        builder, plant=plant, model_instance=instance, robot=robot,
+        params=scenario.sensors.foot_force, sample_period=scenario.sensors.imu.sample_period)
+    if isinstance(scenario.command, Teleop):
+        if meshcat is None:
+            raise ConfigError("command: !Teleop needs Meshcat (run apps/teleop.py or --meshcat)")
+        command = builder.AddSystem(TeleopCommandSource(meshcat=meshcat, teleop=scenario.command))
+    else:
+        command = builder.AddSystem(ScriptedCommandSource(command=scenario.command))
 
-    drivers = builder.AddSystem(MotorDrivers(index_maps=index_maps))
+    controller_config = _with_known_start(scenario, robot)
+    ground_truth = None
+    if controller_config.estimator == "ground_truth":
+        ground_truth = GroundTruthEstimator(plant=plant, model_instance=instance, robot=robot)
+    controller = builder.AddSystem(make_controller_diagram(
+        robot=robot, config=controller_config, ground_truth_estimator=ground_truth))
+    sources = {
+        "joint_positions": encoders.joint_positions_output,
+        "joint_velocities": encoders.joint_velocities_output,
+        "imu_orientation": imu.orientation_output,
+        "imu_angular_velocity": imu.angular_velocity_output,
+        "imu_acceleration": imu.acceleration_output,
+        "foot_forces": foot_forces.foot_forces_output,
+        "command": command.command_output,
+        "plant_state": plant.get_state_output_port(),
+    }
+    for index in range(controller.num_input_ports()):
+        port = controller.get_input_port(index)
+        builder.Connect(sources[port.get_name()], port)
+
+    drivers = builder.AddSystem(MotorDrivers(robot=robot, index_maps=index_maps,
+                                             config=scenario.actuators))
     builder.Connect(controller.GetOutputPort("motor_command"), drivers.motor_command_input)
-    builder.Connect(drivers.desired_state_output, plant.get_desired_state_input_port(instance))
+    builder.Connect(plant.get_state_output_port(), drivers.plant_state_input)
     builder.Connect(drivers.actuation_output, plant.get_actuation_input_port(instance))
 
     fall_monitor = builder.AddSystem(FallMonitor(
@@ -190,6 +232,12 @@ def make_diagram(scenario: Scenario, *, meshcat: typing.Optional[Meshcat] = None
 
     state_logger = LogVectorOutput(plant.get_state_output_port(), builder, log_period)
     state_logger.set_name("state_logger")
+    loggers = {"command": LogVectorOutput(command.command_output, builder, log_period)}
+    if scenario.controller.mode == "locomotion":
+        for name in ("reference_trajectory", "estimated_base_state", "mpc_statistics"):
+            loggers[name] = LogVectorOutput(controller.GetOutputPort(name), builder, log_period)
+    for name, logger in loggers.items():
+        logger.set_name(f"{name}_logger")
 
     visualizer = None
     if meshcat is not None:
@@ -203,4 +251,4 @@ def make_diagram(scenario: Scenario, *, meshcat: typing.Optional[Meshcat] = None
         diagram=diagram, plant=plant, scene_graph=scene_graph, model_instance=instance,
         robot=robot, index_maps=index_maps, terrain=scenario.terrain,
         state_logger=state_logger, fall_monitor=fall_monitor, controller=controller,
-        visualizer=visualizer)
+        visualizer=visualizer, loggers=loggers)

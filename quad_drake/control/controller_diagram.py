@@ -1,27 +1,181 @@
 """The controller Diagram: sensor signals in, motor command out (DESIGN.md section 1).
 
-It sees only what the real robot provides (joint encoders now; IMU, foot pressure, camera
-and the operator's command as F2-F5 add them), never the plant's context, so the same
-Diagram could be driven by hardware. The pipeline reads top to bottom in
+It sees only what the real robot provides (joint encoders, IMU, foot pressure sensors and
+the operator's command), never the plant's context, so the same Diagram could be driven by
+hardware. The one exception is the `ground_truth` estimator mode for ablations, which takes
+the plant state and is named as such in reports. The pipeline reads top to bottom in
 `make_controller_diagram`.
 """
 
+import dataclasses
+
 from pydrake.systems.framework import DiagramBuilder
 
-from quad_drake.control.stand_controller import StandController
+from quad_drake.control.convex_mpc import ConvexMpc, ConvexMpcParams
+from quad_drake.control.leg_controller import LegController, LegControllerParams
+from quad_drake.control.stand_controller import StandController, StandControllerParams
+from quad_drake.estimation.linear_kalman_filter import (
+    LinearKalmanFilter,
+    LinearKalmanFilterParams,
+)
+from quad_drake.gait.gait_scheduler import GaitScheduler, GaitSchedulerParams
+from quad_drake.planning.body_reference import BodyReference, BodyReferenceParams
+from quad_drake.planning.footstep_planner import FootstepPlanner, FootstepPlannerParams
+
+CONTROLLER_MODES = ("locomotion", "stand")
 
 
-def make_controller_diagram(*, robot, config):
-    """Builds the controller for `config` (a scenario's ControllerConfig).
+@dataclasses.dataclass
+class GaitTiming:
+    """cycle_duration [s] of the gait (trot: 0.3 = 10 MPC steps of 30 ms); start_time [s]:
+    the robot stands (all legs in stance) before it; period [s]: scheduler tick."""
 
-    Input ports: joint_positions, joint_velocities (12, project order).
-    Output port: motor_command ([q_des, v_des, tau_ff], 36, project order).
+    cycle_duration: float = 0.3
+    start_time: float = 1.0
+    period: float = 0.002
+ESTIMATORS = ("kalman", "ground_truth")
+
+# The controller Diagram's ports (sensor signals and the operator command in).
+SENSOR_INPUTS = ("joint_positions", "joint_velocities", "imu_orientation",
+                 "imu_angular_velocity", "imu_acceleration", "foot_forces", "command")
+
+
+@dataclasses.dataclass
+class ControllerConfig:
+    """Which controller, and every component's parameters.
+
+    mode: locomotion (estimator, gait, MPC, legs) or stand (F1's joint-space stand).
+    gait: the gait run after `schedule.start_time` (quad_drake.gait.gaits).
+    estimator: kalman (from the sensors) or ground_truth (the plant's state; ablations).
     """
-    builder = DiagramBuilder()
+
+    mode: str = "locomotion"
+    gait: str = "trot"
+    estimator: str = "kalman"
+    stand: StandControllerParams = dataclasses.field(default_factory=StandControllerParams)
+    schedule: GaitTiming = dataclasses.field(default_factory=GaitTiming)
+    kalman: LinearKalmanFilterParams = dataclasses.field(
+        default_factory=LinearKalmanFilterParams)
+    body: BodyReferenceParams = dataclasses.field(default_factory=BodyReferenceParams)
+    footstep: FootstepPlannerParams = dataclasses.field(default_factory=FootstepPlannerParams)
+    mpc: ConvexMpcParams = dataclasses.field(default_factory=ConvexMpcParams)
+    legs: LegControllerParams = dataclasses.field(default_factory=LegControllerParams)
+
+    def validate(self):
+        if self.mode not in CONTROLLER_MODES:
+            raise ValueError(f"controller.mode: unknown mode '{self.mode}' "
+                             f"(choose one of {', '.join(CONTROLLER_MODES)})")
+        if self.estimator not in ESTIMATORS:
+            raise ValueError(f"controller.estimator: unknown estimator '{self.estimator}' "
+                             f"(choose one of {', '.join(ESTIMATORS)})")
+        for part in (self.stand, self.kalman, self.body, self.footstep, self.mpc, self.legs):
+            part.validate()
+        self.schedule_params().validate()
+
+    def schedule_params(self) -> GaitSchedulerParams:
+        """The scheduler's parameters, each from its one place in the YAML (controller.gait,
+        controller.schedule, controller.mpc)."""
+        return GaitSchedulerParams(
+            gait=self.gait, cycle_duration=self.schedule.cycle_duration,
+            start_time=self.schedule.start_time, period=self.schedule.period,
+            mpc_dt=self.mpc.dt, horizon_steps=self.mpc.horizon_steps)
+
+
+def _make_stand(builder, *, robot, config):
     stand = builder.AddSystem(StandController(robot=robot, params=config.stand))
     builder.ExportInput(stand.joint_positions_input, "joint_positions")
     builder.ExportInput(stand.joint_velocities_input, "joint_velocities")
     builder.ExportOutput(stand.motor_command_output, "motor_command")
+
+
+def _make_locomotion(builder, *, robot, config, ground_truth_estimator=None):
+    connect = builder.Connect
+    inputs = {}
+
+    def export(name, *ports):
+        """One exported controller input feeding every port given."""
+        index = builder.ExportInput(ports[0], name)
+        inputs[name] = index
+        for port in ports[1:]:
+            builder.ConnectInput(name, port)
+
+    # 1. When each leg should be on the ground (paper 3.5).
+    gait = builder.AddSystem(GaitScheduler(params=config.schedule_params()))
+    # 2. Where the body is (Kalman filter over legs and IMU; or ground truth for ablations).
+    if ground_truth_estimator is None:
+        estimator = builder.AddSystem(LinearKalmanFilter(robot=robot, params=config.kalman))
+        connect(gait.contact_output, estimator.contact_input)
+        connect(gait.stance_progress_output, estimator.stance_progress_input)
+    else:
+        estimator = builder.AddSystem(ground_truth_estimator)
+    # 3. Where the body should go: the operator's command integrated over the horizon.
+    body = builder.AddSystem(BodyReference(robot=robot, params=config.body,
+                                           horizon_steps=config.mpc.horizon_steps,
+                                           mpc_dt=config.mpc.dt))
+    connect(estimator.GetOutputPort("base_state"), body.base_state_input)
+    connect(estimator.GetOutputPort("foot_positions"), body.foot_positions_input)
+    connect(gait.contact_output, body.contact_input)
+    # 4. Where the swing feet land (Raibert, eq. 10).
+    footsteps = builder.AddSystem(FootstepPlanner(robot=robot, params=config.footstep))
+    connect(estimator.GetOutputPort("base_state"), footsteps.base_state_input)
+    connect(estimator.GetOutputPort("foot_positions"), footsteps.foot_positions_input)
+    connect(gait.contact_output, footsteps.contact_input)
+    connect(gait.swing_progress_output, footsteps.swing_progress_input)
+    connect(gait.swing_duration_output, footsteps.swing_duration_input)
+    connect(gait.stance_duration_output, footsteps.stance_duration_input)
+    # 5. The ground reaction forces over the horizon (convex MPC, eq. 1-4).
+    mpc = builder.AddSystem(ConvexMpc(robot=robot, params=config.mpc))
+    connect(body.mpc_state_output, mpc.base_state_input)
+    connect(body.reference_trajectory_output, mpc.reference_trajectory_input)
+    # Lever arms: stance feet where they are, swing feet where they will land (the MPC
+    # plans their forces after touchdown).
+    connect(footsteps.footholds_output, mpc.foot_positions_input)
+    connect(gait.contact_table_output, mpc.contact_table_input)
+    # 6. Joint commands: swing impedance along the Bezier, stance -J^T f.
+    legs = builder.AddSystem(LegController(robot=robot, params=config.legs))
+    connect(estimator.GetOutputPort("base_state"), legs.base_state_input)
+    connect(gait.contact_output, legs.contact_input)
+    connect(gait.swing_progress_output, legs.swing_progress_input)
+    connect(gait.swing_duration_output, legs.swing_duration_input)
+    connect(footsteps.footholds_output, legs.footholds_input)
+    connect(mpc.foot_forces_output, legs.foot_forces_input)
+
+    export("joint_positions", legs.joint_positions_input,
+           *([estimator.GetInputPort("joint_positions")] if ground_truth_estimator is None
+             else []))
+    export("joint_velocities", legs.joint_velocities_input,
+           *([estimator.GetInputPort("joint_velocities")] if ground_truth_estimator is None
+             else []))
+    if ground_truth_estimator is None:
+        export("imu_orientation", estimator.imu_orientation_input)
+        export("imu_angular_velocity", estimator.imu_angular_velocity_input)
+        export("imu_acceleration", estimator.imu_acceleration_input)
+    else:
+        export("plant_state", estimator.GetInputPort("plant_state"))
+    export("command", body.command_input, footsteps.command_input)
+    builder.ExportOutput(legs.motor_command_output, "motor_command")
+    builder.ExportOutput(gait.contact_output, "planned_contact")
+    builder.ExportOutput(estimator.GetOutputPort("base_state"), "estimated_base_state")
+    builder.ExportOutput(mpc.statistics_output, "mpc_statistics")
+    builder.ExportOutput(footsteps.footholds_output, "footholds")
+    builder.ExportOutput(body.reference_trajectory_output, "reference_trajectory")
+
+
+def make_controller_diagram(*, robot, config: ControllerConfig, ground_truth_estimator=None):
+    """Builds the controller for `config`.
+
+    Inputs (those the mode uses): joint_positions, joint_velocities (12, project order),
+    imu_orientation (4), imu_angular_velocity (3), imu_acceleration (3), command (3); with
+    the ground-truth estimator, plant_state instead of the IMU.
+    Outputs: motor_command ([q_des, v_des, tau_ff], 36); locomotion also planned_contact,
+    estimated_base_state, mpc_statistics, footholds, reference_trajectory.
+    """
+    builder = DiagramBuilder()
+    if config.mode == "stand":
+        _make_stand(builder, robot=robot, config=config)
+    else:
+        _make_locomotion(builder, robot=robot, config=config,
+                         ground_truth_estimator=ground_truth_estimator)
     diagram = builder.Build()
     diagram.set_name("controller")
     return diagram

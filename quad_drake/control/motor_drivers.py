@@ -1,4 +1,6 @@
-"""Routes the motor command to the plant's PD-controlled actuators (actuator order)."""
+"""The motor drivers: joint PD plus feed-forward torque, at the plant's rate, torque limited."""
+
+import dataclasses
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
@@ -7,37 +9,58 @@ from quad_drake.common.timing import timed
 from quad_drake.control import motor_command
 
 
+@dataclasses.dataclass
+class MotorDriverConfig:
+    """torque_limit_fraction: fraction of each joint's URDF effort limit the drivers allow
+    (1.0 = the datasheet limit)."""
+
+    torque_limit_fraction: float = 1.0
+
+    def validate(self):
+        if not 0 < self.torque_limit_fraction <= 1.0:
+            raise ValueError("actuators.torque_limit_fraction: must be in (0, 1]")
+
+
 class MotorDrivers(LeafSystem):
-    """The robot's motor drivers: joint PD and feed-forward torque, run by the plant.
+    """The robot's motor drivers (the A1's run joint PD on board, at a higher rate than the
+    controller).
 
     .. pydrake_system::
 
         name: motor_drivers
         input_ports:
         - motor_command
+        - plant_state
         output_ports:
-        - desired_state
         - actuation
 
-    desired_state ([q_des, v_des], 24) and actuation (tau_ff, 12) are in the plant's
-    actuator order; the plant applies kp/kd from the scenario's `actuators` section and
-    clamps to the URDF effort limits.
+    tau = clip(kp (q_des - q) + kd (v_des - v) + tau_ff, -limit, limit) with q, v the
+    joints' present state, evaluated every plant step; actuation is in the plant's actuator
+    order. The saturation count is in the `saturated` output (per joint, 0/1).
     """
 
-    def __init__(self, *, index_maps):
+    def __init__(self, *, robot, index_maps, config: MotorDriverConfig):
         super().__init__()
         self.set_name("motor_drivers")
+        self._index_maps = index_maps
         self._order = index_maps.actuator_from_project
+        self._limits = robot.torque_limits * config.torque_limit_fraction
         self.motor_command_input = self.DeclareVectorInputPort(
             "motor_command", motor_command.MOTOR_COMMAND_SIZE)
-        self.desired_state_output = self.DeclareVectorOutputPort(
-            "desired_state", 24, timed("motor_drivers")(self._calc_desired_state))
-        self.actuation_output = self.DeclareVectorOutputPort("actuation", 12, self._calc_actuation)
+        self.plant_state_input = self.DeclareVectorInputPort(
+            "plant_state", index_maps.nq + index_maps.nv)
+        self.actuation_output = self.DeclareVectorOutputPort(
+            "actuation", 12, timed("motor_drivers")(self._calc_actuation))
 
-    def _calc_desired_state(self, context, output: BasicVector):
-        q_desired, v_desired, _ = motor_command.unpack(self.motor_command_input.Eval(context))
-        output.SetFromVector(np.concatenate([q_desired[self._order], v_desired[self._order]]))
+    def joint_torques(self, context) -> np.ndarray:
+        """The drivers' torques in project order (before reordering for the plant)."""
+        q_desired, v_desired, kp, kd, tau = motor_command.unpack(
+            self.motor_command_input.Eval(context))
+        x = self.plant_state_input.Eval(context)
+        q = self._index_maps.joint_positions(x[: self._index_maps.nq])
+        v = self._index_maps.joint_velocities(x[self._index_maps.nq:])
+        torque = kp * (q_desired - q) + kd * (v_desired - v) + tau
+        return np.clip(torque, -self._limits, self._limits)
 
     def _calc_actuation(self, context, output: BasicVector):
-        _, _, tau = motor_command.unpack(self.motor_command_input.Eval(context))
-        output.SetFromVector(tau[self._order])
+        output.SetFromVector(self.joint_torques(context)[self._order])

@@ -33,17 +33,22 @@ GRAVITY = 9.81
 class StandControllerParams:
     """rise_duration [s]: time to go from the start crouch to the nominal stance.
     period [s]: control period (500 Hz, as the paper's low-level loop).
-    height_offset [m]: added to the model's nominal base height."""
+    height_offset [m]: added to the model's nominal base height.
+    kp [N m/rad], kd [N m s/rad]: the joint PD gains sent to the motors."""
 
     rise_duration: float = 1.0
     period: float = 0.002
     height_offset: float = 0.0
+    kp: float = 60.0
+    kd: float = 2.0
 
     def validate(self):
         if self.rise_duration <= 0:
             raise ValueError("controller.stand.rise_duration: must be > 0")
         if not 0 < self.period <= 0.02:
             raise ValueError("controller.stand.period: must be in (0, 0.02] s")
+        if self.kp < 0 or self.kd < 0:
+            raise ValueError("controller.stand.kp/kd: must be >= 0")
 
 
 def _quintic(s):
@@ -64,7 +69,8 @@ class StandController(LeafSystem):
         output_ports:
         - motor_command
 
-    motor_command is [q_des, v_des, tau_ff] (36, project order), updated at `period`.
+    motor_command is [q_des, v_des, kp, kd, tau_ff] (60, project order), updated at
+    `period`.
     """
 
     def __init__(self, *, robot, params: StandControllerParams):
@@ -110,7 +116,7 @@ class StandController(LeafSystem):
         # tau_leg = -J^T [0, 0, f]: minus f times the Jacobian's z row.
         tau = (-jacobians[:, 2, :] * self._weight_distribution(p_BF)[:, None]).reshape(12)
         state.get_mutable_vector(self._command).SetFromVector(
-            motor_command.pack(q_desired, v_desired, tau))
+            motor_command.pack(q_desired, v_desired, self._params.kp, self._params.kd, tau))
 
     def _weight_distribution(self, p_BF) -> np.ndarray:
         p_BC = self._robot.p_BCom_nominal

@@ -2,20 +2,26 @@
 
 Keys and what they measure:
 
-- scenario, robot, seed; sim_time_s (simulated), wall_time_s, realtime_factor.
+- scenario, robot, seed, controller (stand | locomotion), estimator (its errors, below);
+  sim_time_s (simulated), wall_time_s, realtime_factor.
 - fell, fall_reason, fall_time_s: the FallMonitor's first fall (ground truth).
 - success: no fall and the terrain's goal reached. Stairs: the base beyond the last riser
   (the top step's front edge when climbing) by 0.1 m, standing. Other terrains: no fall.
 - final_base_position_W; distance_travelled_m: horizontal displacement of the base from its
   start; steps_climbed: risers behind the base at the end (stairs only, else 0).
-- velocity_tracking_rms_mps, yaw_rate_tracking_rms_radps: null while no velocity command
-  exists (the stand controller); F2 fills them after the first second of commanded motion.
-- base_height_rms_error_m: base height error against the controller's own reference, the
-  nominal standing height above the mean height of the feet (ground truth), after the rise;
-  base_height_above_terrain_rms_error_m: the same against the terrain beneath the base.
-- pitch_rms_error_rad, roll_rms_error_rad: against the controller's reference (level trunk
-  for the stand controller), after the rise.
-- estimator: null while the controller uses no state estimator (F2 adds one).
+- velocity_tracking_rms_mps: rms of |v_cmd - v| (horizontal, yaw frame) and
+  yaw_rate_tracking_rms_radps of |wz_cmd - wz|, both from one second after the command
+  first becomes non-zero (null when it never does).
+- base_height_rms_error_m, pitch_rms_error_rad, roll_rms_error_rad: against the
+  controller's own reference, after the rise. Locomotion: the body reference's COM height,
+  pitch and roll (the MPC's first reference row); stand: the nominal height above the mean
+  foot height, level trunk.
+- base_height_above_terrain_rms_error_m: base height above the terrain beneath it minus the
+  nominal standing height (against the terrain, not the controller).
+- estimator: {mode, position_rms_m, velocity_rms_mps, height_rms_m} of the estimate
+  against the plant's state after the rise (null for the stand controller, which uses
+  none); mode "ground_truth" says the controller was fed the plant's state (ablation).
+- mpc: {solves, failures} (locomotion).
 - timing: {system: {count, median_ms, p99_ms, total_s}} for every timed callback, plus
   `simulator` (wall time of the whole step loop).
 """
@@ -24,12 +30,13 @@ import math
 
 import numpy as np
 from pydrake.common.eigen_geometry import Quaternion
-from pydrake.math import RollPitchYaw
+from pydrake.math import RollPitchYaw, RotationMatrix
 
 from quad_drake.common.timing import timing_summary
 from quad_drake.terrain.terrains import Stairs
 
 SUCCESS_MARGIN_M = 0.1
+TRACKING_DELAY_S = 1.0
 
 
 def _rms(values) -> float:
@@ -37,34 +44,93 @@ def _rms(values) -> float:
     return float(np.sqrt(np.mean(values**2))) if values.size else math.nan
 
 
-def _nan_to_none(value):
+def _clean(value):
+    """NaN -> None, recursively, so the JSON has null where nothing was measured."""
+    if isinstance(value, dict):
+        return {key: _clean(item) for key, item in value.items()}
     if isinstance(value, float) and not math.isfinite(value):
         return None
     return value
 
 
-def build_report(*, name, scenario, sim, times, states, fall_record, wall_time_s,
-                 settle_time_s) -> dict:
-    """The report dict. times/states: the state logger's samples (columns are samples)."""
+def _rotations(quaternions):
+    return [RotationMatrix(Quaternion(wxyz / np.linalg.norm(wxyz))) for wxyz in quaternions]
+
+
+def _tracking_errors(times, commands, yaw, v_W, w_W):
+    """(velocity rms, yaw-rate rms) from TRACKING_DELAY_S after the first command."""
+    moving = np.flatnonzero(np.any(np.abs(commands) > 1e-9, axis=1))
+    if moving.size == 0:
+        return math.nan, math.nan
+    window = times >= times[moving[0]] + TRACKING_DELAY_S
+    c, s = np.cos(yaw), np.sin(yaw)
+    v_yaw = np.stack([c * v_W[:, 0] + s * v_W[:, 1], -s * v_W[:, 0] + c * v_W[:, 1]], axis=1)
+    velocity_error = np.linalg.norm(commands[:, :2] - v_yaw, axis=1)
+    yaw_rate_error = commands[:, 2] - w_W[:, 2]
+    return _rms(velocity_error[window]), _rms(yaw_rate_error[window])
+
+
+def build_report(*, name, scenario, sim, logs, fall_record, wall_time_s) -> dict:
+    """The report dict. logs: {name: (times, data with samples as columns)}."""
     index_maps, robot, plant = sim.index_maps, sim.robot, sim.plant
+    times, states = logs["state"]
     q = states[: index_maps.nq]
+    v = states[index_maps.nq:]
+    quaternions = np.array([index_maps.base_pose(q[:, k])[0] for k in range(q.shape[1])])
     base = np.array([index_maps.base_pose(q[:, k])[1] for k in range(q.shape[1])])
-    rpy = np.array([
-        RollPitchYaw(Quaternion(wxyz / np.linalg.norm(wxyz))).vector()
-        for wxyz in (index_maps.base_pose(q[:, k])[0] for k in range(q.shape[1]))
-    ])
-    context = plant.CreateDefaultContext()
-    foot_frames = [plant.GetFrameByName(name, sim.model_instance)
-                   for name in robot.foot_frame_names]
-    mean_foot_z = []
-    for k in range(q.shape[1]):
-        plant.SetPositions(context, q[:, k])
-        mean_foot_z.append(np.mean([
-            frame.CalcPoseInWorld(context).translation()[2] for frame in foot_frames]))
-    mean_foot_z = np.array(mean_foot_z) - robot.foot_radius
-    nominal = robot.nominal_base_height + scenario.controller.stand.height_offset
-    settled = times >= settle_time_s
+    rotations = _rotations(quaternions)
+    rpy = np.array([RollPitchYaw(R).vector() for R in rotations])
+    start = index_maps.drake_v_base
+    w_W = v[start:start + 3].T
+    v_W = v[start + 3:start + 6].T
+    locomotion = scenario.controller.mode == "locomotion"
+    nominal = robot.nominal_base_height
+    if locomotion:
+        settle_time = scenario.controller.body.rise_duration + 0.5
+        nominal += scenario.controller.body.height_offset
+    else:
+        settle_time = scenario.controller.stand.rise_duration + 0.5
+        nominal += scenario.controller.stand.height_offset
+    settled = times >= settle_time
+
+    if locomotion:
+        _, reference = logs["reference_trajectory"]
+        reference = reference[:12].T  # first MPC row: [roll, pitch, yaw, p_WC, w, v]
+        com = base + np.array([R.matrix() @ robot.p_BCom_nominal for R in rotations])
+        height_error = com[:, 2] - reference[:, 5]
+        pitch_error = rpy[:, 1] - reference[:, 1]
+        roll_error = rpy[:, 0] - reference[:, 0]
+    else:
+        context = plant.CreateDefaultContext()
+        foot_frames = [plant.GetFrameByName(foot, sim.model_instance)
+                       for foot in robot.foot_frame_names]
+        mean_foot_z = []
+        for k in range(q.shape[1]):
+            plant.SetPositions(context, q[:, k])
+            mean_foot_z.append(np.mean([
+                frame.CalcPoseInWorld(context).translation()[2] for frame in foot_frames]))
+        height_error = base[:, 2] - (np.array(mean_foot_z) - robot.foot_radius) - nominal
+        pitch_error, roll_error = rpy[:, 1], rpy[:, 0]
     terrain_below = scenario.terrain.height_at(base[:, 0], base[:, 1])
+
+    _, commands = logs["command"]
+    velocity_rms, yaw_rate_rms = _tracking_errors(times, commands.T, rpy[:, 2], v_W, w_W)
+
+    estimator = None
+    mpc = None
+    if locomotion:
+        _, estimate = logs["estimated_base_state"]
+        estimate = estimate.T
+        estimator = {
+            "mode": scenario.controller.estimator,
+            "position_rms_m": _rms(np.linalg.norm(estimate[settled, 4:7] - base[settled], axis=1)),
+            "velocity_rms_mps": _rms(np.linalg.norm(estimate[settled, 10:13] - v_W[settled],
+                                                    axis=1)),
+            "height_rms_m": _rms(estimate[settled, 6] - base[settled, 2]),
+        }
+        _, statistics = logs["mpc_statistics"]
+        mpc = {"solves": int(statistics[0, -1]), "failures": int(statistics[1, -1])}
+
     final = base[-1]
     fell = bool(fall_record.fell)
     success = not fell
@@ -81,6 +147,7 @@ def build_report(*, name, scenario, sim, times, states, fall_record, wall_time_s
         "scenario": name,
         "robot": scenario.robot.name,
         "seed": scenario.seed,
+        "controller": scenario.controller.mode,
         "sim_time_s": sim_time,
         "wall_time_s": wall_time_s,
         "realtime_factor": sim_time / wall_time_s if wall_time_s > 0 else None,
@@ -88,21 +155,21 @@ def build_report(*, name, scenario, sim, times, states, fall_record, wall_time_s
         "fall_reason": fall_record.reason if fell else None,
         "fall_time_s": fall_record.time if fell else None,
         "success": bool(success),
-        "final_base_position_W": [float(v) for v in final],
+        "final_base_position_W": [float(value) for value in final],
         "distance_travelled_m": float(np.linalg.norm(final[:2] - base[0, :2])),
         "steps_climbed": int(steps_climbed),
-        "velocity_tracking_rms_mps": None,
-        "yaw_rate_tracking_rms_radps": None,
-        "base_height_rms_error_m": _rms(base[settled, 2] - mean_foot_z[settled] - nominal),
+        "velocity_tracking_rms_mps": velocity_rms,
+        "yaw_rate_tracking_rms_radps": yaw_rate_rms,
+        "base_height_rms_error_m": _rms(height_error[settled]),
         "base_height_above_terrain_rms_error_m": _rms(
             base[settled, 2] - terrain_below[settled] - nominal),
-        "pitch_rms_error_rad": _rms(rpy[settled, 1]),
-        "roll_rms_error_rad": _rms(rpy[settled, 0]),
-        "estimator": None,
-        "controller": "stand",
+        "pitch_rms_error_rad": _rms(pitch_error[settled]),
+        "roll_rms_error_rad": _rms(roll_error[settled]),
+        "estimator": estimator,
+        "mpc": mpc,
         "timing": timing,
     }
-    return {key: _nan_to_none(value) for key, value in report.items()}
+    return _clean(report)
 
 
 def verdict(report: dict) -> str:
@@ -111,8 +178,13 @@ def verdict(report: dict) -> str:
         return (f"FELL at t={report['fall_time_s']:.2f} s: {report['fall_reason']} "
                 f"({report['scenario']}, {report['robot']})")
     outcome = "SUCCESS" if report["success"] else "NO FALL, GOAL NOT REACHED"
-    height = report["base_height_rms_error_m"]
-    height_text = f", height error {height * 100:.1f} cm rms" if height is not None else ""
-    return (f"{outcome}: {report['scenario']} ({report['robot']}) for {report['sim_time_s']:.1f} s"
-            f", {report['steps_climbed']} steps climbed{height_text}, "
-            f"{report['realtime_factor']:.1f}x real time")
+    parts = [f"{outcome}: {report['scenario']} ({report['robot']}) for "
+             f"{report['sim_time_s']:.1f} s"]
+    if report["steps_climbed"]:
+        parts.append(f"{report['steps_climbed']} steps climbed")
+    if report["velocity_tracking_rms_mps"] is not None:
+        parts.append(f"velocity error {report['velocity_tracking_rms_mps']:.2f} m/s rms")
+    if report["base_height_rms_error_m"] is not None:
+        parts.append(f"height error {report['base_height_rms_error_m'] * 100:.1f} cm rms")
+    parts.append(f"{report['realtime_factor']:.1f}x real time")
+    return ", ".join(parts)

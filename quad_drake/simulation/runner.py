@@ -87,12 +87,13 @@ def run_scenario(scenario: Scenario, name: str, options: RunOptions) -> dict:
             break
     wall_time = time.perf_counter() - wall_start
     progress.update(context.get_time(), final=True)
-    log = sim.state_logger.FindLog(context)
+    logs = {"state": sim.state_logger.FindLog(context)}
+    logs.update({key: logger.FindLog(context) for key, logger in sim.loggers.items()})
     report = build_report(
-        name=name, scenario=scenario, sim=sim, times=log.sample_times(), states=log.data(),
+        name=name, scenario=scenario, sim=sim,
+        logs={key: (log.sample_times(), log.data()) for key, log in logs.items()},
         fall_record=sim.fall_monitor.fall_record_output.Eval(monitor_context),
-        wall_time_s=wall_time,
-        settle_time_s=scenario.controller.stand.rise_duration + 0.5)
+        wall_time_s=wall_time)
     if recording:
         sim.visualizer.StopRecording()
         sim.visualizer.PublishRecording()

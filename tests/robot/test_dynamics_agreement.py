@@ -14,7 +14,7 @@ from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import DiagramBuilder
 
-from quad_drake.robot.drake_plant import MotorConfig, add_robot_to_plant
+from quad_drake.robot.drake_plant import add_robot_to_plant
 from quad_drake.robot.index_maps import IndexMaps
 from quad_drake.robot.model import Robot, RobotConfig
 
@@ -42,8 +42,7 @@ class _DynamicsAgreementCases:
         config = MultibodyPlantConfig(time_step=0.001, contact_model="point",
                                       discrete_contact_approximation="lagged")
         cls.plant, scene_graph = AddMultibodyPlant(config, DiagramBuilder())
-        cls.instance = add_robot_to_plant(cls.plant, scene_graph, cls.robot, friction=0.8,
-                                          motors=MotorConfig())
+        cls.instance = add_robot_to_plant(cls.plant, scene_graph, cls.robot, friction=0.8)
         cls.plant.Finalize()
         cls.dut = IndexMaps(robot=cls.robot, plant=cls.plant, model_instance=cls.instance)
         cls.samples = cls._random_states(np.random.default_rng(cls.seed))

@@ -42,8 +42,9 @@ class TestStandSmoke(unittest.TestCase):
         self.assertLess(report["base_height_rms_error_m"], 0.01)
 
     def test_fall_is_detected(self):
-        """Motors without stiffness cannot hold the robot: the monitor reports the fall."""
-        report = _run("stand", "actuators: {kp: 0.0, kd: 0.5}")
+        """Motors without stiffness or weight support cannot hold the robot: the monitor
+        reports the fall."""
+        report = _run("stand", "actuators: {torque_limit_fraction: 0.05}")
         self.assertTrue(report["fell"])
         self.assertIsNotNone(report["fall_reason"])
         self.assertFalse(report["success"])

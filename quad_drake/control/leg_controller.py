@@ -1,0 +1,173 @@
+"""Leg control without WBIC (the MIT baseline, F2): swing impedance and stance J^T f.
+
+Swing legs follow the Bezier trajectory (control/swing_trajectory.py) from where they lifted
+off to the footstep planner's foothold: the motor command's joint targets are the leg
+inverse kinematics of the reference (the motors' PD tracks it), and the feed-forward torque
+is a Cartesian impedance tau = J^T R_BW (Kp (p_ref - p) + Kd (v_ref - v)).
+Stance legs apply the MPC's ground reaction force: tau = -J^T R_BW f (J the foot Jacobian in
+the base frame, f in world), with joint targets at the measured state so the motor PD adds
+only damping. Every leg also gets the gravity torque of its own links, g_j(q) (Pinocchio):
+the A1's legs are 56 % of its mass (the paper's 10 % assumption does not hold for it), and
+the static joint torques are exactly tau = g_j(q) - J^T f.
+"""
+
+import dataclasses
+
+import numpy as np
+import pinocchio
+from pydrake.common.eigen_geometry import Quaternion
+from pydrake.math import RotationMatrix
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from quad_drake.common.timing import timed
+from quad_drake.control import motor_command
+from quad_drake.control.swing_trajectory import swing_reference
+from quad_drake.robot.leg_kinematics import (
+    foot_positions_in_base,
+    inverse_kinematics,
+    leg_jacobians_in_base,
+)
+
+
+@dataclasses.dataclass
+class LegControllerParams:
+    """swing_height [m]: apex above the higher end point. kp_swing [N/m], kd_swing [N s/m]:
+    Cartesian impedance in swing. kp_joint_swing, kd_joint_swing: the motors' joint PD in
+    swing, around the reference's inverse kinematics. kd_joint_stance: joint damping in
+    stance (no stiffness: the force comes from the MPC). period [s]: control period."""
+
+    swing_height: float = 0.08
+    kp_swing: float = 500.0
+    kd_swing: float = 10.0
+    kp_joint_swing: float = 20.0
+    kd_joint_swing: float = 0.8
+    kd_joint_stance: float = 0.0
+    period: float = 0.002
+
+    def validate(self):
+        if self.swing_height <= 0:
+            raise ValueError("controller.legs.swing_height: must be > 0")
+        if self.kp_swing < 0 or self.kd_swing < 0:
+            raise ValueError("controller.legs.kp_swing/kd_swing: must be >= 0")
+
+
+def _rotation(quaternion_wxyz) -> np.ndarray:
+    return RotationMatrix(Quaternion(quaternion_wxyz / np.linalg.norm(quaternion_wxyz))).matrix()
+
+
+class LegController(LeafSystem):
+    """Swing impedance and stance force control of the four legs (see module docstring).
+
+    .. pydrake_system::
+
+        name: leg_controller
+        input_ports:
+        - base_state
+        - joint_positions
+        - joint_velocities
+        - contact
+        - swing_progress
+        - swing_duration
+        - footholds
+        - foot_forces
+        output_ports:
+        - motor_command
+        - swing_reference
+
+    foot_forces: MPC ground reaction forces (12, world). swing_reference: p_WF reference
+    of every leg (12; a stance leg's is its foot).
+    """
+
+    def __init__(self, *, robot, params: LegControllerParams):
+        super().__init__()
+        self.set_name("leg_controller")
+        self._robot = robot
+        self._params = params
+        model = robot.pinocchio_model
+        self._pinocchio_model = model
+        self._pinocchio_data = model.createData()  # scratch space, not state
+        self._pinocchio_q_joints = np.array(
+            [model.joints[model.getJointId(name)].idx_q for name in robot.joint_names])
+        self._pinocchio_v_joints = np.array(
+            [model.joints[model.getJointId(name)].idx_v for name in robot.joint_names])
+        self.base_state_input = self.DeclareVectorInputPort("base_state", 13)
+        self.joint_positions_input = self.DeclareVectorInputPort("joint_positions", 12)
+        self.joint_velocities_input = self.DeclareVectorInputPort("joint_velocities", 12)
+        self.contact_input = self.DeclareVectorInputPort("contact", 4)
+        self.swing_progress_input = self.DeclareVectorInputPort("swing_progress", 4)
+        self.swing_duration_input = self.DeclareVectorInputPort("swing_duration", 4)
+        self.footholds_input = self.DeclareVectorInputPort("footholds", 12)
+        self.foot_forces_input = self.DeclareVectorInputPort("foot_forces", 12)
+        # State: lift-off points (12), previous contact flags (4), command (36), reference (12).
+        self._liftoff = self.DeclareDiscreteState(12)
+        self._previous_contact = self.DeclareDiscreteState(np.ones(4))
+        self._command = self.DeclareDiscreteState(motor_command.MOTOR_COMMAND_SIZE)
+        self._reference = self.DeclareDiscreteState(12)
+        self.DeclareInitializationDiscreteUpdateEvent(self._calc_update)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            params.period, 0.0, timed("leg_controller")(self._calc_update))
+        self.motor_command_output = self.DeclareStateOutputPort("motor_command", self._command)
+        self.swing_reference_output = self.DeclareStateOutputPort(
+            "swing_reference", self._reference)
+
+    def _calc_update(self, context, state):
+        robot = self._robot
+        base = self.base_state_input.Eval(context)
+        R_WB = _rotation(base[0:4])
+        p_WB, w_W, v_W = base[4:7], base[7:10], base[10:13]
+        q = self.joint_positions_input.Eval(context)
+        qdot = self.joint_velocities_input.Eval(context)
+        contact = self.contact_input.Eval(context) > 0.5
+        p_BF = foot_positions_in_base(robot, q)
+        jacobians = leg_jacobians_in_base(robot, q)
+        v_BF_rel = np.einsum("lij,lj->li", jacobians, qdot.reshape(4, 3))
+        p_WF = p_WB + p_BF @ R_WB.T
+        # Foot velocity in world: v_B + w x r + R (J qdot).
+        v_WF = v_W + np.cross(w_W, p_WF - p_WB) + v_BF_rel @ R_WB.T
+
+        liftoff = context.get_discrete_state(self._liftoff).get_value().reshape(4, 3).copy()
+        was_stance = context.get_discrete_state(self._previous_contact).get_value() > 0.5
+        lifting = ~contact & was_stance
+        liftoff[lifting] = p_WF[lifting]
+        liftoff[contact] = p_WF[contact]
+
+        progress = self.swing_progress_input.Eval(context)
+        duration = np.maximum(self.swing_duration_input.Eval(context), 1e-3)
+        footholds = self.footholds_input.Eval(context).reshape(4, 3)
+        p_ref, v_ref, _ = swing_reference(liftoff, footholds, self._params.swing_height,
+                                          progress, duration)
+        forces_W = self.foot_forces_input.Eval(context).reshape(4, 3)
+        swing_force_W = (self._params.kp_swing * (p_ref - p_WF)
+                         + self._params.kd_swing * (v_ref - v_WF))
+        force_B = np.where(contact[:, None], -forces_W, swing_force_W) @ R_WB
+        tau = np.einsum("lji,lj->li", jacobians, force_B).reshape(12)
+        tau += self._leg_gravity_torques(base[0:4], q)
+
+        # Joint targets: swing legs the IK of the reference, stance legs where they are.
+        p_ref_B = (p_ref - p_WB) @ R_WB
+        v_ref_B = (v_ref - v_W - np.cross(w_W, p_ref - p_WB)) @ R_WB
+        q_swing = inverse_kinematics(robot, p_ref_B)
+        jacobians_ref = leg_jacobians_in_base(robot, q_swing)
+        qdot_swing = np.linalg.solve(jacobians_ref, v_ref_B[:, :, None]).reshape(12)
+        stance_joints = np.repeat(contact, 3)
+        q_desired = np.where(stance_joints, q, q_swing)
+        v_desired = np.where(stance_joints, 0.0, qdot_swing)
+        state.get_mutable_vector(self._liftoff).SetFromVector(liftoff.reshape(12))
+        state.get_mutable_vector(self._previous_contact).SetFromVector(contact.astype(float))
+        params = self._params
+        kp = np.where(stance_joints, 0.0, params.kp_joint_swing)
+        kd = np.where(stance_joints, params.kd_joint_stance, params.kd_joint_swing)
+        state.get_mutable_vector(self._command).SetFromVector(
+            motor_command.pack(q_desired, v_desired, kp, kd, tau))
+        reference = np.where(contact[:, None], p_WF, p_ref)
+        state.get_mutable_vector(self._reference).SetFromVector(reference.reshape(12))
+
+    def _leg_gravity_torques(self, quaternion_wxyz, joint_positions) -> np.ndarray:
+        """g_j(q): the joint rows of the generalized gravity at this attitude."""
+        q = np.zeros(self._pinocchio_model.nq)
+        q[3:6] = quaternion_wxyz[1:4]
+        q[6] = quaternion_wxyz[0]
+        q[self._pinocchio_q_joints] = joint_positions
+        gravity = pinocchio.computeGeneralizedGravity(
+            self._pinocchio_model, self._pinocchio_data, q)
+        return gravity[self._pinocchio_v_joints]

@@ -1,0 +1,5 @@
+"""State estimation: the base's position and velocity from leg kinematics and the IMU.
+
+linear_kalman_filter: the controller's estimator (Bloesch 2013, MIT Cheetah's linear KF).
+ground_truth: the plant's own state in the same ports, for ablations only.
+"""

@@ -1,0 +1,408 @@
+"""Linear Kalman filter fusing leg kinematics and the IMU (paper section 3.2).
+
+The paper localises the body with "an observer based on the Kalman filter (Bloesch et al.
+2013)"; this is the linear form of that filter used on the MIT Cheetah robots
+(LinearKFPositionVelocityEstimator): the IMU's orientation is taken as given, and a linear
+filter estimates
+
+    x = [p_WB (3), v_WB (3, in W), p_WF for FR, FL, RR, RL (12, in W)]      (18)
+
+with process model (period dt, a_W = R_WB a_imu + g_W, g_W = [0, 0, -9.81])
+
+    p_WB += v_WB dt + a_W dt^2 / 2,   v_WB += a_W dt,   p_WF constant,
+
+and 28 measurements per tick:
+
+    p_WF,i - p_WB = R_WB p_BF,i(q)                                          (12, every leg)
+    v_WB          = -R_WB (J_i(q) dq + w_B x p_BF,i)                        (12, stance legs)
+    p_WF,i z      = its height at touchdown                                  (4, stance legs)
+
+The second is the base velocity implied by a foot that does not move; the third holds a
+stance foot's height. The Cheetah measures that height as 0 (flat ground); on stairs the
+ground is not flat, so when a foot's contact flag rises its height is latched from the
+kinematics and the predicted base height (p_WB z + (R_WB p_BF) z) and held for the stance.
+That keeps the feet, and hence the base, from drifting vertically while a foot is planted;
+across steps the height is relative (each touchdown inherits the estimate's error at that
+instant), as any leg-odometry height without a terrain map.
+
+Each leg's "trust" ramps with its stance progress s (as the Cheetah's):
+trust = min(s / w, 1, (1 - s) / w) in stance (w = trust_window), 0 in swing. An untrusted
+leg's velocity and height measurements are replaced by the filter's own prediction, and
+their variances and the foot's process noise are multiplied by
+(1 + (1 - trust) high_suspicion_factor), so a swing foot follows the kinematics freely (its
+position measurement, kept at full weight as on the Cheetah, moves the foot, not the base)
+and is pinned again after touchdown.
+
+Everything stays in the Context's discrete state; the outputs are views of it (they do not
+depend on the inputs, so they are not recomputed at every plant step).
+"""
+
+import dataclasses
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
+
+from quad_drake.common.timing import timed
+from quad_drake.robot.leg_kinematics import foot_positions_in_base, leg_jacobians_in_base
+
+GRAVITY = 9.81
+NUM_LEGS = 4
+STATE_SIZE = 18
+MEASUREMENT_SIZE = 28
+BASE_STATE_SIZE = 13
+"""base_state layout: quaternion wxyz (4), p_WB (3), w_WB in W (3), v_WB in W (3), i.e.
+Drake's floating-base q followed by its v."""
+
+
+@dataclasses.dataclass
+class LinearKalmanFilterParams:
+    """Noise, trust and start-up parameters of the linear Kalman filter.
+
+    The noise defaults are the MIT Cheetah's tuning (LinearKFPositionVelocityEstimator,
+    given there as variances scaled by dt) rewritten as standard deviations; the suspicion
+    factor is 10x the Cheetah's 100: with touchdown-latched (not absolute) foot heights a
+    lagging swing foot would otherwise leak into the base height step after step (measured
+    on the synthetic trot of the tests: about 0.25 cm/s of height drift at 100, under
+    0.05 cm/s at 1000).
+
+    period [s]: update period (500 Hz, as the paper's low-level loop).
+    process_noise_position [m/sqrt(s)]: random walk of p_WB beyond v dt (Q = sigma^2 dt).
+    process_noise_velocity [m/s/sqrt(s)]: accelerometer noise and bias, and gravity leaking
+        through orientation error (Q = sigma^2 dt).
+    process_noise_foot [m/sqrt(s)]: slip of a planted foot (Q = sigma^2 dt; multiplied for
+        swing feet, see high_suspicion_factor).
+    measurement_noise_kinematic_position [m]: per-sample error of R_WB p_BF(q) (joint
+        offsets, link lengths, foot rolling).
+    measurement_noise_kinematic_velocity [m/s]: per-sample error of the base velocity
+        implied by a planted foot (joint-rate noise, foot rolling, impacts).
+    measurement_noise_foot_height [m]: how firmly a stance foot holds its touchdown height.
+    high_suspicion_factor [-]: variance multiplier (1 + (1 - trust) factor) of an untrusted
+        leg's velocity and height measurements and of its foot's process noise (swing: the
+        foot is free, its measurements effectively ignored).
+    trust_window [-]: stance-progress fraction over which trust ramps up after touchdown and
+        down before lift-off; 0 trusts every stance leg fully.
+    initial_x, initial_y [m]: base position in W at start (the scenario's initial_state).
+    initial_ground_height [m]: terrain height under the lowest foot at start; the base's
+        initial height is computed from the leg kinematics with that foot's sphere resting
+        on it.
+    initial_position_std [m], initial_velocity_std [m/s]: initial covariance of the base
+        and feet positions and of the base velocity (initial velocity 0: at rest).
+    """
+
+    period: float = 0.002
+    process_noise_position: float = 0.03
+    process_noise_velocity: float = 0.1
+    process_noise_foot: float = 0.045
+    measurement_noise_kinematic_position: float = 0.03
+    measurement_noise_kinematic_velocity: float = 0.3
+    measurement_noise_foot_height: float = 0.03
+    high_suspicion_factor: float = 1000.0
+    trust_window: float = 0.2
+    initial_x: float = 0.0
+    initial_y: float = 0.0
+    initial_ground_height: float = 0.0
+    initial_position_std: float = 0.01
+    initial_velocity_std: float = 0.1
+
+    def validate(self):
+        if not 0 < self.period <= 0.02:
+            raise ValueError("controller.estimator.period: must be in (0, 0.02] s")
+        for key in ("process_noise_position", "process_noise_velocity", "process_noise_foot",
+                    "measurement_noise_kinematic_position",
+                    "measurement_noise_kinematic_velocity", "measurement_noise_foot_height",
+                    "initial_position_std", "initial_velocity_std"):
+            value = getattr(self, key)
+            if not (np.isfinite(value) and value > 0):
+                raise ValueError(f"controller.estimator.{key}: must be > 0")
+        if not (np.isfinite(self.high_suspicion_factor) and self.high_suspicion_factor >= 0):
+            raise ValueError("controller.estimator.high_suspicion_factor: must be >= 0")
+        if not 0 <= self.trust_window <= 0.5:
+            raise ValueError("controller.estimator.trust_window: must be in [0, 0.5]")
+        for key in ("initial_x", "initial_y", "initial_ground_height"):
+            if not np.isfinite(getattr(self, key)):
+                raise ValueError(f"controller.estimator.{key}: must be finite")
+
+
+def rotation_from_quaternion(quaternion_wxyz) -> np.ndarray:
+    """R_WB (3x3) from a quaternion wxyz (normalised here)."""
+    w, x, y, z = np.asarray(quaternion_wxyz, dtype=float) / np.linalg.norm(quaternion_wxyz)
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def _cross(w, points):
+    """w x p for each row p of points (4x3); np.cross is slow for small arrays."""
+    x, y, z = points[:, 0], points[:, 1], points[:, 2]
+    return np.stack([w[1] * z - w[2] * y, w[2] * x - w[0] * z, w[0] * y - w[1] * x], axis=1)
+
+
+def stance_trust(contact, stance_progress, trust_window: float) -> np.ndarray:
+    """Per-leg trust in [0, 1]: 0 in swing, ramping in and out over trust_window of stance."""
+    stance = np.asarray(contact, dtype=float) >= 0.5
+    progress = np.clip(np.asarray(stance_progress, dtype=float), 0.0, 1.0)
+    if trust_window > 0:
+        ramp = np.minimum(np.minimum(progress, 1.0 - progress) / trust_window, 1.0)
+    else:
+        ramp = np.ones(NUM_LEGS)
+    return np.where(stance, ramp, 0.0)
+
+
+class LinearKalmanFilter(LeafSystem):
+    """Base position and velocity from leg kinematics and the IMU (see module docstring).
+
+    .. pydrake_system::
+
+        name: state_estimator
+        input_ports:
+        - imu_orientation
+        - imu_angular_velocity
+        - imu_acceleration
+        - joint_positions
+        - joint_velocities
+        - contact
+        - stance_progress
+        output_ports:
+        - base_state
+        - foot_positions
+        - covariance_diagonal
+
+    Inputs: imu_orientation (4): quaternion wxyz of the base B in W (the IMU's attitude
+    estimate; B is the floating base, welded to the trunk). imu_angular_velocity (3): gyro,
+    w_WB in B. imu_acceleration (3): accelerometer specific force in B at the base origin,
+    a_WB - g (reads [0, 0, +9.81] at rest, level). joint_positions, joint_velocities (12,
+    project order FR, FL, RR, RL; hip, thigh, calf). contact (4, FR, FL, RR, RL): 1 for a
+    stance leg, 0 for swing (planned or detected; >= 0.5 is stance). stance_progress (4): 0
+    at touchdown to 1 at lift-off, for stance legs (ignored in swing); a robot standing
+    still should report a value away from 0 and 1 (e.g. 0.5), else its legs are not
+    trusted.
+
+    Outputs (updated every `period`, from the discrete state): base_state (13): quaternion
+    wxyz, p_WB, w_WB in W (= R_WB gyro), v_WB in W. foot_positions (12): p_WF of the foot
+    sphere centres, FR, FL, RR, RL, xyz each. covariance_diagonal (18): the diagonal of the
+    filter's covariance, in the order of x above.
+
+    An update whose inputs contain a NaN (or a zero quaternion), or whose result would not
+    be finite, is skipped: the state is kept. The filter initialises at t = 0 from the
+    first measurements (or at the first update with valid inputs), then updates at
+    t = k period, k >= 1, each update fusing the inputs at that instant.
+    """
+
+    def __init__(self, *, robot, params: LinearKalmanFilterParams):
+        super().__init__()
+        params.validate()
+        self.set_name("state_estimator")
+        self._robot = robot
+        self._params = params
+        dt = params.period
+
+        self.imu_orientation_input = self.DeclareVectorInputPort("imu_orientation", 4)
+        self.imu_angular_velocity_input = self.DeclareVectorInputPort("imu_angular_velocity", 3)
+        self.imu_acceleration_input = self.DeclareVectorInputPort("imu_acceleration", 3)
+        self.joint_positions_input = self.DeclareVectorInputPort("joint_positions", 12)
+        self.joint_velocities_input = self.DeclareVectorInputPort("joint_velocities", 12)
+        self.contact_input = self.DeclareVectorInputPort("contact", NUM_LEGS)
+        self.stance_progress_input = self.DeclareVectorInputPort("stance_progress", NUM_LEGS)
+
+        # Constant model matrices.
+        self._A = np.eye(STATE_SIZE)
+        self._A[0:3, 3:6] = dt * np.eye(3)
+        self._B = np.zeros((STATE_SIZE, 3))
+        self._B[0:3] = 0.5 * dt * dt * np.eye(3)
+        self._B[3:6] = dt * np.eye(3)
+        self._H = np.zeros((MEASUREMENT_SIZE, STATE_SIZE))
+        for leg in range(NUM_LEGS):
+            rows = slice(3 * leg, 3 * leg + 3)
+            self._H[rows, 0:3] = -np.eye(3)
+            self._H[rows, 6 + 3 * leg:9 + 3 * leg] = np.eye(3)
+            self._H[12 + 3 * leg:15 + 3 * leg, 3:6] = np.eye(3)
+            self._H[24 + leg, 6 + 3 * leg + 2] = 1.0
+        self._Q_base = np.concatenate([
+            np.full(3, params.process_noise_position**2 * dt),
+            np.full(3, params.process_noise_velocity**2 * dt),
+        ])
+        self._Q_foot = params.process_noise_foot**2 * dt
+        self._R_position = params.measurement_noise_kinematic_position**2
+        self._R_velocity = params.measurement_noise_kinematic_velocity**2
+        self._R_height = params.measurement_noise_foot_height**2
+        self._gravity_W = np.array([0.0, 0.0, -GRAVITY])
+        self._diagonal = np.diag_indices(STATE_SIZE)
+
+        # Discrete state (defaults: nominal stance at the initial position, before the
+        # first measurement arrives).
+        default_x, default_P = self._initial_estimate(
+            np.eye(3), robot.nominal_joint_positions)
+        self._filter_state = self.DeclareDiscreteState(default_x)
+        self._covariance = self.DeclareDiscreteState(default_P.reshape(-1))
+        # The IMU's attitude and w_WB in W at the last update (for base_state).
+        self._attitude = self.DeclareDiscreteState(np.array([1.0, 0, 0, 0, 0, 0, 0]))
+        # Each foot's height latched at touchdown, and the contact flags of the last update.
+        self._touchdown_heights = self.DeclareDiscreteState(default_x[8::3].copy())
+        self._previous_contact = self.DeclareDiscreteState(np.zeros(NUM_LEGS))
+        self._initialized = self.DeclareDiscreteState(np.zeros(1))
+
+        self.DeclareInitializationDiscreteUpdateEvent(self._calc_initialize)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            dt, dt, timed("state_estimator")(self._calc_update))
+
+        filter_ticket = self.discrete_state_ticket(self._filter_state)
+        self.base_state_output = self.DeclareVectorOutputPort(
+            "base_state", BASE_STATE_SIZE, self._calc_base_state,
+            prerequisites_of_calc={filter_ticket,
+                                   self.discrete_state_ticket(self._attitude)})
+        self.foot_positions_output = self.DeclareVectorOutputPort(
+            "foot_positions", 3 * NUM_LEGS, self._calc_foot_positions,
+            prerequisites_of_calc={filter_ticket})
+        self.covariance_diagonal_output = self.DeclareVectorOutputPort(
+            "covariance_diagonal", STATE_SIZE, self._calc_covariance_diagonal,
+            prerequisites_of_calc={self.discrete_state_ticket(self._covariance)})
+
+    # ----- events ---------------------------------------------------------------------------
+
+    def _read_inputs(self, context):
+        """The inputs as a dict, or None when any is not finite (the update is skipped)."""
+        inputs = {
+            "quaternion": self.imu_orientation_input.Eval(context),
+            "gyro": self.imu_angular_velocity_input.Eval(context),
+            "accel": self.imu_acceleration_input.Eval(context),
+            "q": self.joint_positions_input.Eval(context),
+            "dq": self.joint_velocities_input.Eval(context),
+            "contact": self.contact_input.Eval(context),
+            "progress": self.stance_progress_input.Eval(context),
+        }
+        if not np.isfinite(np.concatenate(list(inputs.values()))).all():
+            return None
+        norm = np.linalg.norm(inputs["quaternion"])
+        if norm < 1e-3:
+            return None
+        inputs["quaternion"] = inputs["quaternion"] / norm
+        inputs["R_WB"] = rotation_from_quaternion(inputs["quaternion"])
+        return inputs
+
+    def _calc_initialize(self, context, discrete_state):
+        inputs = self._read_inputs(context)
+        if inputs is None:
+            return EventStatus.DidNothing()
+        self._initialize(inputs, discrete_state)
+        return EventStatus.Succeeded()
+
+    def _initialize(self, inputs, discrete_state):
+        x, P = self._initial_estimate(inputs["R_WB"], inputs["q"])
+        discrete_state.get_mutable_vector(self._filter_state).SetFromVector(x)
+        discrete_state.get_mutable_vector(self._covariance).SetFromVector(P.reshape(-1))
+        discrete_state.get_mutable_vector(self._touchdown_heights).SetFromVector(x[8::3])
+        discrete_state.get_mutable_vector(self._previous_contact).SetFromVector(
+            (inputs["contact"] >= 0.5).astype(float))
+        self._write_attitude(discrete_state, inputs)
+        discrete_state.get_mutable_vector(self._initialized).SetFromVector([1.0])
+
+    def _initial_estimate(self, R_WB, joint_positions):
+        """(x, P): base at (initial_x, initial_y) with the lowest foot on the ground, at rest."""
+        params = self._params
+        p_rel_W = foot_positions_in_base(self._robot, joint_positions) @ R_WB.T
+        base_z = (params.initial_ground_height + self._robot.foot_radius
+                  - float(p_rel_W[:, 2].min()))
+        p_WB = np.array([params.initial_x, params.initial_y, base_z])
+        x = np.concatenate([p_WB, np.zeros(3), (p_WB + p_rel_W).reshape(-1)])
+        P = np.diag(np.concatenate([
+            np.full(3, params.initial_position_std**2),
+            np.full(3, params.initial_velocity_std**2),
+            np.full(3 * NUM_LEGS, params.initial_position_std**2),
+        ]))
+        return x, P
+
+    def _write_attitude(self, discrete_state, inputs):
+        w_WB_W = inputs["R_WB"] @ inputs["gyro"]
+        discrete_state.get_mutable_vector(self._attitude).SetFromVector(
+            np.concatenate([inputs["quaternion"], w_WB_W]))
+
+    def _calc_update(self, context, discrete_state):
+        inputs = self._read_inputs(context)
+        if inputs is None:
+            return EventStatus.DidNothing()
+        if context.get_discrete_state(self._initialized).GetAtIndex(0) < 0.5:
+            self._initialize(inputs, discrete_state)
+            return EventStatus.Succeeded()
+        x = context.get_discrete_state(self._filter_state).get_value().copy()
+        P = context.get_discrete_state(self._covariance).get_value().reshape(
+            STATE_SIZE, STATE_SIZE)
+        heights = context.get_discrete_state(self._touchdown_heights).get_value().copy()
+        previous_contact = context.get_discrete_state(self._previous_contact).get_value() >= 0.5
+        result = self._filter_step(x, P, heights, previous_contact, inputs)
+        if result is None:
+            return EventStatus.DidNothing()
+        x, P, heights, contact = result
+        discrete_state.get_mutable_vector(self._filter_state).SetFromVector(x)
+        discrete_state.get_mutable_vector(self._covariance).SetFromVector(P.reshape(-1))
+        discrete_state.get_mutable_vector(self._touchdown_heights).SetFromVector(heights)
+        discrete_state.get_mutable_vector(self._previous_contact).SetFromVector(
+            contact.astype(float))
+        self._write_attitude(discrete_state, inputs)
+        return EventStatus.Succeeded()
+
+    def _filter_step(self, x, P, heights, previous_contact, inputs):
+        """One predict + correct; returns (x, P, touchdown heights, contact) or None."""
+        params = self._params
+        R_WB = inputs["R_WB"]
+
+        # Predict.
+        a_W = R_WB @ inputs["accel"] + self._gravity_W
+        x = self._A @ x + self._B @ a_W
+        trust = stance_trust(inputs["contact"], inputs["progress"], params.trust_window)
+        suspicion = 1.0 + (1.0 - trust) * params.high_suspicion_factor
+        Q = np.concatenate([self._Q_base, np.repeat(self._Q_foot * suspicion, 3)])
+        P = self._A @ P @ self._A.T
+        P[self._diagonal] += Q
+
+        # Measurements.
+        p_BF = foot_positions_in_base(self._robot, inputs["q"])
+        jacobians = leg_jacobians_in_base(self._robot, inputs["q"])
+        v_rel_B = (np.einsum("lij,lj->li", jacobians, inputs["dq"].reshape(NUM_LEGS, 3))
+                   + _cross(inputs["gyro"], p_BF))
+        p_rel_W = p_BF @ R_WB.T
+
+        # A foot touching down: latch its height, from the kinematics and the predicted base
+        # height.
+        contact = inputs["contact"] >= 0.5
+        touchdown = contact & ~previous_contact
+        heights = np.where(touchdown, x[2] + p_rel_W[:, 2], heights)
+        v_base_W = -(v_rel_B @ R_WB.T)
+        weight = trust[:, None]
+        velocity_measured = (1.0 - weight) * x[3:6] + weight * v_base_W
+        height_measured = (1.0 - trust) * x[8::3] + trust * heights
+        y = np.concatenate([p_rel_W.reshape(-1), velocity_measured.reshape(-1),
+                            height_measured])
+        R = np.concatenate([
+            np.full(12, self._R_position),
+            np.repeat(self._R_velocity * suspicion, 3),
+            self._R_height * suspicion,
+        ])
+
+        # Correct.
+        H = self._H
+        HP = H @ P
+        S = HP @ H.T
+        S[np.diag_indices(MEASUREMENT_SIZE)] += R
+        K = np.linalg.solve(S, HP).T
+        x = x + K @ (y - H @ x)
+        P = P - K @ HP
+        P = 0.5 * (P + P.T)
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(P))):
+            return None
+        return x, P, heights, contact
+
+    # ----- outputs --------------------------------------------------------------------------
+
+    def _calc_base_state(self, context, output: BasicVector):
+        x = context.get_discrete_state(self._filter_state).get_value()
+        attitude = context.get_discrete_state(self._attitude).get_value()
+        output.SetFromVector(np.concatenate([attitude[0:4], x[0:3], attitude[4:7], x[3:6]]))
+
+    def _calc_foot_positions(self, context, output: BasicVector):
+        output.SetFromVector(context.get_discrete_state(self._filter_state).get_value()[6:18])
+
+    def _calc_covariance_diagonal(self, context, output: BasicVector):
+        P = context.get_discrete_state(self._covariance).get_value()
+        output.SetFromVector(P[::STATE_SIZE + 1])

@@ -1,0 +1,388 @@
+"""Time-based gait scheduler, paper section 3.5 (after Carlo et al. 2018).
+
+A gait (gaits.py) is a cycle duration T and, per leg i, a stance offset sigma_i and a stance
+fraction phi_i of the cycle. The scheduler's gait phase p advances by period / T each tick;
+leg i is in stance (s_i = 1) while (p - sigma_i) mod 1 < phi_i and in swing (s_i = 0) for
+the rest of its cycle. The robot stands (all legs in stance) until `start_time`, then runs
+the commanded gait. Legs are ordered FR, FL, RR, RL in every port.
+
+Switching gaits (stand -> gait at start_time, or a new `gait_command`) never interrupts or
+restarts a swing:
+
+1. The switch waits for a tick at which every leg that was in swing at the previous tick
+   touches down (at start_time from the stand that is the first tick; in a trot every half
+   cycle, in the walk every quarter cycle).
+2. The new gait starts at a phase c: one of its segment boundaries (touchdown or lift-off
+   phases), where the legs it has in swing are exactly at lift-off (swing_progress 0), or
+   the old phase itself. A leg that the new gait has in swing at c, but that is mid-swing
+   there or was in swing at the previous tick (it only just touched down), is *held* in
+   stance until its next scheduled lift-off, which it then makes from swing_progress 0.
+   c is the candidate with the fewest held legs, then the one nearest the old phase (so a
+   gait with the same pattern, e.g. a trot with another cycle duration, keeps its phase).
+
+Hence swing_progress only ever rises by period / swing_duration per tick from 0 at lift-off
+to ~1 at touchdown. stance_progress may jump at a switch (the new gait's stance of a leg
+ends at a different time); a held leg's stance_progress runs over the whole hold.
+
+The per-leg stance offsets and fractions in the state are the active gait's; early contact
+(paper eq. 9: sigma' = sigma - dp, phi' = phi + dp) is meant to modify them per leg in the
+state and restore the gait's values at the leg's next lift-off, so nothing else changes.
+"""
+
+import dataclasses
+import math
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem
+
+from quad_drake.common.timing import timed
+from quad_drake.gait.gaits import (
+    GAIT_NAMES,
+    NUM_LEGS,
+    PHASE_TOLERANCE,
+    Gait,
+    gait_named,
+    leg_schedule,
+)
+
+
+@dataclasses.dataclass
+class GaitSchedulerParams:
+    """gait: library name of the gait run after start_time (gaits.GAIT_NAMES).
+    cycle_duration [s]: its cycle duration (> 0; trot: 0.3 = 10 MPC steps of 30 ms).
+    start_time [s]: the robot stands (all legs in stance) before it, then runs the gait.
+    period [s]: scheduler tick (500 Hz, as the paper's low-level loop).
+    mpc_dt [s], horizon_steps: spacing and number of rows of the contact_table output."""
+
+    gait: str = "trot"
+    cycle_duration: float = 0.3
+    start_time: float = 1.0
+    period: float = 0.002
+    mpc_dt: float = 0.03
+    horizon_steps: int = 10
+
+    def validate(self, gait_names=GAIT_NAMES):
+        """gait_names: the names `gait` may take (the library's; a GaitScheduler built with
+        its own list of gaits passes their names)."""
+        if self.gait not in gait_names:
+            raise ValueError(f"controller.gait: unknown gait {self.gait!r} "
+                             f"(choose one of {', '.join(gait_names)})")
+        if not 0 < self.period <= 0.02:
+            raise ValueError(f"controller.schedule.period: must be in (0, 0.02] s, got {self.period}")
+        if not self.cycle_duration > 0:
+            raise ValueError(
+                f"controller.schedule.cycle_duration: must be > 0, got {self.cycle_duration}")
+        if self.cycle_duration < 4 * self.period:
+            raise ValueError("controller.schedule.cycle_duration: must be at least 4 periods, "
+                             f"got {self.cycle_duration}")
+        if not (math.isfinite(self.start_time) and self.start_time >= 0):
+            raise ValueError(f"controller.schedule.start_time: must be >= 0, got {self.start_time}")
+        if not self.mpc_dt >= self.period:
+            raise ValueError(
+                f"controller.mpc.dt: must be >= period ({self.period}), got {self.mpc_dt}")
+        if not isinstance(self.horizon_steps, int) or self.horizon_steps < 1:
+            raise ValueError("controller.mpc.horizon_steps: must be an integer >= 1, "
+                             f"got {self.horizon_steps!r}")
+
+
+# Layout of the discrete state (one vector).
+_TIME = 0          # time of the tick this state describes [s]
+_PHASE = 1         # gait phase p in [0, 1)
+_ACTIVE = 2        # index of the active gait in `gaits`; -1 = the stand before start_time
+_PENDING = 3       # index of the commanded gait (== _ACTIVE when no switch is pending)
+_CYCLE = 4         # cycle duration of the active gait [s]
+_OFFSETS = slice(5, 9)        # per-leg stance offsets (eq. 9 will modify them per leg)
+_FRACTIONS = slice(9, 13)     # per-leg stance fractions (idem)
+_HELD = slice(13, 17)         # 1: leg held in stance until its next scheduled lift-off
+_HOLD_START = slice(17, 21)   # phase at which the hold started
+_HOLD_LENGTH = slice(21, 25)  # length of the hold, fraction of the cycle, in (0, 1]
+_STATE_SIZE = 25
+
+_STAND_INDEX = -1
+
+
+class GaitScheduler(LeafSystem):
+    """Planned contact of each leg from the gait and time (see module docstring; paper 3.5).
+
+    .. pydrake_system::
+
+        name: gait_scheduler
+        input_ports:
+        - gait_command (optional)
+        output_ports:
+        - contact
+        - swing_progress
+        - stance_progress
+        - swing_duration
+        - stance_duration
+        - contact_table
+
+    Every vector is per leg FR, FL, RR, RL; all outputs are computed from the discrete state
+    only (updated every `period`), i.e. they describe the last tick.
+
+    gait_command (1): index into `gaits` of the gait to run; unconnected, the gait named
+      params.gait. Takes effect at the next clean instant (module docstring).
+    contact (4): planned stance 1, swing 0.
+    swing_progress (4): 0 at lift-off to ~1 at touchdown through the current swing, 0 in
+      stance.
+    stance_progress (4): 0 at touchdown to ~1 at lift-off through the current stance, 0 in
+      swing; 0.5 (mid-stance) for a leg that never lifts off (stand).
+    swing_duration, stance_duration (4) [s]: the active gait's (1 - phi_i) T and phi_i T, so
+      they sum to its cycle duration T (also while a leg is held). Stand (the "stand" gait,
+      or before start_time with T of the gait params.gait names): swing 0, stance T.
+    contact_table (horizon_steps * 4): step-major (step k, then legs), the contact planned
+      at (tick time) + k mpc_dt for k = 0 .. horizon_steps - 1 (the last tick at or before
+      it if mpc_dt is not a multiple of period), predicted exactly as the
+      scheduler will run, including a pending switch (start_time or a gait_command) and
+      assuming the command stays as it is. Row 0 equals `contact`.
+    """
+
+    def __init__(self, *, params: GaitSchedulerParams, gaits=None):
+        """gaits: the gaits gait_command indexes (a list of gaits.Gait, each with its own
+        cycle duration); default the one library gait params.gait with
+        params.cycle_duration. The (first) gait named params.gait runs when gait_command
+        is unconnected; the stand before start_time reports its cycle duration."""
+        super().__init__()
+        if gaits is None:
+            params.validate()
+            gaits = [gait_named(params.gait, params.cycle_duration)]
+        self._gaits = tuple(gaits)
+        names = [gait.name for gait in self._gaits]
+        params.validate(gait_names=names)
+        self.set_name("gait_scheduler")
+        self._params = params
+        self._default_index = names.index(params.gait)
+        for gait in self._gaits:
+            gait.validate()
+            swings = gait.swing_durations()
+            if np.any((swings > 0) & (swings < params.period)):
+                raise ValueError(f"controller.gait: gait {gait.name!r} has a swing shorter "
+                                 "than one period")
+        self._boundaries_of = [self._boundaries(gait) for gait in self._gaits]
+        # Ticks (after the state's tick) at which the contact table's rows are planned.
+        self._table_ticks = [int(math.floor(k * params.mpc_dt / params.period + 1e-6))
+                             for k in range(params.horizon_steps)]
+
+        initial = np.zeros(_STATE_SIZE)
+        initial[_ACTIVE] = _STAND_INDEX
+        initial[_PENDING] = self._default_index
+        initial[_CYCLE] = self._gaits[self._default_index].cycle_duration
+        initial[_FRACTIONS] = 1.0
+        initial[_HOLD_LENGTH] = 1.0
+        self._state_index = self.DeclareDiscreteState(initial)
+
+        self.gait_command_input = self.DeclareVectorInputPort("gait_command", 1)
+        self.DeclareInitializationDiscreteUpdateEvent(self._calc_initialize)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            params.period, 0.0, timed("gait_scheduler")(self._calc_update))
+
+        state_only = {self.discrete_state_ticket(self._state_index)}
+        self.contact_output = self.DeclareVectorOutputPort(
+            "contact", NUM_LEGS, self._calc_contact, prerequisites_of_calc=state_only)
+        self.swing_progress_output = self.DeclareVectorOutputPort(
+            "swing_progress", NUM_LEGS, self._calc_swing_progress,
+            prerequisites_of_calc=state_only)
+        self.stance_progress_output = self.DeclareVectorOutputPort(
+            "stance_progress", NUM_LEGS, self._calc_stance_progress,
+            prerequisites_of_calc=state_only)
+        self.swing_duration_output = self.DeclareVectorOutputPort(
+            "swing_duration", NUM_LEGS, self._calc_swing_duration,
+            prerequisites_of_calc=state_only)
+        self.stance_duration_output = self.DeclareVectorOutputPort(
+            "stance_duration", NUM_LEGS, self._calc_stance_duration,
+            prerequisites_of_calc=state_only)
+        self.contact_table_output = self.DeclareVectorOutputPort(
+            "contact_table", params.horizon_steps * NUM_LEGS, self._calc_contact_table,
+            prerequisites_of_calc=state_only)
+
+    # Read-only views of the state (for tests, logging and plots).
+
+    @property
+    def gaits(self):
+        """The gaits gait_command indexes."""
+        return self._gaits
+
+    def phase(self, context) -> float:
+        """The gait phase in [0, 1) of the active gait (0 while standing before start)."""
+        return float(self._state(context)[_PHASE])
+
+    def active_gait_index(self, context) -> int:
+        """Index into `gaits` of the running gait; -1 while standing before start_time."""
+        return int(self._state(context)[_ACTIVE])
+
+    def _state(self, context) -> np.ndarray:
+        return context.get_discrete_state(self._state_index).get_value()
+
+    # Events.
+
+    def _calc_initialize(self, context, state):
+        x = self._state(context).copy()
+        x[_TIME] = context.get_time()
+        x[_PENDING] = self._command(context, x)
+        state.get_mutable_vector(self._state_index).SetFromVector(x)
+
+    def _calc_update(self, context, state):
+        x = self._state(context)
+        x_next = self._advance(x, context.get_time(), self._command(context, x))
+        state.get_mutable_vector(self._state_index).SetFromVector(x_next)
+
+    def _command(self, context, x) -> int:
+        if not self.gait_command_input.HasValue(context):
+            return int(x[_PENDING])
+        value = float(self.gait_command_input.Eval(context)[0])
+        index = int(round(value)) if math.isfinite(value) else -1
+        if not 0 <= index < len(self._gaits) or abs(value - index) > 1e-6:
+            raise ValueError(f"gait_scheduler.gait_command: {value} is not an index into the "
+                             f"scheduler's {len(self._gaits)} gaits")
+        return index
+
+    # The schedule (pure functions of the state; the update and the table share them).
+
+    def _advance(self, x, time: float, pending: int) -> np.ndarray:
+        """The state at tick `time` from the state x of the previous tick."""
+        x = np.array(x, dtype=float)
+        active = int(x[_ACTIVE])
+        old_phase = x[_PHASE]
+        phase = float(np.mod(old_phase + (time - x[_TIME]) * self._rate(x), 1.0))
+        held = x[_HELD] > 0.5
+        nominal_old = leg_schedule(old_phase, x[_OFFSETS], x[_FRACTIONS])[0]
+        nominal_new = leg_schedule(phase, x[_OFFSETS], x[_FRACTIONS])[0]
+        contact_old = nominal_old | held
+        held = held & ~(nominal_old & ~nominal_new)  # released at the scheduled lift-off
+        contact_new = nominal_new | held
+        x[_TIME] = time
+        x[_PHASE] = phase
+        x[_HELD] = held
+        x[_PENDING] = pending
+        if (pending != active and self._switch_allowed(time)
+                and np.all(contact_old | contact_new)):
+            self._start_gait(x, pending, contact_old, phase)
+        return x
+
+    def _switch_allowed(self, time: float) -> bool:
+        return time >= self._params.start_time - 0.5 * self._params.period
+
+    @staticmethod
+    def _boundaries(gait: Gait) -> np.ndarray:
+        """The phases of `gait`'s segment boundaries (touchdowns and lift-offs), and 0."""
+        offsets = np.asarray(gait.stance_offsets, dtype=float)
+        fractions = np.asarray(gait.stance_fractions, dtype=float)
+        liftoffs = np.mod(offsets + fractions, 1.0)[fractions < 1.0 - PHASE_TOLERANCE]
+        return np.unique(np.round(np.mod(np.concatenate([[0.0], offsets, liftoffs]), 1.0), 12))
+
+    def _start_gait(self, x, index: int, contact_before, old_phase: float):
+        """Switches x to gait `index` (module docstring, step 2). The candidate start phases
+        are its boundaries and the old phase itself (which keeps the phase of a gait with
+        the same pattern exactly, e.g. in a double-support window)."""
+        gait = self._gaits[index]
+        offsets = np.asarray(gait.stance_offsets, dtype=float)
+        fractions = np.asarray(gait.stance_fractions, dtype=float)
+        phases = np.append(self._boundaries_of[index], old_phase)
+        contact, swing_progress, _ = leg_schedule(phases, offsets, fractions)
+        # Held: in swing at the start, but mid-swing or in swing at the tick before.
+        held = ~contact & ((swing_progress > 1e-6) | ~contact_before[None, :])
+        # Rounded so that a tie (two phases equally near) is broken the same way however
+        # the phase was accumulated: by the lower boundary.
+        distance = np.round(np.abs(np.mod(phases - old_phase + 0.5, 1.0) - 0.5), 6)
+        best = int(np.argmin(held.sum(axis=1) + distance))
+        start = phases[best]
+        hold_length = np.mod(offsets + fractions - start, 1.0)
+        hold_length[hold_length < PHASE_TOLERANCE] = 1.0
+        x[_ACTIVE] = index
+        x[_PHASE] = start
+        x[_CYCLE] = gait.cycle_duration
+        x[_OFFSETS] = offsets
+        x[_FRACTIONS] = fractions
+        x[_HELD] = held[best]
+        x[_HOLD_START] = start
+        x[_HOLD_LENGTH] = hold_length
+
+    def _legs(self, x):
+        """(contact, swing_progress, stance_progress) of state x, per leg."""
+        contact, swing_progress, stance_progress = leg_schedule(
+            x[_PHASE], x[_OFFSETS], x[_FRACTIONS])
+        held = x[_HELD] > 0.5
+        hold_progress = np.clip(np.mod(x[_PHASE] - x[_HOLD_START], 1.0) / x[_HOLD_LENGTH],
+                                0.0, 1.0)
+        return (contact | held, np.where(held, 0.0, swing_progress),
+                np.where(held, hold_progress, stance_progress))
+
+    def _in_transition(self, x) -> bool:
+        return int(x[_PENDING]) != int(x[_ACTIVE]) or bool(np.any(x[_HELD] > 0.5))
+
+    def _predict_contacts(self, x) -> np.ndarray:
+        """Contact at the ticks self._table_ticks after x's tick (horizon_steps x 4).
+
+        Exactly what stepping `_advance` tick by tick would give (the command held): between
+        events (a switch, the release of a held leg) only the phase and time move, so the
+        rows there are evaluated in closed form and each event tick by `_advance` itself."""
+        x = np.array(x, dtype=float)
+        pending = int(x[_PENDING])
+        targets = np.asarray(self._table_ticks)
+        last = int(targets[-1])
+        rows = np.zeros((len(targets), NUM_LEGS))
+        tick = row = 0
+        while row < len(targets):
+            event = last + 1
+            if self._in_transition(x):
+                event = tick + self._ticks_to_event(x, last - tick)
+            # The rows before the event see x with only its phase moved.
+            end = int(np.searchsorted(targets, event))
+            if end > row:
+                phases = x[_PHASE] + (targets[row:end] - tick) * self._params.period \
+                    * self._rate(x)
+                nominal = leg_schedule(phases, x[_OFFSETS], x[_FRACTIONS])[0]
+                rows[row:end] = nominal | (x[_HELD] > 0.5)
+                row = end
+            if row < len(targets):
+                self._coast(x, event - 1 - tick)
+                x = self._advance(x, x[_TIME] + self._params.period, pending)
+                tick = event
+        return rows
+
+    def _rate(self, x) -> float:
+        """Phase advance per second (the stand before start_time does not advance)."""
+        return 0.0 if int(x[_ACTIVE]) == _STAND_INDEX else 1.0 / x[_CYCLE]
+
+    def _coast(self, x, steps: int):
+        """Advances x in place by `steps` ticks in which nothing but phase and time change."""
+        if steps > 0:
+            x[_PHASE] = np.mod(x[_PHASE] + steps * self._params.period * self._rate(x), 1.0)
+            x[_TIME] += steps * self._params.period
+
+    def _ticks_to_event(self, x, max_steps: int) -> int:
+        """The first k in 1..max_steps at which `_advance` would release a held leg or switch
+        the gait (the command held); max_steps + 1 if none."""
+        k = np.arange(max_steps + 1)
+        phases = x[_PHASE] + k * self._params.period * self._rate(x)
+        nominal = leg_schedule(phases, x[_OFFSETS], x[_FRACTIONS])[0]
+        held = x[_HELD] > 0.5
+        events = np.any(held & nominal[:-1] & ~nominal[1:], axis=1)
+        if int(x[_PENDING]) != int(x[_ACTIVE]):
+            effective = nominal | held
+            completes = np.all(effective[:-1] | effective[1:], axis=1)
+            events |= completes & self._switch_allowed(x[_TIME] + k[1:] * self._params.period)
+        first = np.flatnonzero(events)
+        return int(first[0]) + 1 if first.size else max_steps + 1
+
+    # Outputs.
+
+    def _calc_contact(self, context, output):
+        output.SetFromVector(self._legs(self._state(context))[0].astype(float))
+
+    def _calc_swing_progress(self, context, output):
+        output.SetFromVector(self._legs(self._state(context))[1])
+
+    def _calc_stance_progress(self, context, output):
+        output.SetFromVector(self._legs(self._state(context))[2])
+
+    def _calc_swing_duration(self, context, output):
+        x = self._state(context)
+        output.SetFromVector((1.0 - x[_FRACTIONS]) * x[_CYCLE])
+
+    def _calc_stance_duration(self, context, output):
+        x = self._state(context)
+        output.SetFromVector(x[_FRACTIONS] * x[_CYCLE])
+
+    def _calc_contact_table(self, context, output):
+        output.SetFromVector(self._predict_contacts(self._state(context)).reshape(-1))

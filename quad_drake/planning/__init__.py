@@ -1,0 +1,1 @@
+"""Planning: operator commands, body reference trajectory, footstep placement."""

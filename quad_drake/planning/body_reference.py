@@ -1,0 +1,167 @@
+"""The body's reference for the MPC: the operator's velocity integrated over the horizon.
+
+As in MIT's convex MPC (paper section 3.1: the operator gives vx, vy, wz; the height and the
+remaining two angles are the controller's to choose): the commanded velocity (acceleration
+limited) is integrated into a desired position and yaw, kept within a bounded distance of
+the estimate so a disturbance does not wind it up; the height reference is the nominal body
+height above the mean height of the feet, reached from the start crouch along a smooth
+rise. The feet's height is the mean of the stance feet, latched while a foot is in stance
+(a swing foot's height says nothing about the ground). Roll and pitch references are level here; F4 adds the walking plane (eq. 6-8).
+
+The MPC state layout (12): [roll, pitch, yaw, p_WC (3), w_WB in W (3), v_WC in W (3)], with C
+the whole-robot centre of mass at the nominal stance (offset p_BC from the base origin).
+"""
+
+import dataclasses
+import math
+
+import numpy as np
+from pydrake.common.eigen_geometry import Quaternion
+from pydrake.math import RollPitchYaw, RotationMatrix
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from quad_drake.common.timing import timed
+
+
+@dataclasses.dataclass
+class BodyReferenceParams:
+    """max_acceleration [m/s^2] and max_yaw_acceleration [rad/s^2]: limits on the command.
+    max_position_error [m] / max_yaw_error [rad]: how far the integrated reference may lead
+    the estimate. rise_duration [s]: crouch to nominal height. height_offset [m]: added to
+    the model's nominal base height."""
+
+    max_acceleration: float = 1.5
+    max_yaw_acceleration: float = 4.0
+    max_position_error: float = 0.1
+    max_yaw_error: float = 0.2
+    rise_duration: float = 0.8
+    height_offset: float = 0.0
+    period: float = 0.002
+
+    def validate(self):
+        if min(self.max_acceleration, self.max_yaw_acceleration) <= 0:
+            raise ValueError("controller.body.max_acceleration: must be > 0")
+        if self.rise_duration <= 0:
+            raise ValueError("controller.body.rise_duration: must be > 0")
+
+
+def _rpy(quaternion_wxyz):
+    return RollPitchYaw(Quaternion(quaternion_wxyz / np.linalg.norm(quaternion_wxyz)))
+
+
+def mpc_state_from_base_state(base_state, p_BC) -> np.ndarray:
+    """The MPC's 12-state from the estimator's [quat wxyz, p_WB, w_W, v_W] (13)."""
+    rpy = _rpy(base_state[0:4])
+    R_WB = RotationMatrix(Quaternion(base_state[0:4] / np.linalg.norm(base_state[0:4])))
+    offset_W = R_WB.matrix() @ p_BC
+    w_W = base_state[7:10]
+    return np.concatenate([rpy.vector(), base_state[4:7] + offset_W, w_W,
+                           base_state[10:13] + np.cross(w_W, offset_W)])
+
+
+class BodyReference(LeafSystem):
+    """The MPC's state and reference trajectory (see module docstring).
+
+    .. pydrake_system::
+
+        name: body_reference
+        input_ports:
+        - base_state
+        - command
+        - foot_positions
+        - contact
+        output_ports:
+        - mpc_state
+        - reference_trajectory
+
+    mpc_state: x0 (12); reference_trajectory: horizon_steps x 12, row-major, for the MPC
+    steps k = 1..horizon_steps at spacing mpc_dt.
+    """
+
+    def __init__(self, *, robot, params: BodyReferenceParams, horizon_steps: int,
+                 mpc_dt: float):
+        super().__init__()
+        self.set_name("body_reference")
+        self._params = params
+        self._horizon = horizon_steps
+        self._mpc_dt = mpc_dt
+        self._p_BC = robot.p_BCom_nominal
+        self._leg_height = (robot.nominal_base_height - robot.foot_radius
+                            + params.height_offset)
+        self.base_state_input = self.DeclareVectorInputPort("base_state", 13)
+        self.command_input = self.DeclareVectorInputPort("command", 3)
+        self.foot_positions_input = self.DeclareVectorInputPort("foot_positions", 12)
+        self.contact_input = self.DeclareVectorInputPort("contact", 4)
+        # State: desired p_WC xy (2), yaw (1), filtered command (3), start COM height (1),
+        # stance feet height (1).
+        self._desired = self.DeclareDiscreteState(8)
+        self.DeclareInitializationDiscreteUpdateEvent(self._calc_initialize)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            params.period, 0.0, timed("body_reference")(self._calc_update))
+        self.mpc_state_output = self.DeclareVectorOutputPort(
+            "mpc_state", 12, self._calc_mpc_state)
+        self.reference_trajectory_output = self.DeclareVectorOutputPort(
+            "reference_trajectory", horizon_steps * 12, self._calc_reference,
+            prerequisites_of_calc={self.discrete_state_ticket(self._desired),
+                                   self.time_ticket()})
+
+    def _calc_initialize(self, context, state):
+        x0 = mpc_state_from_base_state(self.base_state_input.Eval(context), self._p_BC)
+        feet = self.foot_positions_input.Eval(context).reshape(4, 3)
+        state.get_mutable_vector(self._desired).SetFromVector(
+            np.concatenate([x0[3:5], [x0[2]], np.zeros(3), [x0[5]], [feet[:, 2].mean()]]))
+
+    def _calc_update(self, context, state):
+        params = self._params
+        dt = params.period
+        desired = context.get_discrete_state(self._desired).get_value().copy()
+        x0 = mpc_state_from_base_state(self.base_state_input.Eval(context), self._p_BC)
+        command = self.command_input.Eval(context)
+        filtered = desired[3:6]
+        limits = np.array([params.max_acceleration, params.max_acceleration,
+                           params.max_yaw_acceleration]) * dt
+        filtered = filtered + np.clip(command - filtered, -limits, limits)
+        yaw = desired[2] + filtered[2] * dt
+        c, s = math.cos(yaw), math.sin(yaw)
+        xy = desired[0:2] + dt * np.array([c * filtered[0] - s * filtered[1],
+                                           s * filtered[0] + c * filtered[1]])
+        error = xy - x0[3:5]
+        distance = np.linalg.norm(error)
+        if distance > params.max_position_error:
+            xy = x0[3:5] + error * params.max_position_error / distance
+        yaw_error = math.remainder(yaw - x0[2], 2 * math.pi)
+        yaw = x0[2] + float(np.clip(yaw_error, -params.max_yaw_error, params.max_yaw_error))
+        stance = self.contact_input.Eval(context) > 0.5
+        feet_height = desired[7]
+        if stance.any():
+            feet = self.foot_positions_input.Eval(context).reshape(4, 3)
+            feet_height = feet[stance, 2].mean()
+        state.get_mutable_vector(self._desired).SetFromVector(
+            np.concatenate([xy, [yaw], filtered, desired[6:7], [feet_height]]))
+
+    def _calc_mpc_state(self, context, output: BasicVector):
+        output.SetFromVector(
+            mpc_state_from_base_state(self.base_state_input.Eval(context), self._p_BC))
+
+    def _height_reference(self, context, desired) -> float:
+        target = desired[7] + self._leg_height + self._p_BC[2]
+        s = min(context.get_time() / self._params.rise_duration, 1.0)
+        blend = 10 * s**3 - 15 * s**4 + 6 * s**5
+        return desired[6] + blend * (target - desired[6])
+
+    def _calc_reference(self, context, output: BasicVector):
+        desired = context.get_discrete_state(self._desired).get_value()
+        xy, yaw, filtered = desired[0:2], desired[2], desired[3:6]
+        height = self._height_reference(context, desired)
+        rows = np.zeros((self._horizon, 12))
+        for k in range(self._horizon):
+            elapsed = (k + 1) * self._mpc_dt
+            yaw_k = yaw + filtered[2] * elapsed
+            c, s = math.cos(yaw_k), math.sin(yaw_k)
+            v_W = np.array([c * filtered[0] - s * filtered[1], s * filtered[0] + c * filtered[1]])
+            rows[k, 2] = yaw_k
+            rows[k, 3:5] = xy + v_W * elapsed
+            rows[k, 5] = height
+            rows[k, 8] = filtered[2]
+            rows[k, 9:11] = v_W
+        output.SetFromVector(rows.reshape(-1))

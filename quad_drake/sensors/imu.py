@@ -1,0 +1,130 @@
+"""The trunk IMU: Drake's Accelerometer and Gyroscope plus the A1's orientation estimate.
+
+The A1's IMU reports specific force, angular rate and an on-board attitude estimate
+(quaternion). `ImuNoise` adds zero-mean Gaussian noise (from a seeded RandomSource) and a
+constant gyro bias to the ideal Drake sensors, and perturbs the true orientation by a small
+rotation for the attitude output. Defaults are of the order of a MEMS IMU at 500 Hz
+(BMI088-class: accelerometer ~0.05 m/s^2, gyroscope ~0.005 rad/s rms), attitude ~0.003 rad.
+"""
+
+import dataclasses
+import typing
+
+import numpy as np
+from pydrake.common.eigen_geometry import Quaternion
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from quad_drake.common.timing import timed
+
+NOISE_CHANNELS = 9  # accelerometer (3), gyroscope (3), attitude (3)
+
+
+@dataclasses.dataclass
+class ImuParams:
+    """Standard deviations: accelerometer_noise [m/s^2], gyroscope_noise [rad/s],
+    attitude_noise [rad]; gyroscope_bias [rad/s] per axis; sample_period [s]."""
+
+    accelerometer_noise: float = 0.05
+    gyroscope_noise: float = 0.005
+    gyroscope_bias: typing.List[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0, 0.0])
+    attitude_noise: float = 0.003
+    sample_period: float = 0.002
+
+    def validate(self):
+        for key in ("accelerometer_noise", "gyroscope_noise", "attitude_noise"):
+            if getattr(self, key) < 0:
+                raise ValueError(f"sensors.imu.{key}: must be >= 0")
+        if len(self.gyroscope_bias) != 3:
+            raise ValueError("sensors.imu.gyroscope_bias: needs 3 values")
+        if self.sample_period <= 0:
+            raise ValueError("sensors.imu.sample_period: must be > 0")
+
+
+class ImuNoise(LeafSystem):
+    """Adds the IMU's noise to ideal measurements and forms the attitude output.
+
+    .. pydrake_system::
+
+        name: imu
+        input_ports:
+        - ideal_acceleration
+        - ideal_angular_velocity
+        - plant_state
+        - noise
+        output_ports:
+        - orientation
+        - angular_velocity
+        - acceleration
+
+    orientation: quaternion wxyz of the base in world (4); angular_velocity: gyro, base
+    frame (3); acceleration: specific force a - g in the base frame (3; +9.81 z at rest).
+    noise: 9 standard-normal samples (RandomSource).
+    """
+
+    def __init__(self, *, index_maps, params: ImuParams):
+        super().__init__()
+        self.set_name("imu")
+        self._index_maps = index_maps
+        self._params = params
+        self.ideal_acceleration_input = self.DeclareVectorInputPort("ideal_acceleration", 3)
+        self.ideal_angular_velocity_input = self.DeclareVectorInputPort(
+            "ideal_angular_velocity", 3)
+        self.plant_state_input = self.DeclareVectorInputPort(
+            "plant_state", index_maps.nq + index_maps.nv)
+        self.noise_input = self.DeclareVectorInputPort("noise", NOISE_CHANNELS)
+        self.orientation_output = self.DeclareVectorOutputPort(
+            "orientation", 4, timed("imu")(self._calc_orientation))
+        self.angular_velocity_output = self.DeclareVectorOutputPort(
+            "angular_velocity", 3, self._calc_angular_velocity)
+        self.acceleration_output = self.DeclareVectorOutputPort(
+            "acceleration", 3, self._calc_acceleration)
+
+    def _calc_orientation(self, context, output: BasicVector):
+        x = self.plant_state_input.Eval(context)
+        quaternion_wxyz, _ = self._index_maps.base_pose(x[: self._index_maps.nq])
+        R_WB = RotationMatrix(Quaternion(quaternion_wxyz / np.linalg.norm(quaternion_wxyz)))
+        error = self._params.attitude_noise * self.noise_input.Eval(context)[6:9]
+        R_measured = R_WB @ RotationMatrix(RollPitchYaw(error))
+        output.SetFromVector(R_measured.ToQuaternion().wxyz())
+
+    def _calc_angular_velocity(self, context, output: BasicVector):
+        noise = self.noise_input.Eval(context)[3:6]
+        output.SetFromVector(self.ideal_angular_velocity_input.Eval(context)
+                             + np.asarray(self._params.gyroscope_bias)
+                             + self._params.gyroscope_noise * noise)
+
+    def _calc_acceleration(self, context, output: BasicVector):
+        noise = self.noise_input.Eval(context)[0:3]
+        output.SetFromVector(self.ideal_acceleration_input.Eval(context)
+                             + self._params.accelerometer_noise * noise)
+
+
+def add_imu(builder, *, plant, robot, index_maps, params: ImuParams):
+    """Adds Drake's Accelerometer and Gyroscope on the trunk, a RandomSource and ImuNoise;
+    returns the ImuNoise system (its outputs are the IMU's)."""
+    from pydrake.common import RandomDistribution
+    from pydrake.systems.primitives import RandomSource
+    from pydrake.systems.sensors import Accelerometer, Gyroscope
+
+    body = plant.GetBodyByName(robot.trunk_body_name)
+    X_BS = RigidTransform()  # the URDF's imu_link is at the trunk origin, axes aligned
+    accelerometer = builder.AddSystem(Accelerometer(body, X_BS, plant.gravity_field().gravity_vector()))
+    accelerometer.set_name("accelerometer")
+    gyroscope = builder.AddSystem(Gyroscope(body, X_BS))
+    gyroscope.set_name("gyroscope")
+    for sensor in (accelerometer, gyroscope):
+        builder.Connect(plant.get_body_poses_output_port(), sensor.get_body_poses_input_port())
+        builder.Connect(plant.get_body_spatial_velocities_output_port(),
+                        sensor.get_body_velocities_input_port())
+    builder.Connect(plant.get_body_spatial_accelerations_output_port(),
+                    accelerometer.get_body_accelerations_input_port())
+    noise = builder.AddSystem(RandomSource(RandomDistribution.kGaussian, NOISE_CHANNELS,
+                                           params.sample_period))
+    noise.set_name("imu_noise_source")
+    imu = builder.AddSystem(ImuNoise(index_maps=index_maps, params=params))
+    builder.Connect(accelerometer.get_measurement_output_port(), imu.ideal_acceleration_input)
+    builder.Connect(gyroscope.get_measurement_output_port(), imu.ideal_angular_velocity_input)
+    builder.Connect(plant.get_state_output_port(), imu.plant_state_input)
+    builder.Connect(noise.get_output_port(), imu.noise_input)
+    return imu
