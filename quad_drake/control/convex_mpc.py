@@ -85,6 +85,11 @@ class ConvexMpcParams:
         Drake's per-solve overhead).
     inertia: the single rigid body's rotational inertia: "trunk" (the trunk link, as MIT's
         A1 ports) or "composite" (the whole robot at the nominal stance).
+    inertia_scale: factor on that inertia. Measured on the A1 (J^T f legs, 0.5 m/s trot,
+        6 s): 1.0 left 0.26 rad rms pitch error and trot_fast fell; 2.5 gives 0.09 rad and
+        trot_fast walks; from 4 on (and with the composite inertia, ~9x) roll diverges
+        while standing. The trunk-only model under-estimates the moment the stance legs
+        must make against the heavy legs' dynamics; F3's WBIC addresses the cause.
     replan_check_period [s]: how often the system checks whether the gait's contact has
         changed from what the plan assumed, to re-plan at once (the controller's rate).
     """
@@ -99,6 +104,7 @@ class ConvexMpcParams:
     fz_max: float = 150.0
     solver: str = "clarabel"
     inertia: str = "trunk"
+    inertia_scale: float = 2.5
     replan_check_period: float = 0.002
 
     def validate(self):
@@ -127,6 +133,8 @@ class ConvexMpcParams:
                              f"got {self.fz_max!r}")
         if self.inertia not in ("trunk", "composite"):
             raise ValueError(f"{prefix}inertia: must be trunk or composite, got {self.inertia!r}")
+        if not (math.isfinite(self.inertia_scale) and self.inertia_scale > 0):
+            raise ValueError(f"{prefix}inertia_scale: must be > 0, got {self.inertia_scale!r}")
         if not 0 < self.replan_check_period <= self.dt:
             raise ValueError(f"{prefix}replan_check_period: must be in (0, dt]")
         if self.solver not in SOLVERS:
@@ -539,7 +547,7 @@ class ConvexMpc(LeafSystem):
         self._params = params
         self._n = n = params.horizon_steps
         self.problem = ConvexMpcProblem(
-            mass=robot.mass, inertia_B=(robot.trunk_inertia_B if params.inertia == "trunk"
+            mass=robot.mass, inertia_B=params.inertia_scale * (robot.trunk_inertia_B if params.inertia == "trunk"
                                           else robot.composite_inertia_B), params=params)
 
         self.base_state_input = self.DeclareVectorInputPort("base_state", STATE_SIZE)

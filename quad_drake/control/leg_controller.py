@@ -15,14 +15,14 @@ import dataclasses
 
 import numpy as np
 import pinocchio
-from pydrake.common.eigen_geometry import Quaternion
-from pydrake.math import RotationMatrix
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from quad_drake.common.rotations import cross_rows, rotation_from_quaternion
 from quad_drake.common.timing import timed
 from quad_drake.control import motor_command
 from quad_drake.control.swing_trajectory import swing_reference
 from quad_drake.robot.leg_kinematics import (
+    damped_inverse_apply,
     foot_positions_in_base,
     inverse_kinematics,
     leg_jacobians_in_base,
@@ -49,10 +49,6 @@ class LegControllerParams:
             raise ValueError("controller.legs.swing_height: must be > 0")
         if self.kp_swing < 0 or self.kd_swing < 0:
             raise ValueError("controller.legs.kp_swing/kd_swing: must be >= 0")
-
-
-def _rotation(quaternion_wxyz) -> np.ndarray:
-    return RotationMatrix(Quaternion(quaternion_wxyz / np.linalg.norm(quaternion_wxyz))).matrix()
 
 
 class LegController(LeafSystem):
@@ -113,7 +109,7 @@ class LegController(LeafSystem):
     def _calc_update(self, context, state):
         robot = self._robot
         base = self.base_state_input.Eval(context)
-        R_WB = _rotation(base[0:4])
+        R_WB = rotation_from_quaternion(base[0:4])
         p_WB, w_W, v_W = base[4:7], base[7:10], base[10:13]
         q = self.joint_positions_input.Eval(context)
         qdot = self.joint_velocities_input.Eval(context)
@@ -123,7 +119,7 @@ class LegController(LeafSystem):
         v_BF_rel = np.einsum("lij,lj->li", jacobians, qdot.reshape(4, 3))
         p_WF = p_WB + p_BF @ R_WB.T
         # Foot velocity in world: v_B + w x r + R (J qdot).
-        v_WF = v_W + np.cross(w_W, p_WF - p_WB) + v_BF_rel @ R_WB.T
+        v_WF = v_W + cross_rows(w_W, p_WF - p_WB) + v_BF_rel @ R_WB.T
 
         liftoff = context.get_discrete_state(self._liftoff).get_value().reshape(4, 3).copy()
         was_stance = context.get_discrete_state(self._previous_contact).get_value() > 0.5
@@ -145,10 +141,10 @@ class LegController(LeafSystem):
 
         # Joint targets: swing legs the IK of the reference, stance legs where they are.
         p_ref_B = (p_ref - p_WB) @ R_WB
-        v_ref_B = (v_ref - v_W - np.cross(w_W, p_ref - p_WB)) @ R_WB
+        v_ref_B = (v_ref - v_W - cross_rows(w_W, p_ref - p_WB)) @ R_WB
         q_swing = inverse_kinematics(robot, p_ref_B)
         jacobians_ref = leg_jacobians_in_base(robot, q_swing)
-        qdot_swing = np.linalg.solve(jacobians_ref, v_ref_B[:, :, None]).reshape(12)
+        qdot_swing = damped_inverse_apply(jacobians_ref, v_ref_B)
         stance_joints = np.repeat(contact, 3)
         q_desired = np.where(stance_joints, q, q_swing)
         v_desired = np.where(stance_joints, 0.0, qdot_swing)

@@ -21,6 +21,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from quad_drake.common.timing import timed
 from quad_drake.control import motor_command
 from quad_drake.robot.leg_kinematics import (
+    damped_inverse_apply,
     foot_positions_in_base,
     inverse_kinematics,
     leg_jacobians_in_base,
@@ -112,7 +113,7 @@ class StandController(LeafSystem):
             v_BF[:] = 0.0
         q_desired = inverse_kinematics(robot, p_BF)
         jacobians = leg_jacobians_in_base(robot, q_desired)
-        v_desired = np.linalg.solve(jacobians, v_BF[:, :, None]).reshape(12)
+        v_desired = damped_inverse_apply(jacobians, v_BF)
         # tau_leg = -J^T [0, 0, f]: minus f times the Jacobian's z row.
         tau = (-jacobians[:, 2, :] * self._weight_distribution(p_BF)[:, None]).reshape(12)
         state.get_mutable_vector(self._command).SetFromVector(

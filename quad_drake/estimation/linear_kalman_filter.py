@@ -42,6 +42,7 @@ import dataclasses
 import numpy as np
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
+from quad_drake.common.rotations import cross_rows, rotation_from_quaternion
 from quad_drake.common.timing import timed
 from quad_drake.robot.leg_kinematics import foot_positions_in_base, leg_jacobians_in_base
 
@@ -121,22 +122,6 @@ class LinearKalmanFilterParams:
         for key in ("initial_x", "initial_y", "initial_ground_height"):
             if not np.isfinite(getattr(self, key)):
                 raise ValueError(f"controller.estimator.{key}: must be finite")
-
-
-def rotation_from_quaternion(quaternion_wxyz) -> np.ndarray:
-    """R_WB (3x3) from a quaternion wxyz (normalised here)."""
-    w, x, y, z = np.asarray(quaternion_wxyz, dtype=float) / np.linalg.norm(quaternion_wxyz)
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-    ])
-
-
-def _cross(w, points):
-    """w x p for each row p of points (4x3); np.cross is slow for small arrays."""
-    x, y, z = points[:, 0], points[:, 1], points[:, 2]
-    return np.stack([w[1] * z - w[2] * y, w[2] * x - w[0] * z, w[0] * y - w[1] * x], axis=1)
 
 
 def stance_trust(contact, stance_progress, trust_window: float) -> np.ndarray:
@@ -360,7 +345,7 @@ class LinearKalmanFilter(LeafSystem):
         p_BF = foot_positions_in_base(self._robot, inputs["q"])
         jacobians = leg_jacobians_in_base(self._robot, inputs["q"])
         v_rel_B = (np.einsum("lij,lj->li", jacobians, inputs["dq"].reshape(NUM_LEGS, 3))
-                   + _cross(inputs["gyro"], p_BF))
+                   + cross_rows(inputs["gyro"], p_BF))
         p_rel_W = p_BF @ R_WB.T
 
         # A foot touching down: latch its height, from the kinematics and the predicted base

@@ -16,10 +16,9 @@ import dataclasses
 import math
 
 import numpy as np
-from pydrake.common.eigen_geometry import Quaternion
-from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from quad_drake.common.rotations import cross, roll_pitch_yaw, rotation_from_quaternion
 from quad_drake.common.timing import timed
 
 
@@ -45,18 +44,12 @@ class BodyReferenceParams:
             raise ValueError("controller.body.rise_duration: must be > 0")
 
 
-def _rpy(quaternion_wxyz):
-    return RollPitchYaw(Quaternion(quaternion_wxyz / np.linalg.norm(quaternion_wxyz)))
-
-
 def mpc_state_from_base_state(base_state, p_BC) -> np.ndarray:
     """The MPC's 12-state from the estimator's [quat wxyz, p_WB, w_W, v_W] (13)."""
-    rpy = _rpy(base_state[0:4])
-    R_WB = RotationMatrix(Quaternion(base_state[0:4] / np.linalg.norm(base_state[0:4])))
-    offset_W = R_WB.matrix() @ p_BC
+    offset_W = rotation_from_quaternion(base_state[0:4]) @ p_BC
     w_W = base_state[7:10]
-    return np.concatenate([rpy.vector(), base_state[4:7] + offset_W, w_W,
-                           base_state[10:13] + np.cross(w_W, offset_W)])
+    return np.concatenate([roll_pitch_yaw(base_state[0:4]), base_state[4:7] + offset_W, w_W,
+                           base_state[10:13] + cross(w_W, offset_W)])
 
 
 class BodyReference(LeafSystem):
@@ -153,15 +146,14 @@ class BodyReference(LeafSystem):
         desired = context.get_discrete_state(self._desired).get_value()
         xy, yaw, filtered = desired[0:2], desired[2], desired[3:6]
         height = self._height_reference(context, desired)
+        elapsed = self._mpc_dt * np.arange(1, self._horizon + 1)
+        yaw_k = yaw + filtered[2] * elapsed
+        c, s = np.cos(yaw_k), np.sin(yaw_k)
         rows = np.zeros((self._horizon, 12))
-        for k in range(self._horizon):
-            elapsed = (k + 1) * self._mpc_dt
-            yaw_k = yaw + filtered[2] * elapsed
-            c, s = math.cos(yaw_k), math.sin(yaw_k)
-            v_W = np.array([c * filtered[0] - s * filtered[1], s * filtered[0] + c * filtered[1]])
-            rows[k, 2] = yaw_k
-            rows[k, 3:5] = xy + v_W * elapsed
-            rows[k, 5] = height
-            rows[k, 8] = filtered[2]
-            rows[k, 9:11] = v_W
+        rows[:, 2] = yaw_k
+        rows[:, 9] = c * filtered[0] - s * filtered[1]
+        rows[:, 10] = s * filtered[0] + c * filtered[1]
+        rows[:, 3:5] = xy + rows[:, 9:11] * elapsed[:, None]
+        rows[:, 5] = height
+        rows[:, 8] = filtered[2]
         output.SetFromVector(rows.reshape(-1))

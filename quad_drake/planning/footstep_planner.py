@@ -15,6 +15,7 @@ import math
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from quad_drake.common.rotations import roll_pitch_yaw
 from quad_drake.common.timing import timed
 
 GRAVITY = 9.81
@@ -34,11 +35,6 @@ class FootstepPlannerParams:
             raise ValueError("controller.footstep.max_step_fraction: must be in (0, 1]")
 
 
-def _rotation_z(yaw: float) -> np.ndarray:
-    c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
 def raibert_footholds(*, p_BH_shoulders, p_WB, yaw, v_WB, command, swing_remaining,
                       stance_duration, height, params, max_step):
     """Footholds p_WF (4x3) in world for every leg (used for the ones in swing).
@@ -46,24 +42,25 @@ def raibert_footholds(*, p_BH_shoulders, p_WB, yaw, v_WB, command, swing_remaini
     p_BH_shoulders: hip positions with the lateral thigh offset, in B (4x3).
     command: [vx, vy, wz] in the yaw frame. swing_remaining, stance_duration: per leg [s].
     """
-    R_yaw = _rotation_z(yaw)
-    v_desired_W = R_yaw @ np.array([command[0], command[1], 0.0])
-    v = np.array([v_WB[0], v_WB[1], 0.0])
+    c, s = math.cos(yaw), math.sin(yaw)
+    v_desired = np.array([c * command[0] - s * command[1], s * command[0] + c * command[1]])
+    v = np.asarray(v_WB[:2], dtype=float)
+    remaining = np.asarray(swing_remaining, dtype=float)
+    # Hips at touchdown: moved by the commanded velocity, turned by the yaw rate.
+    yaw_touchdown = yaw + command[2] * remaining
+    ct, st = np.cos(yaw_touchdown), np.sin(yaw_touchdown)
+    hip_x = ct * p_BH_shoulders[:, 0] - st * p_BH_shoulders[:, 1]
+    hip_y = st * p_BH_shoulders[:, 0] + ct * p_BH_shoulders[:, 1]
+    p_hip = p_WB[:2] + np.outer(remaining, v_desired) + np.stack([hip_x, hip_y], axis=1)
+    step = (np.asarray(stance_duration)[:, None] / 2) * v + params.velocity_gain * (v - v_desired)
+    if params.centrifugal:
+        # 0.5 sqrt(h/g) (v x w_des), w_des = [0, 0, wz]: (vy wz, -vx wz).
+        step += 0.5 * math.sqrt(max(height, 0.05) / GRAVITY) * command[2] * np.array(
+            [v[1], -v[0]])
+    length = np.linalg.norm(step, axis=1)
+    step *= np.minimum(1.0, max_step / np.maximum(length, 1e-12))[:, None]
     footholds = np.zeros((4, 3))
-    for leg in range(4):
-        remaining = swing_remaining[leg]
-        yaw_at_touchdown = yaw + command[2] * remaining
-        p_hip = (p_WB + v_desired_W * remaining
-                 + _rotation_z(yaw_at_touchdown) @ p_BH_shoulders[leg])
-        step = stance_duration[leg] / 2 * v + params.velocity_gain * (v - v_desired_W)
-        if params.centrifugal:
-            step += 0.5 * math.sqrt(max(height, 0.05) / GRAVITY) * np.cross(
-                v, np.array([0.0, 0.0, command[2]]))
-        length = np.linalg.norm(step[:2])
-        if length > max_step:
-            step[:2] *= max_step / length
-        footholds[leg] = p_hip + step
-        footholds[leg, 2] = 0.0
+    footholds[:, :2] = p_hip + step
     return footholds
 
 
@@ -109,8 +106,7 @@ class FootstepPlanner(LeafSystem):
 
     def _calc_footholds(self, context, output: BasicVector):
         base = self.base_state_input.Eval(context)
-        w, x, y, z = base[0:4]
-        yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+        yaw = roll_pitch_yaw(base[0:4])[2]
         contact = self.contact_input.Eval(context)
         remaining = (1.0 - self.swing_progress_input.Eval(context)) \
             * self.swing_duration_input.Eval(context)

@@ -77,3 +77,11 @@ def inverse_kinematics(robot, p_BF) -> np.ndarray:
     q1 = np.arctan2(-x, leg_length) - np.arctan2(b, a)
     q0 = (q0 + np.pi) % (2 * np.pi) - np.pi
     return np.stack([q0, q1, q2], axis=1).reshape(12)
+
+
+def damped_inverse_apply(jacobians, vectors, damping: float = 1e-4) -> np.ndarray:
+    """Joint rates (12) with J_i qdot_i = v_i per leg, damped near singularities (a straight
+    knee): qdot = J^T (J J^T + damping I)^-1 v, so a singular leg never gives inf or NaN."""
+    vectors = np.asarray(vectors, dtype=float).reshape(4, 3, 1)
+    gram = jacobians @ np.transpose(jacobians, (0, 2, 1)) + damping * np.eye(3)
+    return (np.transpose(jacobians, (0, 2, 1)) @ np.linalg.solve(gram, vectors)).reshape(12)

@@ -358,6 +358,7 @@ class TestConvexMpcSystem(_StandingSetup, unittest.TestCase):
     def make_system(self, **param_overrides):
         # The same inertia as make_problem, so plans can be compared.
         param_overrides.setdefault("inertia", "composite")
+        param_overrides.setdefault("inertia_scale", 1.0)
         dut = ConvexMpc(robot=self.robot, params=ConvexMpcParams(**param_overrides))
         context = dut.CreateDefaultContext()
         n = dut.problem.horizon_steps

@@ -1,0 +1,40 @@
+"""Small rotation helpers for 500 Hz callbacks (numpy on 3-vectors and 4x3 arrays).
+
+Drake's RotationMatrix(Quaternion(...)) and np.cross cost microseconds each on tiny arrays;
+these closed forms cost a fraction of that and are shared by every controller component.
+"""
+
+import math
+
+import numpy as np
+
+
+def rotation_from_quaternion(quaternion_wxyz) -> np.ndarray:
+    """R_WB (3x3) from a quaternion wxyz (normalised here)."""
+    w, x, y, z = np.asarray(quaternion_wxyz, dtype=float) / np.linalg.norm(quaternion_wxyz)
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def roll_pitch_yaw(quaternion_wxyz) -> np.ndarray:
+    """[roll, pitch, yaw] with R = Rz(yaw) Ry(pitch) Rx(roll) (Drake's RollPitchYaw)."""
+    w, x, y, z = np.asarray(quaternion_wxyz, dtype=float) / np.linalg.norm(quaternion_wxyz)
+    roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
+    yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return np.array([roll, pitch, yaw])
+
+
+def cross_rows(w, points) -> np.ndarray:
+    """w x p for each row p of points (n x 3)."""
+    x, y, z = points[:, 0], points[:, 1], points[:, 2]
+    return np.stack([w[1] * z - w[2] * y, w[2] * x - w[0] * z, w[0] * y - w[1] * x], axis=1)
+
+
+def cross(a, b) -> np.ndarray:
+    """a x b for two 3-vectors."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])

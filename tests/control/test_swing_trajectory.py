@@ -1,0 +1,51 @@
+"""The three-point Bezier swing (section 3.7): endpoints, apex, derivatives."""
+
+import unittest
+
+import numpy as np
+from numpy.testing import assert_allclose
+
+from quad_drake.control.swing_trajectory import swing_reference
+
+P0 = np.array([[0.1, -0.13, 0.02], [0.2, 0.13, 0.17], [-0.15, -0.13, 0.02], [0.0, 0.1, -0.1]])
+PF = np.array([[0.3, -0.10, 0.02], [0.25, 0.13, 0.02], [-0.05, -0.15, 0.17], [0.0, 0.1, -0.1]])
+HEIGHT = 0.08
+DURATION = np.array([0.15, 0.15, 0.2, 0.1])
+
+
+class TestSwingReference(unittest.TestCase):
+    def test_endpoints_at_rest(self):
+        for s, target in ((0.0, P0), (1.0, PF)):
+            p, v, _ = swing_reference(P0, PF, HEIGHT, np.full(4, s), DURATION)
+            assert_allclose(p, target, atol=1e-12)
+            assert_allclose(v, np.zeros((4, 3)), atol=1e-12)
+
+    def test_apex_height(self):
+        """At mid-swing the foot is h_swing above the higher end point, at vertical rest."""
+        p, v, _ = swing_reference(P0, PF, HEIGHT, np.full(4, 0.5), DURATION)
+        assert_allclose(p[:, 2], np.maximum(P0[:, 2], PF[:, 2]) + HEIGHT, atol=1e-12)
+        assert_allclose(v[:, 2], 0.0, atol=1e-12)
+        samples = np.linspace(0, 1, 201)
+        heights = np.array([swing_reference(P0, PF, HEIGHT, np.full(4, s), DURATION)[0][:, 2]
+                            for s in samples])
+        assert_allclose(heights.max(axis=0), np.maximum(P0[:, 2], PF[:, 2]) + HEIGHT, atol=1e-9)
+
+    def test_velocity_and_acceleration_match_finite_differences(self):
+        """d/dt with s = t / T: central differences of p and v agree with v and a."""
+        step = 1e-6
+        for s in np.linspace(0.05, 0.95, 19):
+            if abs(s - 0.5) < 0.01:
+                continue  # the vertical acceleration switches branches at the apex
+            t = s * DURATION
+            p_plus, v_plus, _ = swing_reference(P0, PF, HEIGHT, (t + step) / DURATION, DURATION)
+            p_minus, v_minus, _ = swing_reference(P0, PF, HEIGHT, (t - step) / DURATION,
+                                                  DURATION)
+            _, v, a = swing_reference(P0, PF, HEIGHT, np.full(4, s), DURATION)
+            assert_allclose((p_plus - p_minus) / (2 * step), v, rtol=1e-6, atol=1e-6)
+            assert_allclose((v_plus - v_minus) / (2 * step), a, rtol=1e-4, atol=1e-3)
+
+    def test_progress_is_clamped(self):
+        p_before, _, _ = swing_reference(P0, PF, HEIGHT, np.full(4, -0.2), DURATION)
+        p_after, _, _ = swing_reference(P0, PF, HEIGHT, np.full(4, 1.3), DURATION)
+        assert_allclose(p_before, P0, atol=1e-12)
+        assert_allclose(p_after, PF, atol=1e-12)

@@ -1,0 +1,52 @@
+"""Raibert footholds (eq. 10): symmetric at rest, forward with speed, clamped to reach."""
+
+import unittest
+
+import numpy as np
+from numpy.testing import assert_allclose
+
+from quad_drake.planning.footstep_planner import FootstepPlannerParams, raibert_footholds
+from quad_drake.robot.model import Robot, RobotConfig
+
+
+class TestRaibertFootholds(unittest.TestCase):
+    def setUp(self):
+        self.robot = Robot(RobotConfig("a1"))
+        self.shoulders = self.robot.p_BH.copy()
+        self.shoulders[:, 1] += [leg.thigh_offset_y for leg in self.robot.legs]
+        self.params = FootstepPlannerParams()
+
+    def footholds(self, *, v=(0.0, 0.0), command=(0.0, 0.0, 0.0), yaw=0.0, remaining=0.1):
+        return raibert_footholds(
+            p_BH_shoulders=self.shoulders, p_WB=np.array([1.0, 2.0, 0.27]), yaw=yaw,
+            v_WB=np.array([*v, 0.0]), command=np.array(command),
+            swing_remaining=np.full(4, remaining), stance_duration=np.full(4, 0.15),
+            height=0.27, params=self.params, max_step=0.35 * self.robot.max_leg_reach)
+
+    def test_at_rest_under_the_shoulders(self):
+        footholds = self.footholds()
+        assert_allclose(footholds[:, :2], np.array([1.0, 2.0]) + self.shoulders[:, :2],
+                        atol=1e-12)
+
+    def test_tracking_speed_steps_half_the_stance_ahead(self):
+        """v = v_des = 0.5 m/s: p_f = hip(touchdown) + T_stance / 2 v."""
+        footholds = self.footholds(v=(0.5, 0.0), command=(0.5, 0.0, 0.0), remaining=0.1)
+        expected_x = 1.0 + self.shoulders[:, 0] + 0.5 * 0.1 + 0.15 / 2 * 0.5
+        assert_allclose(footholds[:, 0], expected_x, atol=1e-12)
+
+    def test_velocity_error_feedback_sign(self):
+        """Moving faster than commanded steps further ahead (to brake)."""
+        slow = self.footholds(v=(0.5, 0.0), command=(0.5, 0.0, 0.0))
+        fast = self.footholds(v=(0.8, 0.0), command=(0.5, 0.0, 0.0))
+        self.assertTrue(np.all(fast[:, 0] > slow[:, 0]))
+
+    def test_step_clamped_to_reach(self):
+        footholds = self.footholds(v=(5.0, 0.0), command=(0.0, 0.0, 0.0), remaining=0.0)
+        hips = np.array([1.0, 2.0]) + self.shoulders[:, :2]
+        steps = np.linalg.norm(footholds[:, :2] - hips, axis=1)
+        assert_allclose(steps, 0.35 * self.robot.max_leg_reach, rtol=1e-12)
+
+    def test_yaw_rotates_the_hips(self):
+        yawed = self.footholds(yaw=np.pi / 2)
+        assert_allclose(yawed[0, :2], [1.0 - self.shoulders[0, 1], 2.0 + self.shoulders[0, 0]],
+                        atol=1e-12)

@@ -1,0 +1,31 @@
+"""Smoke tests: every locomotion scenario for a short time, judged by the report."""
+
+import unittest
+
+from quad_drake.scenario import load_scenario
+from quad_drake.simulation.runner import RunOptions, run_scenario
+
+DURATION_S = 3.0
+# The command starts at 1.5 s: 3 s covers the rise, the stand-to-trot switch and 1.5 s of
+# commanded motion.
+SCENARIOS = ("trot_flat", "trot_fast", "trot_lateral", "turn_in_place", "velocity_schedule",
+             "trot_go1")
+
+
+class TestLocomotionSmoke(unittest.TestCase):
+    def test_scenarios_do_not_fall(self):
+        for name in SCENARIOS:
+            with self.subTest(scenario=name):
+                scenario = load_scenario(scenario_name=name)
+                report = run_scenario(scenario, name, RunOptions(duration=DURATION_S))
+                self.assertFalse(report["fell"], report["fall_reason"])
+                self.assertEqual(report["mpc"]["failures"], 0)
+                self.assertGreater(report["mpc"]["solves"], DURATION_S / 0.03)
+
+    def test_trot_moves_forward_and_estimator_tracks(self):
+        scenario = load_scenario(scenario_name="trot_flat")
+        report = run_scenario(scenario, "trot_flat", RunOptions(duration=DURATION_S))
+        # 0.5 m/s from 1.5 s (acceleration limited): well over 0.4 m by 3 s.
+        self.assertGreater(report["final_base_position_W"][0], 0.4)
+        self.assertLess(report["estimator"]["velocity_rms_mps"], 0.1)
+        self.assertLess(report["estimator"]["height_rms_m"], 0.02)
