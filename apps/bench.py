@@ -1,13 +1,20 @@
 """Benchmarks: medians over repeats, and ratios to a baseline measured in the same run.
 
-    python apps/bench.py [plant|loop|all] [--repeats N] [--sim-seconds S] [--json PATH]
+    python apps/bench.py [plant|mpc|wbic|loop|all] [--repeats N] [--sim-seconds S]
+                         [--json PATH]
 
 plant: the plant-only real-time factor -- the A1 standing on the stairs terrain, 1 ms, point
     contact, held by Drake's implicit actuator PD towards a constant posture, no Python
     systems.
     This is the baseline every later performance ratio divides by.
-loop: the closed-loop real-time factor of a scenario's whole Diagram (default: stand; the
-    trot scenario once F2 lands), reported as a ratio to `plant` from the same run.
+mpc: convex MPC solve times (program update + solve) over >= 1000 solves replayed from a
+    recorded trot (trot_flat's MPC inputs every 30 ms), per solver: Drake's Clarabel, Drake's
+    OSQP, and the clarabel package directly.
+wbic: the loop scenario with WBIC and with the J^T f leg controller: body orientation,
+    height and velocity errors of both (WBIC must not be worse), the WBIC tick (Pinocchio
+    terms + QP, and the whole tick), and each one's real-time factor over plant-only.
+loop: the closed-loop real-time factor of a scenario's whole Diagram (default trot_flat),
+    reported as a ratio to `plant` from the same run.
 
 Each benchmark runs in its own process (so peak memory is its own); the table and the JSON
 give {name: {median_ms, p99_ms, count, ...}} and loop: {realtime_factor,
@@ -112,9 +119,102 @@ def _closed_loop(sim_seconds: float, repeats: int, scenario_name: str) -> dict:
     }
 
 
+def _record_mpc_inputs(seconds: float):
+    """The MPC's inputs at each of its periodic solves during a trot_flat run."""
+    from quad_drake.scenario import load_scenario, make_diagram
+    from quad_drake.simulation.runner import prepare_simulator
+
+    scenario = load_scenario(scenario_name="trot_flat")
+    sim = make_diagram(scenario)
+    simulator = prepare_simulator(scenario, sim)
+    mpc = sim.controller.GetSubsystemByName("convex_mpc")
+    context = mpc.GetMyContextFromRoot(simulator.get_mutable_context())
+    simulator.Initialize()
+    records = []
+    dt = scenario.controller.mpc.dt
+    for k in range(1, int(seconds / dt)):
+        simulator.AdvanceTo(k * dt)
+        records.append(tuple(port.Eval(context).copy() for port in (
+            mpc.base_state_input, mpc.reference_trajectory_input, mpc.foot_positions_input,
+            mpc.contact_table_input)))
+    return scenario, sim.robot, records
+
+
+def _mpc_replay(sim_seconds: float, repeats: int) -> dict:
+    import dataclasses
+
+    from quad_drake.control.convex_mpc import ConvexMpcProblem
+
+    scenario, robot, records = _record_mpc_inputs(max(sim_seconds, 10.0))
+    params = scenario.controller.mpc
+    inertia = params.inertia_scale * robot.trunk_inertia_B
+    n = params.horizon_steps
+    rounds = max(repeats, int(np.ceil(1000 / len(records))))
+    results = {}
+    for solver in ("clarabel", "osqp", "clarabel_direct"):
+        problem = ConvexMpcProblem(mass=robot.mass, inertia_B=inertia,
+                                   params=dataclasses.replace(params, solver=solver))
+        times, failures = [], 0
+        for _ in range(rounds):
+            for x0, reference, feet, table in records:
+                start = time.perf_counter()
+                solution = problem.solve(x0, reference.reshape(n, 12),
+                                         feet.reshape(4, 3) - x0[3:6], table.reshape(n, 4),
+                                         float(x0[2]))
+                times.append(time.perf_counter() - start)
+                failures += not solution.success
+        results[f"mpc_{solver}"] = {
+            "median_ms": float(np.median(times) * 1e3),
+            "p99_ms": float(np.percentile(times, 99) * 1e3),
+            "count": len(times), "failures": failures,
+            "realtime_factor": float("nan"),
+            "what": f"MPC update+solve, {solver}, {len(records)} recorded trot states",
+            "peak_rss_mb": _peak_rss_mb(),
+        }
+    return results
+
+
+def _wbic_compare(sim_seconds: float, repeats: int, scenario_name: str) -> dict:
+    """The scenario with WBIC and with the J^T f leg controller, in one process."""
+    from quad_drake.scenario import load_scenario
+    from quad_drake.simulation.runner import RunOptions, run_scenario
+
+    results = {}
+    for wbic in (True, False):
+        scenario = load_scenario(scenario_name=scenario_name,
+                                 scenario_text=f"controller: {{wbic: {str(wbic).lower()}}}")
+        report = run_scenario(scenario, scenario_name, RunOptions(duration=sim_seconds))
+        name = "wbic" if wbic else "legs_jtf"
+        row = {
+            "count": 1, "realtime_factor": report["realtime_factor"],
+            "median_ms": float("nan"), "p99_ms": float("nan"),
+            "pitch_rms_error_rad": report["pitch_rms_error_rad"],
+            "roll_rms_error_rad": report["roll_rms_error_rad"],
+            "base_height_rms_error_m": report["base_height_rms_error_m"],
+            "velocity_tracking_rms_mps": report["velocity_tracking_rms_mps"],
+            "fell": report["fell"],
+            "what": f"'{scenario_name}' {sim_seconds:.0f} s, "
+                    + ("WBIC" if wbic else "swing impedance + stance J^T f"),
+            "peak_rss_mb": _peak_rss_mb(),
+        }
+        if wbic:
+            timing = report["timing"]
+            row["median_ms"] = timing["whole_body_controller"]["median_ms"]
+            row["p99_ms"] = timing["whole_body_controller"]["p99_ms"]
+            row["dynamics_plus_qp_median_ms"] = (timing["wbic_dynamics"]["median_ms"]
+                                                 + timing["wbic_qp"]["median_ms"])
+            row["tasks_median_ms"] = timing["wbic_tasks"]["median_ms"]
+        else:
+            row["median_ms"] = report["timing"]["leg_controller"]["median_ms"]
+            row["p99_ms"] = report["timing"]["leg_controller"]["p99_ms"]
+        results[name] = row
+    return results
+
+
 def _worker(queue, kind, kwargs):
     try:
-        result = {"plant": _plant_only, "loop": _closed_loop}[kind](**kwargs)
+        result = {"plant": _plant_only, "loop": _closed_loop, "mpc": _mpc_replay,
+                  "wbic": _wbic_compare}[kind](**kwargs)
         queue.put((kind, result, None))
     except Exception as error:  # noqa: BLE001 (reported in the table)
         queue.put((kind, None, repr(error)))
@@ -135,10 +235,11 @@ def _run_isolated(kind: str, **kwargs) -> dict:
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("which", nargs="?", default="all", choices=["plant", "loop", "all"])
+    parser.add_argument("which", nargs="?", default="all",
+                        choices=["plant", "mpc", "wbic", "loop", "all"])
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--sim-seconds", type=float, default=3.0)
-    parser.add_argument("--loop-scenario", default="stand")
+    parser.add_argument("--loop-scenario", default="trot_flat")
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args(argv)
     if args.repeats < 1 or args.sim_seconds <= 0:
@@ -147,16 +248,33 @@ def main(argv=None):
     results = {}
     # The baseline is always measured, so every ratio divides by this run's number.
     results["plant"] = _run_isolated("plant", sim_seconds=args.sim_seconds, repeats=args.repeats)
+    if args.which in ("mpc", "all"):
+        results.update(_run_isolated("mpc", sim_seconds=args.sim_seconds, repeats=args.repeats))
+    if args.which in ("wbic", "all"):
+        rows = _run_isolated("wbic", sim_seconds=max(args.sim_seconds, 5.0), repeats=1,
+                             scenario_name=args.loop_scenario)
+        for row in rows.values():
+            row["ratio_to_plant_only"] = (row["realtime_factor"]
+                                          / results["plant"]["realtime_factor"])
+        results.update(rows)
     if args.which in ("loop", "all"):
         loop = _run_isolated("loop", sim_seconds=args.sim_seconds, repeats=args.repeats,
                              scenario_name=args.loop_scenario)
         loop["ratio_to_plant_only"] = loop["realtime_factor"] / results["plant"]["realtime_factor"]
         results["loop"] = loop
-    print(f"{'benchmark':<10} {'median_ms':>10} {'p99_ms':>8} {'count':>6} {'RTF':>6} "
+    print(f"{'benchmark':<20} {'median_ms':>10} {'p99_ms':>8} {'count':>6} {'RTF':>6} "
           f"{'ratio':>6} {'peak MB':>8}  what")
     for name, row in results.items():
         ratio = row.get("ratio_to_plant_only", 1.0 if name == "plant" else float("nan"))
-        print(f"{name:<10} {row['median_ms']:>10.4f} {row['p99_ms']:>8.4f} {row['count']:>6d} "
+        if "pitch_rms_error_rad" in row:
+            extra = (f" | pitch {row['pitch_rms_error_rad']:.3f} roll "
+                     f"{row['roll_rms_error_rad']:.3f} rad rms, height "
+                     f"{row['base_height_rms_error_m'] * 100:.1f} cm, velocity "
+                     f"{row['velocity_tracking_rms_mps']:.3f} m/s")
+            if "dynamics_plus_qp_median_ms" in row:
+                extra += f", Pinocchio+QP {row['dynamics_plus_qp_median_ms']:.3f} ms"
+            row["what"] += extra
+        print(f"{name:<20} {row['median_ms']:>10.4f} {row['p99_ms']:>8.4f} {row['count']:>6d} "
               f"{row['realtime_factor']:>6.2f} {ratio:>6.2f} {row['peak_rss_mb']:>8.0f}  "
               f"{row['what']}")
     if args.json:

@@ -66,9 +66,11 @@ class BodyReference(LeafSystem):
         output_ports:
         - mpc_state
         - reference_trajectory
+        - desired_state
 
     mpc_state: x0 (12); reference_trajectory: horizon_steps x 12, row-major, for the MPC
-    steps k = 1..horizon_steps at spacing mpc_dt.
+    steps k = 1..horizon_steps at spacing mpc_dt; desired_state: the same reference now
+    (12; for the whole-body controller's body tasks).
     """
 
     def __init__(self, *, robot, params: BodyReferenceParams, horizon_steps: int,
@@ -95,6 +97,10 @@ class BodyReference(LeafSystem):
             "mpc_state", 12, self._calc_mpc_state)
         self.reference_trajectory_output = self.DeclareVectorOutputPort(
             "reference_trajectory", horizon_steps * 12, self._calc_reference,
+            prerequisites_of_calc={self.discrete_state_ticket(self._desired),
+                                   self.time_ticket()})
+        self.desired_state_output = self.DeclareVectorOutputPort(
+            "desired_state", 12, self._calc_desired_state,
             prerequisites_of_calc={self.discrete_state_ticket(self._desired),
                                    self.time_ticket()})
 
@@ -143,17 +149,24 @@ class BodyReference(LeafSystem):
         return desired[6] + blend * (target - desired[6])
 
     def _calc_reference(self, context, output: BasicVector):
+        output.SetFromVector(self._rows(context, self._mpc_dt * np.arange(
+            1, self._horizon + 1)).reshape(-1))
+
+    def _calc_desired_state(self, context, output: BasicVector):
+        output.SetFromVector(self._rows(context, np.zeros(1))[0])
+
+    def _rows(self, context, elapsed) -> np.ndarray:
+        """Reference states (len(elapsed) x 12) at the given times from now."""
         desired = context.get_discrete_state(self._desired).get_value()
         xy, yaw, filtered = desired[0:2], desired[2], desired[3:6]
         height = self._height_reference(context, desired)
-        elapsed = self._mpc_dt * np.arange(1, self._horizon + 1)
         yaw_k = yaw + filtered[2] * elapsed
         c, s = np.cos(yaw_k), np.sin(yaw_k)
-        rows = np.zeros((self._horizon, 12))
+        rows = np.zeros((len(elapsed), 12))
         rows[:, 2] = yaw_k
         rows[:, 9] = c * filtered[0] - s * filtered[1]
         rows[:, 10] = s * filtered[0] + c * filtered[1]
         rows[:, 3:5] = xy + rows[:, 9:11] * elapsed[:, None]
         rows[:, 5] = height
         rows[:, 8] = filtered[2]
-        output.SetFromVector(rows.reshape(-1))
+        return rows

@@ -29,3 +29,12 @@ class TestLocomotionSmoke(unittest.TestCase):
         self.assertGreater(report["final_base_position_W"][0], 0.4)
         self.assertLess(report["estimator"]["velocity_rms_mps"], 0.1)
         self.assertLess(report["estimator"]["height_rms_m"], 0.02)
+
+    def test_leg_controller_path_still_trots(self):
+        """The J^T f leg controller (controller.wbic: false) stays working beside WBIC."""
+        scenario = load_scenario(scenario_name="trot_flat",
+                                 scenario_text="controller: {wbic: false}")
+        report = run_scenario(scenario, "trot_flat", RunOptions(duration=DURATION_S))
+        self.assertFalse(report["fell"], report["fall_reason"])
+        self.assertIn("leg_controller", report["timing"])
+        self.assertNotIn("whole_body_controller", report["timing"])

@@ -1,0 +1,613 @@
+"""WBIC (paper eq. 5): the task hierarchy, the QP and the torques, checked against Drake.
+
+Forces are ground reaction forces ON the robot in W, legs FR, FL, RR, RL; joint vectors in
+project order. The dynamics checks use Drake's MultibodyPlant (independent of the
+controller's Pinocchio terms): with Drake's v = [w_WB, v_WB (W), joints], the controller's
+Pinocchio acceleration qddot = [d/dt v_B, d/dt w_B (B), joints] maps to
+vdot = [R wdot_B, R (vdot_B + w_B x v_B), joints].
+"""
+
+import dataclasses
+import unittest
+
+import numpy as np
+from numpy.testing import assert_allclose, assert_array_equal
+from pydrake.common.eigen_geometry import Quaternion
+from pydrake.math import RollPitchYaw, RotationMatrix
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+
+from quad_drake.common.config_loading import load_typed
+from quad_drake.control import motor_command
+from quad_drake.control.swing_trajectory import swing_reference
+from quad_drake.control.whole_body_controller import (
+    WholeBodyController,
+    WholeBodyControllerParams,
+)
+from quad_drake.robot.drake_plant import add_robot_to_plant
+from quad_drake.robot.index_maps import IndexMaps
+from quad_drake.robot.leg_kinematics import foot_positions_in_base
+from quad_drake.robot.model import Robot, RobotConfig
+
+GRAVITY = 9.81
+INPUT_SIZES = {"base_state": 13, "joint_positions": 12, "joint_velocities": 12, "contact": 4,
+               "swing_progress": 4, "swing_duration": 4, "footholds": 12, "foot_forces": 12,
+               "body_reference": 12}
+CONSTRAINT_SLACK = 1e-7  # [N] solver residual allowed on the friction pyramid / fz bounds
+
+
+@dataclasses.dataclass
+class Inputs:
+    """One set of controller inputs (Drake conventions, see module docstring)."""
+
+    base_state: np.ndarray
+    joint_positions: np.ndarray
+    joint_velocities: np.ndarray
+    contact: np.ndarray
+    swing_progress: np.ndarray
+    swing_duration: np.ndarray
+    footholds: np.ndarray
+    foot_forces: np.ndarray
+    body_reference: np.ndarray
+
+
+class TestWholeBodyController(unittest.TestCase):
+
+    @classmethod
+    def setUpClass(cls):
+        cls.robot = Robot(RobotConfig("a1"))
+        cls.weight = cls.robot.mass * GRAVITY
+        config = MultibodyPlantConfig(time_step=0.0)
+        cls.plant, scene_graph = AddMultibodyPlant(config, DiagramBuilder())
+        cls.instance = add_robot_to_plant(cls.plant, scene_graph, cls.robot, friction=0.8)
+        cls.plant.Finalize()
+        cls.maps = IndexMaps(robot=cls.robot, plant=cls.plant, model_instance=cls.instance)
+        cls.plant_context = cls.plant.CreateDefaultContext()
+        cls.feet = [cls.plant.GetFrameByName(name, cls.instance)
+                    for name in cls.robot.foot_frame_names]
+
+    # ----- helpers -------------------------------------------------------------------------
+
+    def make_dut(self, **overrides):
+        dut = WholeBodyController(robot=self.robot,
+                                  params=WholeBodyControllerParams(**overrides))
+        return dut, dut.CreateDefaultContext()
+
+    def fix(self, dut, context, inputs: Inputs):
+        for name in INPUT_SIZES:
+            dut.GetInputPort(name).FixValue(context, getattr(inputs, name))
+
+    def set_plant_state(self, inputs: Inputs):
+        maps = self.maps
+        q = np.zeros(maps.nq)
+        q[maps.drake_q_base:maps.drake_q_base + 4] = inputs.base_state[0:4]
+        q[maps.drake_q_base + 4:maps.drake_q_base + 7] = inputs.base_state[4:7]
+        q[maps.drake_q_joints] = inputs.joint_positions
+        v = np.zeros(maps.nv)
+        v[maps.drake_v_base:maps.drake_v_base + 3] = inputs.base_state[7:10]
+        v[maps.drake_v_base + 3:maps.drake_v_base + 6] = inputs.base_state[10:13]
+        v[maps.drake_v_joints] = inputs.joint_velocities
+        self.plant.SetPositions(self.plant_context, self.instance, q)
+        self.plant.SetVelocities(self.plant_context, self.instance, v)
+
+    def foot_positions_W(self, inputs: Inputs) -> np.ndarray:
+        self.set_plant_state(inputs)
+        world = self.plant.world_frame()
+        return np.array([self.plant.CalcPointsPositions(self.plant_context, foot,
+                                                        np.zeros(3), world).reshape(3)
+                         for foot in self.feet])
+
+    def drake_dynamics(self, inputs: Inputs):
+        """M, C v - tau_g, the feet's J (3x18 each, wrt v) and Jdot v (3 each), in Drake."""
+        self.set_plant_state(inputs)
+        plant, context, world = self.plant, self.plant_context, self.plant.world_frame()
+        M = plant.CalcMassMatrix(context)
+        bias = plant.CalcBiasTerm(context) - plant.CalcGravityGeneralizedForces(context)
+        J = [plant.CalcJacobianTranslationalVelocity(
+            context, JacobianWrtVariable.kV, foot, np.zeros(3), world, world)
+            for foot in self.feet]
+        J_dot_v = [plant.CalcBiasTranslationalAcceleration(
+            context, JacobianWrtVariable.kV, foot, np.zeros(3), world, world).reshape(3)
+            for foot in self.feet]
+        return M, bias, J, J_dot_v
+
+    def drake_vdot(self, inputs: Inputs, qddot_pinocchio) -> np.ndarray:
+        """Drake's vdot from the controller's Pinocchio qddot (module docstring)."""
+        maps = self.maps
+        R_WB = self.rotation(inputs)
+        w_B = R_WB.T @ inputs.base_state[7:10]
+        v_B = R_WB.T @ inputs.base_state[10:13]
+        vdot = np.zeros(maps.nv)
+        vdot[maps.drake_v_base:maps.drake_v_base + 3] = R_WB @ qddot_pinocchio[3:6]
+        vdot[maps.drake_v_base + 3:maps.drake_v_base + 6] = R_WB @ (
+            qddot_pinocchio[0:3] + np.cross(w_B, v_B))
+        vdot[maps.drake_v_joints] = qddot_pinocchio[maps.pinocchio_v_joints]
+        return vdot
+
+    @staticmethod
+    def rotation(inputs: Inputs) -> np.ndarray:
+        return RotationMatrix(Quaternion(inputs.base_state[0:4])).matrix()
+
+    def body_state(self, inputs: Inputs) -> np.ndarray:
+        """The body reference that equals the current state: [rpy, p_WC, w, v_WC]."""
+        R_WB = self.rotation(inputs)
+        r_W = R_WB @ self.robot.p_BCom_nominal
+        w_W = inputs.base_state[7:10]
+        return np.concatenate([RollPitchYaw(RotationMatrix(R_WB)).vector(),
+                               inputs.base_state[4:7] + r_W, w_W,
+                               inputs.base_state[10:13] + np.cross(w_W, r_W)])
+
+    def static_forces(self, inputs: Inputs) -> np.ndarray:
+        """The forces (12, zero for swing legs) that balance the floating-base rows of
+        Drake's dynamics at rest (least squares, minimum norm): f_MPC consistent with the
+        dynamics."""
+        _, bias, J, _ = self.drake_dynamics(inputs)
+        stance = inputs.contact > 0.5
+        base = slice(self.maps.drake_v_base, self.maps.drake_v_base + 6)
+        J_c = np.vstack([J[leg] for leg in range(4) if stance[leg]])
+        f = np.linalg.lstsq(J_c[:, base].T, bias[base], rcond=None)[0]
+        forces = np.zeros(12)
+        forces[np.repeat(stance, 3)] = f
+        return forces
+
+    def standing_inputs(self, *, height_offset=0.0, roll=0.0) -> Inputs:
+        """The A1 at its nominal stance, at rest, feet on the ground (z = foot radius) unless
+        the base is moved, all legs in stance, f_MPC = the static forces, body reference =
+        the nominal (unmoved) state."""
+        robot = self.robot
+        p_WB = np.array([0.0, 0.0, robot.nominal_base_height])
+        nominal = Inputs(
+            base_state=np.concatenate([[1.0, 0, 0, 0], p_WB, np.zeros(6)]),
+            joint_positions=robot.nominal_joint_positions.copy(),
+            joint_velocities=np.zeros(12), contact=np.ones(4),
+            swing_progress=np.zeros(4), swing_duration=np.full(4, 0.15),
+            footholds=(robot.nominal_p_BF + p_WB).reshape(12), foot_forces=np.zeros(12),
+            body_reference=np.zeros(12))
+        nominal.body_reference = self.body_state(nominal)
+        quaternion = RotationMatrix(RollPitchYaw(roll, 0.0, 0.0)).ToQuaternion().wxyz()
+        nominal.base_state[0:4] = quaternion
+        nominal.base_state[6] += height_offset
+        nominal.foot_forces = self.static_forces(nominal)
+        return nominal
+
+    def random_inputs(self, rng, *, min_stance=2) -> Inputs:
+        """Random attitude (within 0.3 rad), joints near nominal, random velocities, a random
+        contact pattern with >= min_stance stance legs, swing phases and footholds, a body
+        reference near the state, and f_MPC near static, sometimes outside the cone."""
+        robot = self.robot
+        while True:
+            contact = (rng.uniform(size=4) < 0.6).astype(float)
+            if contact.sum() >= min_stance:
+                break
+        rpy = RollPitchYaw(rng.uniform(-0.3, 0.3, size=3))
+        base = np.concatenate([
+            rpy.ToQuaternion().wxyz(),
+            [rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5),
+             robot.nominal_base_height + rng.uniform(-0.03, 0.03)],
+            rng.normal(scale=0.5, size=3), rng.normal(scale=0.3, size=3)])
+        inputs = Inputs(
+            base_state=base,
+            joint_positions=robot.nominal_joint_positions + rng.uniform(-0.25, 0.25, 12),
+            joint_velocities=rng.normal(scale=2.0, size=12), contact=contact,
+            swing_progress=rng.uniform(size=4), swing_duration=rng.uniform(0.1, 0.3, 4),
+            footholds=np.zeros(12), foot_forces=np.zeros(12), body_reference=np.zeros(12))
+        inputs.footholds = (self.foot_positions_W(inputs)
+                            + rng.uniform(-0.08, 0.08, (4, 3))).reshape(12)
+        inputs.body_reference = self.body_state(inputs) + rng.normal(scale=0.02, size=12)
+        forces = np.tile([0.0, 0.0, self.weight / contact.sum()], 4).reshape(4, 3)
+        forces += rng.normal(scale=10.0, size=(4, 3))
+        if rng.uniform() < 0.4:  # push some legs outside the friction pyramid / fz bounds
+            leg = rng.integers(4)
+            forces[leg, 0] = rng.choice([-1, 1]) * 2.0 * abs(forces[leg, 2])
+        if rng.uniform() < 0.2:
+            forces[rng.integers(4), 2] = rng.choice([-20.0, 200.0])
+        forces[contact < 0.5] = 0.0
+        inputs.foot_forces = forces.reshape(12)
+        return inputs
+
+    def update(self, dut, context):
+        """One periodic tick, applied to the context; returns the new motor command."""
+        context.SetDiscreteState(dut.EvalUniquePeriodicDiscreteUpdate(context))
+        return dut.motor_command_output.Eval(context)
+
+    def assert_dynamics_hold(self, inputs: Inputs, solution):
+        """Drake's equations of motion with the solution's qddot and forces: the floating-
+        base rows hold and the joint rows are the solution's (unclamped) torques."""
+        M, bias, J, _ = self.drake_dynamics(inputs)
+        vdot = self.drake_vdot(inputs, solution.qddot)
+        generalized = M @ vdot + bias - sum(
+            J[leg].T @ solution.forces_W[leg] for leg in range(4))
+        base = slice(self.maps.drake_v_base, self.maps.drake_v_base + 6)
+        assert_allclose(generalized[base], np.zeros(6), atol=1e-6)
+        assert_allclose(solution.tau_unclamped, generalized[self.maps.drake_v_joints],
+                        atol=1e-6)
+
+    # ----- parameters and ports ------------------------------------------------------------
+
+    def test_params(self):
+        WholeBodyControllerParams().validate()
+        params = load_typed(schema=WholeBodyControllerParams,
+                            data="kp_swing: 250\nweight_delta_a: [0.5]\nsolver: clarabel\n")
+        self.assertEqual(params.kp_swing, 250.0)
+        assert_array_equal(params.q1(), np.full(6, 0.5))
+        for key, value in (("fz_max", -1.0), ("friction_coefficient", 0.0),
+                           ("weight_delta_a", [1.0, 2.0]), ("weight_delta_f", [0.0]),
+                           ("solver", "qpoases"), ("period", 0.0), ("kp_swing", -1.0),
+                           ("swing_height", 0.0), ("touchdown_depth", -0.01)):
+            with self.assertRaisesRegex(ValueError, f"controller.whole_body.{key}"):
+                WholeBodyControllerParams(**{key: value}).validate()
+
+    def test_ports(self):
+        dut, _ = self.make_dut()
+        self.assertEqual(dut.get_name(), "whole_body_controller")
+        self.assertEqual({dut.get_input_port(i).get_name(): dut.get_input_port(i).size()
+                          for i in range(dut.num_input_ports())}, INPUT_SIZES)
+        self.assertEqual({dut.get_output_port(i).get_name(): dut.get_output_port(i).size()
+                          for i in range(dut.num_output_ports())},
+                         {"motor_command": 60, "swing_reference": 12, "statistics": 3})
+
+    # ----- standing ------------------------------------------------------------------------
+
+    def test_standing_needs_no_relaxation(self):
+        inputs = self.standing_inputs()
+        # The static forces carry the weight (a check on the test's f_MPC).
+        self.assertAlmostEqual(inputs.foot_forces[2::3].sum(), self.weight, delta=1e-9)
+        for solver in ("closed_form_then_clarabel", "clarabel"):
+            dut, context = self.make_dut(solver=solver)
+            self.fix(dut, context, inputs)
+            solution = dut.calc_solution(context)
+            self.assertEqual(solution.status,
+                             "closed_form" if solver != "clarabel" else "clarabel")
+            tolerance = 1e-9 if solver != "clarabel" else 1e-6
+            assert_allclose(solution.qddot_cmd, np.zeros(18), atol=1e-9)
+            assert_allclose(solution.delta_a, np.zeros(6), atol=tolerance)
+            assert_allclose(solution.delta_f, np.zeros(12), atol=tolerance)
+            assert_allclose(solution.forces_W.reshape(12), inputs.foot_forces,
+                            atol=tolerance)
+            self.assert_dynamics_hold(inputs, solution)
+        # Standing torques are the static ones: g_j - J_j^T f (Drake).
+        command = self.update(dut, context)
+        q_des, v_des, kp, kd, tau = motor_command.unpack(command)
+        assert_allclose(tau, solution.tau, atol=1e-12)
+        assert_allclose(q_des, inputs.joint_positions, atol=1e-9)
+        assert_allclose(v_des, np.zeros(12), atol=1e-9)
+        params = WholeBodyControllerParams()
+        assert_array_equal(kp, np.full(12, params.kp_joint_stance))
+        assert_array_equal(kd, np.full(12, params.kd_joint_stance))
+        # Pinocchio's feet are Drake's (the controller's frames and mapping).
+        assert_allclose(solution.p_WF, self.foot_positions_W(inputs), atol=1e-9)
+        assert_allclose(dut.swing_reference_output.Eval(context),
+                        solution.p_WF.reshape(12), atol=1e-12)
+
+    # ----- dynamics, tasks and constraints in random states --------------------------------
+
+    def test_random_states_dynamics_and_constraints(self):
+        rng = np.random.default_rng(7)
+        params = WholeBodyControllerParams()
+        dut, context = self.make_dut()
+        limits = self.robot.torque_limits
+        statuses = []
+        for _ in range(40):
+            inputs = self.random_inputs(rng)
+            self.fix(dut, context, inputs)
+            solution = dut.calc_solution(context)
+            statuses.append(solution.status)
+            self.assertTrue(solution.ok, solution.status)
+            self.assert_dynamics_hold(inputs, solution)
+            f = solution.forces_W
+            stance = inputs.contact > 0.5
+            assert_array_equal(f[~stance], 0.0)
+            fz = f[stance, 2]
+            self.assertTrue(np.all(fz >= params.fz_min - CONSTRAINT_SLACK), fz)
+            self.assertTrue(np.all(fz <= params.fz_max + CONSTRAINT_SLACK), fz)
+            self.assertTrue(np.all(np.abs(f[stance, 0:2])
+                                   <= params.friction_coefficient * fz[:, None]
+                                   + CONSTRAINT_SLACK), f)
+            command = self.update(dut, context)
+            tau = motor_command.unpack(command)[4]
+            self.assertTrue(np.all(np.isfinite(command)))
+            self.assertTrue(np.all(np.abs(tau) <= limits + 1e-12))
+            assert_allclose(tau, np.clip(solution.tau_unclamped, -limits, limits))
+        # Both paths ran: feasible closed-form minima and QP solves (f_MPC outside the cone).
+        self.assertIn("closed_form", statuses)
+        self.assertIn("clarabel", statuses)
+        statistics = dut.statistics_output.Eval(context)
+        assert_array_equal(statistics[0:2], [40, 0])
+        self.assertEqual(dut.qp_solve_count(context), statuses.count("clarabel"))
+
+    def test_tasks_are_achieved(self):
+        """Away from singularities the hierarchy achieves every task: stance feet do not
+        accelerate, swing feet follow their commanded accelerations, the body tasks theirs
+        (all checked with Drake's kinematics)."""
+        rng = np.random.default_rng(3)
+        params = WholeBodyControllerParams()
+        for contact in ([1, 0, 0, 1], [0, 1, 1, 0], [1, 1, 1, 0], [1, 1, 1, 1]):
+            inputs = self.random_inputs(rng)
+            inputs.contact = np.array(contact, dtype=float)
+            dut, context = self.make_dut()  # fresh state: swing legs lift off here
+            self.fix(dut, context, inputs)
+            solution = dut.calc_solution(context)
+            _, _, J, J_dot_v = self.drake_dynamics(inputs)
+            vdot = self.drake_vdot(inputs, solution.qddot_cmd)
+            v = self.plant.GetVelocities(self.plant_context, self.instance)
+            p_WF = self.foot_positions_W(inputs)
+            v_WF = [J[leg] @ v for leg in range(4)]
+            footholds = inputs.footholds.reshape(4, 3) - [0.0, 0.0, params.touchdown_depth]
+            p_ref, v_ref, a_ref = swing_reference(
+                p_WF, footholds, params.swing_height,
+                inputs.swing_progress, inputs.swing_duration)
+            for leg in range(4):
+                acceleration = J[leg] @ vdot + J_dot_v[leg]
+                if contact[leg]:
+                    expected = np.zeros(3)
+                else:
+                    expected = (a_ref[leg] + params.kp_swing * (p_ref[leg] - p_WF[leg])
+                                + params.kd_swing * (v_ref[leg] - v_WF[leg]))
+                    assert_allclose(solution.p_ref[leg], p_ref[leg], atol=1e-12)
+                assert_allclose(acceleration, expected, atol=1e-4 * max(
+                    1.0, np.max(np.abs(expected))), err_msg=f"contact {contact} leg {leg}")
+            # Body orientation: wdot_W = Kp log(R_ref R^T) + Kd (w_ref - w).
+            w_W = inputs.base_state[7:10]
+            R_WB = self.rotation(inputs)
+            R_ref = RollPitchYaw(inputs.body_reference[0:3]).ToRotationMatrix()
+            error = (R_ref @ RotationMatrix(R_WB).inverse()).ToAngleAxis()
+            expected = (params.kp_body_orientation * error.axis() * error.angle()
+                        + params.kd_body_orientation * (inputs.body_reference[6:9] - w_W))
+            base = self.maps.drake_v_base
+            assert_allclose(vdot[base:base + 3], expected, atol=1e-4 * max(
+                1.0, np.max(np.abs(expected))))
+            # Body position of C = p_WB + R p_BC: a_C = a_B + wdot x r + w x (w x r).
+            r_W = R_WB @ self.robot.p_BCom_nominal
+            a_C = (vdot[base + 3:base + 6] + np.cross(vdot[base:base + 3], r_W)
+                   + np.cross(w_W, np.cross(w_W, r_W)))
+            p_WC = inputs.base_state[4:7] + r_W
+            v_WC = inputs.base_state[10:13] + np.cross(w_W, r_W)
+            expected = (params.kp_body_position * (inputs.body_reference[3:6] - p_WC)
+                        + params.kd_body_position * (inputs.body_reference[9:12] - v_WC))
+            assert_allclose(a_C, expected, atol=1e-4 * max(1.0, np.max(np.abs(expected))))
+
+            # The kinematic hierarchy: delta_q achieves the position errors and qdot_cmd the
+            # reference velocities (stance feet: zero), to first order.
+            for vector, targets in (
+                    (solution.delta_q, (p_ref - p_WF, R_ref @ RotationMatrix(R_WB).inverse(),
+                                        inputs.body_reference[3:6] - p_WC)),
+                    (solution.qdot_cmd, (v_ref, inputs.body_reference[6:9],
+                                         inputs.body_reference[9:12]))):
+                feet_targets, orientation_target, position_target = targets
+                if isinstance(orientation_target, RotationMatrix):
+                    angle_axis = orientation_target.ToAngleAxis()
+                    orientation_target = angle_axis.axis() * angle_axis.angle()
+                drake_vector = self.drake_vdot(inputs, vector) * 0.0
+                drake_vector[base:base + 3] = R_WB @ vector[3:6]
+                drake_vector[base + 3:base + 6] = R_WB @ vector[0:3]
+                drake_vector[self.maps.drake_v_joints] = vector[self.maps.pinocchio_v_joints]
+                for leg in range(4):
+                    expected = np.zeros(3) if contact[leg] else feet_targets[leg]
+                    assert_allclose(J[leg] @ drake_vector, expected, atol=1e-6)
+                assert_allclose(drake_vector[base:base + 3], orientation_target, atol=1e-6)
+                assert_allclose(drake_vector[base + 3:base + 6]
+                                + np.cross(drake_vector[base:base + 3], r_W), position_target,
+                                atol=1e-6)
+
+    def test_flight_phase(self):
+        """No stance leg: no forces, delta_a alone satisfies the floating-base rows."""
+        rng = np.random.default_rng(2)
+        inputs = self.random_inputs(rng)
+        inputs.contact = np.zeros(4)
+        inputs.foot_forces = np.zeros(12)
+        dut, context = self.make_dut()
+        self.fix(dut, context, inputs)
+        solution = dut.calc_solution(context)
+        self.assertEqual(solution.status, "no_contact")
+        assert_array_equal(solution.forces_W, 0.0)
+        self.assert_dynamics_hold(inputs, solution)
+        command = self.update(dut, context)
+        self.assertTrue(np.all(np.isfinite(command)))
+
+    def test_near_singular_swing_leg(self):
+        """A swing leg with an almost straight knee asked to reach further down: the
+        singularity-robust damping keeps its joint step and accelerations bounded."""
+        for calf in (-1e-3, 0.0):
+            inputs = self.standing_inputs()
+            inputs.contact = np.array([1.0, 1.0, 1.0, 0.0])
+            inputs.joint_positions[10:12] = [0.0, calf]
+            inputs.foot_forces = self.static_forces(inputs)
+            footholds = self.foot_positions_W(inputs)
+            footholds[3, 2] -= 0.05
+            inputs.footholds = footholds.reshape(12)
+            inputs.swing_progress[3] = 0.9
+            dut, context = self.make_dut()
+            self.fix(dut, context, inputs)
+            solution = dut.calc_solution(context)
+            self.assertTrue(solution.ok, solution.status)
+            self.assertLess(np.max(np.abs(solution.delta_q)), 0.1, calf)
+            self.assertLess(np.max(np.abs(solution.qddot_cmd)), 1e3, calf)
+            self.assert_dynamics_hold(inputs, solution)
+
+    def test_swing_joint_targets(self):
+        """A swing leg's joint targets put its foot on the reference (to first order), the
+        swing gains are used and the lift-off point is latched in the state."""
+        params = WholeBodyControllerParams()
+        inputs = self.standing_inputs()
+        inputs.contact = np.array([1.0, 0.0, 0.0, 1.0])
+        inputs.foot_forces = self.static_forces(inputs)
+        inputs.swing_progress = np.array([0.0, 0.1, 0.1, 0.0])
+        p_WF0 = self.foot_positions_W(inputs)
+        footholds = p_WF0.copy()
+        footholds[[1, 2], 0] += 0.06
+        inputs.footholds = footholds.reshape(12)
+        dut, context = self.make_dut()
+        self.fix(dut, context, inputs)
+        command = self.update(dut, context)
+        q_des, _, kp, kd, _ = motor_command.unpack(command)
+        p_ref, _, _ = swing_reference(p_WF0, footholds - [0.0, 0.0, params.touchdown_depth],
+                                      params.swing_height,
+                                      inputs.swing_progress, inputs.swing_duration)
+        p_BF = foot_positions_in_base(self.robot, q_des)
+        R_WB = self.rotation(inputs)
+        p_WF_des = inputs.base_state[4:7] + p_BF @ R_WB.T
+        for leg in (1, 2):
+            self.assertGreater(np.linalg.norm(p_ref[leg] - p_WF0[leg]), 0.005)
+            assert_allclose(p_WF_des[leg], p_ref[leg], atol=1e-3)
+        assert_allclose(p_WF_des[[0, 3]], p_WF0[[0, 3]], atol=1e-6)
+        assert_allclose(dut.swing_reference_output.Eval(context).reshape(4, 3)[[1, 2]],
+                        p_ref[[1, 2]], atol=1e-12)
+        assert_array_equal(kp, np.repeat([params.kp_joint_stance, params.kp_joint_swing,
+                                          params.kp_joint_swing, params.kp_joint_stance], 3))
+        assert_array_equal(kd, np.repeat([params.kd_joint_stance, params.kd_joint_swing,
+                                          params.kd_joint_swing, params.kd_joint_stance], 3))
+        # The lift-off points stay latched while the legs swing and the robot moves.
+        inputs.base_state[4] += 0.05
+        self.fix(dut, context, inputs)
+        solution = dut.calc_solution(context)
+        assert_allclose(solution.liftoff[[1, 2]], p_WF0[[1, 2]], atol=1e-12)
+        assert_allclose(solution.liftoff[[0, 3]], p_WF0[[0, 3]] + [0.05, 0, 0], atol=1e-12)
+
+    def test_solvers_agree(self):
+        """Where the closed-form minimum is infeasible, clarabel and Drake's OSQP find the
+        same optimum; where it is feasible, the closed form is the QP's optimum."""
+        rng = np.random.default_rng(11)
+        duts = {solver: self.make_dut(solver=solver)
+                for solver in ("closed_form_then_clarabel", "clarabel", "osqp")}
+        cases = {"closed_form": 0, "clarabel": 0}
+        while min(cases.values()) < 3:
+            inputs = self.random_inputs(rng)
+            solutions = {}
+            for solver, (dut, context) in duts.items():
+                self.fix(dut, context, inputs)
+                solutions[solver] = dut.calc_solution(context)
+            reference = solutions["closed_form_then_clarabel"]
+            cases[reference.status] += 1
+            self.assertEqual(solutions["clarabel"].status, "clarabel")
+            self.assertEqual(solutions["osqp"].status, "osqp")
+            assert_allclose(solutions["clarabel"].forces_W, reference.forces_W, atol=1e-5)
+            assert_allclose(solutions["clarabel"].delta_a, reference.delta_a, atol=1e-5)
+            # ADMM (OSQP) converges to ~1e-2 N here; the interior point to ~1e-6 N.
+            assert_allclose(solutions["osqp"].forces_W, reference.forces_W, atol=5e-2)
+
+    # ----- corrective action ---------------------------------------------------------------
+
+    def test_low_body_pushes_up(self):
+        """The base 2 cm below its reference: the commanded base acceleration points up
+        (Kp e) and the solved forces carry about the momentum rate of that raise on top of
+        the weight (default weights: forces adapt). With MIT Cheetah's weights (which trust
+        f_MPC) the forces stay near f_MPC and delta_a absorbs the difference instead."""
+        inputs = self.standing_inputs(height_offset=-0.02)
+        params = WholeBodyControllerParams()
+        dut, context = self.make_dut()
+        self.fix(dut, context, inputs)
+        solution = dut.calc_solution(context)
+        base_acceleration_W = self.rotation(inputs) @ solution.qddot_cmd[0:3]
+        self.assertAlmostEqual(base_acceleration_W[2], params.kp_body_position * 0.02,
+                               delta=1e-6)
+        self.assertGreater(solution.qddot[2], 0.0)
+        extra = solution.forces_W[:, 2].sum() - self.weight
+        # Less than m a (the legs' COM rises less than the body's), but most of it.
+        self.assertGreater(extra, 0.5 * self.robot.mass * 2.0)
+        self.assertLess(extra, self.robot.mass * 2.0)
+        self.assertLess(np.linalg.norm(solution.delta_a), 0.2)
+        self.assert_dynamics_hold(inputs, solution)
+        trusting_dut, trusting_context = self.make_dut(weight_delta_a=[0.1],
+                                                       weight_delta_f=[1.0])
+        self.fix(trusting_dut, trusting_context, inputs)
+        trusting = trusting_dut.calc_solution(trusting_context)
+        self.assertGreater(trusting.forces_W[:, 2].sum(), self.weight)
+        self.assertLess(trusting.forces_W[:, 2].sum(), self.weight + 1.0)
+        self.assertLess(trusting.qddot[2], 0.5)
+        # The torques that realise it differ from the static stance's.
+        static_dut, static_context = self.make_dut()
+        standing = self.standing_inputs(height_offset=-0.02)
+        standing.body_reference = self.body_state(standing)
+        self.fix(static_dut, static_context, standing)
+        static = static_dut.calc_solution(static_context)
+        self.assertGreater(np.linalg.norm(solution.tau - static.tau), 0.5)
+
+    def test_roll_error_corrects(self):
+        """The base rolled +0.15 rad from a level reference: the commanded angular
+        acceleration about x is negative and so is the forces' moment about C."""
+        roll = 0.15
+        inputs = self.standing_inputs(roll=roll)
+        params = WholeBodyControllerParams()
+        for overrides, min_moment in (({}, 0.3), ({"weight_delta_a": [0.1],
+                                                   "weight_delta_f": [1.0]}, 0.0)):
+            dut, context = self.make_dut(**overrides)
+            self.fix(dut, context, inputs)
+            solution = dut.calc_solution(context)
+            R_WB = self.rotation(inputs)
+            angular_acceleration_W = R_WB @ solution.qddot_cmd[3:6]
+            self.assertAlmostEqual(angular_acceleration_W[0], -params.kp_body_orientation
+                                   * roll, delta=1e-6)
+            p_WC = inputs.base_state[4:7] + R_WB @ self.robot.p_BCom_nominal
+            p_WF = self.foot_positions_W(inputs)
+            moment = np.sum(np.cross(p_WF - p_WC, solution.forces_W), axis=0)
+            static_moment = np.sum(np.cross(p_WF - p_WC,
+                                            inputs.foot_forces.reshape(4, 3)), axis=0)
+            self.assertLess(moment[0] - static_moment[0], -min_moment, overrides)
+            self.assertLess(moment[0] - static_moment[0], 0.0)
+
+    # ----- robustness ----------------------------------------------------------------------
+
+    def test_non_finite_inputs_hold_the_command(self):
+        inputs = self.standing_inputs()
+        dut, context = self.make_dut()
+        self.fix(dut, context, inputs)
+        Simulator(dut, context).Initialize()  # the initialization event: one tick
+        for _ in range(3):
+            command = self.update(dut, context).copy()
+        statistics = dut.statistics_output.Eval(context).copy()
+        assert_array_equal(statistics, [4, 0, 0])
+        for name, index in (("base_state", 5), ("foot_forces", 2), ("joint_velocities", 3),
+                            ("body_reference", 0), ("footholds", 7)):
+            bad = getattr(inputs, name).copy()
+            bad[index] = np.nan if name != "footholds" else np.inf
+            dut.GetInputPort(name).FixValue(context, bad)
+            self.assertTrue(dut.calc_solution(context).status.startswith("hold"), name)
+            for _ in range(2):
+                output = self.update(dut, context)
+                self.assertTrue(np.all(np.isfinite(output)), name)
+                assert_array_equal(output, command)
+                self.assertTrue(np.all(np.isfinite(dut.swing_reference_output.Eval(context))))
+            dut.GetInputPort(name).FixValue(context, getattr(inputs, name))
+        assert_array_equal(dut.statistics_output.Eval(context), [14, 10, 0])
+        # Good inputs again: computing again, nothing more counted.
+        assert_allclose(self.update(dut, context), command, atol=1e-12)
+        assert_array_equal(dut.statistics_output.Eval(context), [15, 10, 0])
+
+    def test_qp_failure_falls_back_to_mpc_forces(self):
+        rng = np.random.default_rng(5)
+        dut, context = self.make_dut(solver="clarabel")
+        dut._solve_clarabel = lambda *args: (None, "forced failure")  # test-only injection
+        inputs = self.random_inputs(rng)
+        self.fix(dut, context, inputs)
+        solution = dut.calc_solution(context)
+        self.assertTrue(solution.status.startswith("fallback"), solution.status)
+        assert_array_equal(solution.delta_a, np.zeros(6))
+        assert_allclose(solution.forces_W.reshape(12), inputs.foot_forces, atol=1e-12)
+        command = self.update(dut, context)
+        self.assertTrue(np.all(np.isfinite(command)))
+        assert_array_equal(dut.statistics_output.Eval(context), [1, 1, float(
+            solution.saturated)])
+
+    def test_torque_saturation_is_counted(self):
+        inputs = self.standing_inputs()
+        inputs.contact = np.array([1.0, 1.0, 1.0, 0.0])
+        inputs.foot_forces = self.static_forces(inputs)
+        footholds = inputs.footholds.reshape(4, 3).copy()
+        footholds[3] += [0.1, 0.0, 0.0]
+        inputs.footholds = footholds.reshape(12)
+        inputs.swing_progress[3] = 0.6
+        dut, context = self.make_dut(kp_swing=1e5)
+        self.fix(dut, context, inputs)
+        solution = dut.calc_solution(context)
+        self.assertTrue(solution.saturated)
+        tau = motor_command.unpack(self.update(dut, context))[4]
+        self.assertTrue(np.all(np.abs(tau) <= self.robot.torque_limits))
+        self.assertGreater(np.max(np.abs(solution.tau_unclamped)
+                                  - self.robot.torque_limits), 0.0)
+        assert_array_equal(dut.statistics_output.Eval(context), [1, 0, 1])
+
+
+if __name__ == "__main__":
+    unittest.main()
