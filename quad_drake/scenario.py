@@ -234,7 +234,10 @@ def make_diagram(scenario: Scenario, *, meshcat: typing.Optional[Meshcat] = None
     state_logger.set_name("state_logger")
     loggers = {"command": LogVectorOutput(command.command_output, builder, log_period)}
     if scenario.controller.mode == "locomotion":
-        for name in ("reference_trajectory", "estimated_base_state", "mpc_statistics"):
+        names = ["reference_trajectory", "estimated_base_state", "mpc_statistics"]
+        if scenario.controller.wbic:
+            names.append("wbic_statistics")
+        for name in names:
             loggers[name] = LogVectorOutput(controller.GetOutputPort(name), builder, log_period)
     for name, logger in loggers.items():
         logger.set_name(f"{name}_logger")

@@ -176,6 +176,8 @@ def _make_locomotion(builder, *, robot, config, ground_truth_estimator=None):
     builder.ExportOutput(mpc.statistics_output, "mpc_statistics")
     builder.ExportOutput(footsteps.footholds_output, "footholds")
     builder.ExportOutput(body.reference_trajectory_output, "reference_trajectory")
+    if config.wbic:
+        builder.ExportOutput(legs.GetOutputPort("statistics"), "wbic_statistics")
 
 
 def make_controller_diagram(*, robot, config: ControllerConfig, ground_truth_estimator=None):

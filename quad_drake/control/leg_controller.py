@@ -82,10 +82,8 @@ class LegController(LeafSystem):
         model = robot.pinocchio_model
         self._pinocchio_model = model
         self._pinocchio_data = model.createData()  # scratch space, not state
-        self._pinocchio_q_joints = np.array(
-            [model.joints[model.getJointId(name)].idx_q for name in robot.joint_names])
-        self._pinocchio_v_joints = np.array(
-            [model.joints[model.getJointId(name)].idx_v for name in robot.joint_names])
+        self._pinocchio_q_joints = robot.pinocchio_q_joints
+        self._pinocchio_v_joints = robot.pinocchio_v_joints
         self.base_state_input = self.DeclareVectorInputPort("base_state", 13)
         self.joint_positions_input = self.DeclareVectorInputPort("joint_positions", 12)
         self.joint_velocities_input = self.DeclareVectorInputPort("joint_velocities", 12)

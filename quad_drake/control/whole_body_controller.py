@@ -322,10 +322,8 @@ class WholeBodyController(LeafSystem):
         model = robot.pinocchio_model
         self._model = model
         self._data = model.createData()  # scratch space, not state
-        self._q_joints = np.array(
-            [model.joints[model.getJointId(name)].idx_q for name in robot.joint_names])
-        self._v_joints = np.array(
-            [model.joints[model.getJointId(name)].idx_v for name in robot.joint_names])
+        self._q_joints = robot.pinocchio_q_joints
+        self._v_joints = robot.pinocchio_v_joints
         self._foot_frames = [model.getFrameId(name) for name in robot.foot_frame_names]
         if model.nv != 18 or sorted(self._v_joints.tolist()) != list(range(6, 18)):
             raise ValueError(f"{robot.name}: expected a free-flyer model with 12 joints")

@@ -30,10 +30,8 @@ class IndexMaps:
         floating_body = plant.GetBodyByName(robot.floating_body_name, model_instance)
         self.drake_q_base = floating_body.floating_positions_start()
         self.drake_v_base = floating_body.floating_velocities_start_in_v()
-        self.pinocchio_q_joints = np.array(
-            [model.joints[model.getJointId(name)].idx_q for name in robot.joint_names])
-        self.pinocchio_v_joints = np.array(
-            [model.joints[model.getJointId(name)].idx_v for name in robot.joint_names])
+        self.pinocchio_q_joints = robot.pinocchio_q_joints
+        self.pinocchio_v_joints = robot.pinocchio_v_joints
         actuated_joint_names = [
             plant.get_joint_actuator(index).joint().name()
             for index in plant.GetJointActuatorIndices(model_instance)

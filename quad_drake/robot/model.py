@@ -91,12 +91,11 @@ class Robot:
         self.mass = float(pinocchio.computeTotalMass(model))
         self.legs = tuple(self._leg_geometry(leg, joints) for leg in LEG_NAMES)
 
-        v_indices = [model.joints[model.getJointId(name)].idx_v for name in self.joint_names]
-        q_indices = [model.joints[model.getJointId(name)].idx_q for name in self.joint_names]
-        self.torque_limits = np.array([model.effortLimit[i] for i in v_indices])
-        self.velocity_limits = np.array([model.velocityLimit[i] for i in v_indices])
-        self.joint_lower_limits = np.array([model.lowerPositionLimit[i] for i in q_indices])
-        self.joint_upper_limits = np.array([model.upperPositionLimit[i] for i in q_indices])
+        v_indices, q_indices = self.pinocchio_v_joints, self.pinocchio_q_joints
+        self.torque_limits = np.array(model.effortLimit)[v_indices]
+        self.velocity_limits = np.array(model.velocityLimit)[v_indices]
+        self.joint_lower_limits = np.array(model.lowerPositionLimit)[q_indices]
+        self.joint_upper_limits = np.array(model.upperPositionLimit)[q_indices]
         foot_link = next(
             link for link in self._urdf.findall("link")
             if link.get("name") == self.foot_frame_names[0]
@@ -141,6 +140,18 @@ class Robot:
         return np.array(pinocchio.centerOfMass(
             model, data, self.pinocchio_q(self.nominal_joint_positions)))
 
+    @functools.cached_property
+    def pinocchio_q_joints(self) -> np.ndarray:
+        """Indices into Pinocchio's q of the 12 joints, in project order."""
+        model = self.pinocchio_model
+        return np.array([model.joints[model.getJointId(name)].idx_q for name in self.joint_names])
+
+    @functools.cached_property
+    def pinocchio_v_joints(self) -> np.ndarray:
+        """Indices into Pinocchio's v of the 12 joints, in project order."""
+        model = self.pinocchio_model
+        return np.array([model.joints[model.getJointId(name)].idx_v for name in self.joint_names])
+
     @property
     def p_BH(self) -> np.ndarray:
         """Hip joint origins in B, one row per leg (FR, FL, RR, RL), 4x3."""
@@ -160,12 +171,10 @@ class Robot:
 
     def pinocchio_q(self, joint_positions, p_WB=(0.0, 0.0, 0.0), quaternion_xyzw=(0, 0, 0, 1)):
         """A Pinocchio configuration from project-order joint angles and a base pose."""
-        model = self.pinocchio_model
-        q = np.zeros(model.nq)
+        q = np.zeros(self.pinocchio_model.nq)
         q[0:3] = p_WB
         q[3:7] = quaternion_xyzw
-        for name, value in zip(self.joint_names, joint_positions):
-            q[model.joints[model.getJointId(name)].idx_q] = value
+        q[self.pinocchio_q_joints] = joint_positions
         return q
 
     # ----- parsing helpers ----------------------------------------------------------------

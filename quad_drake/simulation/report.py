@@ -21,7 +21,10 @@ Keys and what they measure:
 - estimator: {mode, position_rms_m, velocity_rms_mps, height_rms_m} of the estimate
   against the plant's state after the rise (null for the stand controller, which uses
   none); mode "ground_truth" says the controller was fed the plant's state (ablation).
-- mpc: {solves, failures} (locomotion).
+- mpc: {solves, failures} (locomotion); wbic: {ticks, fallbacks, saturated_ticks}: the
+  whole-body controller's updates, those that fell back to the MPC forces or held the last
+  command (QP failure, non-finite input), and those in which a joint torque was clamped to
+  its limit (null without WBIC).
 - timing: {system: {count, median_ms, p99_ms, total_s}} for every timed callback, plus
   `simulator` (wall time of the whole step loop).
 """
@@ -117,7 +120,7 @@ def build_report(*, name, scenario, sim, logs, fall_record, wall_time_s) -> dict
     velocity_rms, yaw_rate_rms = _tracking_errors(times, commands.T, rpy[:, 2], v_W, w_W)
 
     estimator = None
-    mpc = None
+    mpc = None  # locomotion only
     if locomotion:
         _, estimate = logs["estimated_base_state"]
         estimate = estimate.T
@@ -130,6 +133,11 @@ def build_report(*, name, scenario, sim, logs, fall_record, wall_time_s) -> dict
         }
         _, statistics = logs["mpc_statistics"]
         mpc = {"solves": int(statistics[0, -1]), "failures": int(statistics[1, -1])}
+    wbic = None
+    if "wbic_statistics" in logs:
+        _, statistics = logs["wbic_statistics"]
+        wbic = {"ticks": int(statistics[0, -1]), "fallbacks": int(statistics[1, -1]),
+                "saturated_ticks": int(statistics[2, -1])}
 
     final = base[-1]
     fell = bool(fall_record.fell)
@@ -167,6 +175,7 @@ def build_report(*, name, scenario, sim, logs, fall_record, wall_time_s) -> dict
         "roll_rms_error_rad": _rms(roll_error[settled]),
         "estimator": estimator,
         "mpc": mpc,
+        "wbic": wbic,
         "timing": timing,
     }
     return _clean(report)
