@@ -24,9 +24,24 @@ Hence swing_progress only ever rises by period / swing_duration per tick from 0 
 to ~1 at touchdown. stance_progress may jump at a switch (the new gait's stance of a leg
 ends at a different time); a held leg's stance_progress runs over the whole hold.
 
-The per-leg stance offsets and fractions in the state are the active gait's; early contact
-(paper eq. 9: sigma' = sigma - dp, phi' = phi + dp) is meant to modify them per leg in the
-state and restore the gait's values at the leg's next lift-off, so nothing else changes.
+The per-leg stance offsets and fractions in the state are the active gait's, except for a
+leg that touched down early (paper eq. 9), when the scheduler is built with
+early_contact=True: a leg planned in swing whose `detected_contact` input is 1 at a tick at
+which its swing_progress >= params.early_contact_min_progress (so a foot still on the ground
+just after lift-off is not taken for a touchdown) enters stance at that tick. Its offset and
+fraction in the state become (gaits.early_contact_segment)
+
+    delta_p = (sigma - p) mod 1    (scheduled touchdown - now, fraction of the cycle)
+    sigma' = sigma - delta_p,  phi' = phi + delta_p,
+
+so its stance starts now and still ends at its scheduled lift-off sigma + phi; at that
+lift-off the gait's values are restored (a gait switch also replaces them). Everything else
+follows from the state: contact 1 and swing_progress 0 from that tick, stance_progress over
+the lengthened segment, and the contact table predicts the leg in stance until the scheduled
+lift-off. Only this early case is contact-based: a leg planned in stance stays in stance
+whatever the sensor says (reaching down for a late contact is the leg controllers' job), and
+the table cannot foresee later early touchdowns. With early_contact=False, or
+detected_contact unconnected, the schedule is purely time-based.
 """
 
 import dataclasses
@@ -41,6 +56,7 @@ from quad_drake.gait.gaits import (
     NUM_LEGS,
     PHASE_TOLERANCE,
     Gait,
+    early_contact_segment,
     gait_named,
     leg_schedule,
 )
@@ -52,7 +68,10 @@ class GaitSchedulerParams:
     cycle_duration [s]: its cycle duration (> 0; trot: 0.3 = 10 MPC steps of 30 ms).
     start_time [s]: the robot stands (all legs in stance) before it, then runs the gait.
     period [s]: scheduler tick (500 Hz, as the paper's low-level loop).
-    mpc_dt [s], horizon_steps: spacing and number of rows of the contact_table output."""
+    mpc_dt [s], horizon_steps: spacing and number of rows of the contact_table output.
+    early_contact_min_progress: with early contact on, a detected contact ends a swing early
+      only once its swing_progress is at least this (in (0, 1]; before it the foot is taken
+      to be still leaving the ground)."""
 
     gait: str = "trot"
     cycle_duration: float = 0.3
@@ -60,6 +79,7 @@ class GaitSchedulerParams:
     period: float = 0.002
     mpc_dt: float = 0.03
     horizon_steps: int = 10
+    early_contact_min_progress: float = 0.5
 
     def validate(self, gait_names=GAIT_NAMES):
         """gait_names: the names `gait` may take (the library's; a GaitScheduler built with
@@ -83,6 +103,9 @@ class GaitSchedulerParams:
         if not isinstance(self.horizon_steps, int) or self.horizon_steps < 1:
             raise ValueError("controller.mpc.horizon_steps: must be an integer >= 1, "
                              f"got {self.horizon_steps!r}")
+        if not 0 < self.early_contact_min_progress <= 1:
+            raise ValueError("controller.schedule.early_contact_min_progress: must be in "
+                             f"(0, 1], got {self.early_contact_min_progress}")
 
 
 # Layout of the discrete state (one vector).
@@ -91,12 +114,13 @@ _PHASE = 1         # gait phase p in [0, 1)
 _ACTIVE = 2        # index of the active gait in `gaits`; -1 = the stand before start_time
 _PENDING = 3       # index of the commanded gait (== _ACTIVE when no switch is pending)
 _CYCLE = 4         # cycle duration of the active gait [s]
-_OFFSETS = slice(5, 9)        # per-leg stance offsets (eq. 9 will modify them per leg)
+_OFFSETS = slice(5, 9)        # per-leg stance offsets (eq. 9 modifies them per leg)
 _FRACTIONS = slice(9, 13)     # per-leg stance fractions (idem)
 _HELD = slice(13, 17)         # 1: leg held in stance until its next scheduled lift-off
 _HOLD_START = slice(17, 21)   # phase at which the hold started
 _HOLD_LENGTH = slice(21, 25)  # length of the hold, fraction of the cycle, in (0, 1]
-_STATE_SIZE = 25
+_EARLY = slice(25, 29)        # 1: leg touched down early, offset/fraction modified (eq. 9)
+_STATE_SIZE = 29
 
 _STAND_INDEX = -1
 
@@ -109,6 +133,7 @@ class GaitScheduler(LeafSystem):
         name: gait_scheduler
         input_ports:
         - gait_command (optional)
+        - detected_contact (optional)
         output_ports:
         - contact
         - swing_progress
@@ -122,27 +147,35 @@ class GaitScheduler(LeafSystem):
 
     gait_command (1): index into `gaits` of the gait to run; unconnected, the gait named
       params.gait. Takes effect at the next clean instant (module docstring).
+    detected_contact (4): 1 = the foot sensor (contact detector) says contact. Read only
+      when built with early_contact=True, and only by the update (no direct feedthrough):
+      it ends a swing early (eq. 9, module docstring). Unconnected: time-based only.
     contact (4): planned stance 1, swing 0.
     swing_progress (4): 0 at lift-off to ~1 at touchdown through the current swing, 0 in
       stance.
     stance_progress (4): 0 at touchdown to ~1 at lift-off through the current stance, 0 in
       swing; 0.5 (mid-stance) for a leg that never lifts off (stand).
     swing_duration, stance_duration (4) [s]: the active gait's (1 - phi_i) T and phi_i T, so
-      they sum to its cycle duration T (also while a leg is held). Stand (the "stand" gait,
+      they sum to its cycle duration T (also while a leg is held or after an early
+      touchdown: they stay the gait's, not eq. 9's phi'). Stand (the "stand" gait,
       or before start_time with T of the gait params.gait names): swing 0, stance T.
     contact_table (horizon_steps * 4): step-major (step k, then legs), the contact planned
       at (tick time) + k mpc_dt for k = 0 .. horizon_steps - 1 (the last tick at or before
       it if mpc_dt is not a multiple of period), predicted exactly as the
       scheduler will run, including a pending switch (start_time or a gait_command) and
-      assuming the command stays as it is. Row 0 equals `contact`.
+      assuming the command stays as it is and no further early touchdown. Row 0 equals
+      `contact`.
     """
 
-    def __init__(self, *, params: GaitSchedulerParams, gaits=None):
+    def __init__(self, *, params: GaitSchedulerParams, gaits=None, early_contact: bool = False):
         """gaits: the gaits gait_command indexes (a list of gaits.Gait, each with its own
         cycle duration); default the one library gait params.gait with
         params.cycle_duration. The (first) gait named params.gait runs when gait_command
-        is unconnected; the stand before start_time reports its cycle duration."""
+        is unconnected; the stand before start_time reports its cycle duration.
+        early_contact: end a swing at a detected contact (paper eq. 9; scenario key
+        controller.early_contact); False (the baseline) ignores detected_contact."""
         super().__init__()
+        self._early_contact = bool(early_contact)
         if gaits is None:
             params.validate()
             gaits = [gait_named(params.gait, params.cycle_duration)]
@@ -172,6 +205,7 @@ class GaitScheduler(LeafSystem):
         self._state_index = self.DeclareDiscreteState(initial)
 
         self.gait_command_input = self.DeclareVectorInputPort("gait_command", 1)
+        self.detected_contact_input = self.DeclareVectorInputPort("detected_contact", NUM_LEGS)
         self.DeclareInitializationDiscreteUpdateEvent(self._calc_initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(
             params.period, 0.0, timed("gait_scheduler")(self._calc_update))
@@ -210,6 +244,24 @@ class GaitScheduler(LeafSystem):
         """Index into `gaits` of the running gait; -1 while standing before start_time."""
         return int(self._state(context)[_ACTIVE])
 
+    @property
+    def early_contact(self) -> bool:
+        """Whether detected_contact ends swings early (eq. 9)."""
+        return self._early_contact
+
+    def stance_offsets(self, context) -> np.ndarray:
+        """Per leg, the stance offsets in use: the active gait's, or eq. 9's sigma' for a leg
+        in an early-contact stance (all 0 in the stand before start_time)."""
+        return self._state(context)[_OFFSETS].copy()
+
+    def stance_fractions(self, context) -> np.ndarray:
+        """Per leg, the stance fractions in use: the active gait's, or eq. 9's phi'."""
+        return self._state(context)[_FRACTIONS].copy()
+
+    def early_contact_legs(self, context) -> np.ndarray:
+        """Per leg, True while in a stance started by an early contact (until its lift-off)."""
+        return self._state(context)[_EARLY] > 0.5
+
     def _state(self, context) -> np.ndarray:
         return context.get_discrete_state(self._state_index).get_value()
 
@@ -224,6 +276,9 @@ class GaitScheduler(LeafSystem):
     def _calc_update(self, context, state):
         x = self._state(context)
         x_next = self._advance(x, context.get_time(), self._command(context, x))
+        if self._early_contact and self.detected_contact_input.HasValue(context):
+            detected = np.asarray(self.detected_contact_input.Eval(context)) > 0.5
+            self._touch_down_early(x_next, detected)
         state.get_mutable_vector(self._state_index).SetFromVector(x_next)
 
     def _command(self, context, x) -> int:
@@ -248,8 +303,16 @@ class GaitScheduler(LeafSystem):
         nominal_old = leg_schedule(old_phase, x[_OFFSETS], x[_FRACTIONS])[0]
         nominal_new = leg_schedule(phase, x[_OFFSETS], x[_FRACTIONS])[0]
         contact_old = nominal_old | held
-        held = held & ~(nominal_old & ~nominal_new)  # released at the scheduled lift-off
+        liftoff = nominal_old & ~nominal_new
+        held = held & ~liftoff  # released at the scheduled lift-off
         contact_new = nominal_new | held
+        # An early-contact stance ends at the gait's lift-off: the gait's values return.
+        restore = (x[_EARLY] > 0.5) & liftoff
+        if np.any(restore):
+            offsets, fractions = self._gait_segments(active)
+            x[_OFFSETS] = np.where(restore, offsets, x[_OFFSETS])
+            x[_FRACTIONS] = np.where(restore, fractions, x[_FRACTIONS])
+            x[_EARLY] = np.where(restore, 0.0, x[_EARLY])
         x[_TIME] = time
         x[_PHASE] = phase
         x[_HELD] = held
@@ -258,6 +321,27 @@ class GaitScheduler(LeafSystem):
                 and np.all(contact_old | contact_new)):
             self._start_gait(x, pending, contact_old, phase)
         return x
+
+    def _gait_segments(self, index: int):
+        """(stance_offsets, stance_fractions) of gait `index` (the stand for -1)."""
+        if index == _STAND_INDEX:
+            return np.zeros(NUM_LEGS), np.ones(NUM_LEGS)
+        gait = self._gaits[index]
+        return (np.asarray(gait.stance_offsets, dtype=float),
+                np.asarray(gait.stance_fractions, dtype=float))
+
+    def _touch_down_early(self, x, detected):
+        """Applies eq. 9 in place to the legs of tick-state x that are in swing, with
+        swing_progress >= early_contact_min_progress, and whose `detected` is True."""
+        contact, swing_progress, _ = self._legs(x)
+        early = detected & ~contact & (
+            swing_progress >= self._params.early_contact_min_progress)
+        if np.any(early):
+            offsets, fractions, _ = early_contact_segment(
+                x[_PHASE], x[_OFFSETS], x[_FRACTIONS])
+            x[_OFFSETS] = np.where(early, offsets, x[_OFFSETS])
+            x[_FRACTIONS] = np.where(early, fractions, x[_FRACTIONS])
+            x[_EARLY] = np.where(early, 1.0, x[_EARLY])
 
     def _switch_allowed(self, time: float) -> bool:
         return time >= self._params.start_time - 0.5 * self._params.period
@@ -296,6 +380,7 @@ class GaitScheduler(LeafSystem):
         x[_HELD] = held[best]
         x[_HOLD_START] = start
         x[_HOLD_LENGTH] = hold_length
+        x[_EARLY] = 0.0  # the new gait's values replace eq. 9's
 
     def _legs(self, x):
         """(contact, swing_progress, stance_progress) of state x, per leg."""
@@ -308,14 +393,16 @@ class GaitScheduler(LeafSystem):
                 np.where(held, hold_progress, stance_progress))
 
     def _in_transition(self, x) -> bool:
-        return int(x[_PENDING]) != int(x[_ACTIVE]) or bool(np.any(x[_HELD] > 0.5))
+        return (int(x[_PENDING]) != int(x[_ACTIVE]) or bool(np.any(x[_HELD] > 0.5))
+                or bool(np.any(x[_EARLY] > 0.5)))
 
     def _predict_contacts(self, x) -> np.ndarray:
         """Contact at the ticks self._table_ticks after x's tick (horizon_steps x 4).
 
-        Exactly what stepping `_advance` tick by tick would give (the command held): between
-        events (a switch, the release of a held leg) only the phase and time move, so the
-        rows there are evaluated in closed form and each event tick by `_advance` itself."""
+        Exactly what stepping `_advance` tick by tick would give (the command held, no new
+        early touchdown): between events (a switch, the release of a held leg, the lift-off
+        of an early-contact leg) only the phase and time move, so the rows there are
+        evaluated in closed form and each event tick by `_advance` itself."""
         x = np.array(x, dtype=float)
         pending = int(x[_PENDING])
         targets = np.asarray(self._table_ticks)
@@ -351,13 +438,14 @@ class GaitScheduler(LeafSystem):
             x[_TIME] += steps * self._params.period
 
     def _ticks_to_event(self, x, max_steps: int) -> int:
-        """The first k in 1..max_steps at which `_advance` would release a held leg or switch
-        the gait (the command held); max_steps + 1 if none."""
+        """The first k in 1..max_steps at which `_advance` would release a held leg, restore
+        an early-contact leg's gait values or switch the gait (the command held);
+        max_steps + 1 if none."""
         k = np.arange(max_steps + 1)
         phases = x[_PHASE] + k * self._params.period * self._rate(x)
         nominal = leg_schedule(phases, x[_OFFSETS], x[_FRACTIONS])[0]
         held = x[_HELD] > 0.5
-        events = np.any(held & nominal[:-1] & ~nominal[1:], axis=1)
+        events = np.any((held | (x[_EARLY] > 0.5)) & nominal[:-1] & ~nominal[1:], axis=1)
         if int(x[_PENDING]) != int(x[_ACTIVE]):
             effective = nominal | held
             completes = np.all(effective[:-1] | effective[1:], axis=1)

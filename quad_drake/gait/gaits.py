@@ -10,7 +10,9 @@ to 0, the touchdown of its next stance. Stance comes first, as in MIT's OffsetDu
 Every per-leg array in this package is ordered FR, FL, RR, RL.
 
 `leg_schedule` is that rule, vectorised over phases; the gait scheduler (gait_scheduler.py)
-and its horizon prediction both use it, so they cannot disagree.
+and its horizon prediction both use it, so they cannot disagree. `early_contact_segment` is
+the paper's eq. 9: the stance segment of a leg that touches down before its scheduled
+touchdown.
 """
 
 import dataclasses
@@ -91,6 +93,28 @@ def leg_schedule(phases, stance_offsets, stance_fractions):
     swing_fraction = np.maximum(1.0 - fractions, PHASE_TOLERANCE)
     swing_progress = np.where(contact, 0.0, np.clip((u - fractions) / swing_fraction, 0.0, 1.0))
     return contact, swing_progress, stance_progress
+
+
+def early_contact_segment(phase, stance_offsets, stance_fractions):
+    """Paper eq. 9: the stance segment of a leg that touches down early, at gait phase `phase`
+    (in its swing), instead of at its scheduled touchdown stance_offset.
+
+    delta_p = sigma_gait - sigma_feedback, the fraction of the cycle by which the touchdown
+    came early: (stance_offset - phase) mod 1, in (0, 1 - stance_fraction] for a leg in swing.
+    sigma' = sigma_gait - delta_p (mod 1; = phase: the stance starts now) and
+    phi' = phi_gait + delta_p, so the stance still ends at the scheduled lift-off
+    sigma' + phi' = sigma_gait + phi_gait.
+
+    phase: scalar gait phase; stance_offsets, stance_fractions: scalars or per-leg arrays (the
+    gait's). Returns (stance_offsets', stance_fractions', delta_p), broadcast alike;
+    stance_offsets' in [0, 1).
+    """
+    offsets = np.asarray(stance_offsets, dtype=float)
+    fractions = np.asarray(stance_fractions, dtype=float)
+    delta = np.mod(offsets - phase, 1.0)
+    new_offsets = np.mod(offsets - delta, 1.0)
+    new_offsets = np.where(new_offsets >= 1.0, 0.0, new_offsets)  # mod of a tiny negative
+    return new_offsets, fractions + delta, delta
 
 
 # name: (default cycle_duration [s], stance_offsets, stance_fractions), legs FR, FL, RR, RL.

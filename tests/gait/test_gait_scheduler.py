@@ -128,8 +128,9 @@ class TestGaitSchedulerParams(unittest.TestCase):
         params = GaitSchedulerParams()
         params.validate()
         self.assertEqual((params.gait, params.cycle_duration, params.start_time, params.period,
-                          params.mpc_dt, params.horizon_steps),
-                         ("trot", 0.3, 1.0, 0.002, 0.03, 10))
+                          params.mpc_dt, params.horizon_steps,
+                          params.early_contact_min_progress),
+                         ("trot", 0.3, 1.0, 0.002, 0.03, 10, 0.5))
 
     def test_invalid(self):
         cases = [(dict(cycle_duration=0.0), "controller.schedule.cycle_duration"),
@@ -138,7 +139,11 @@ class TestGaitSchedulerParams(unittest.TestCase):
                  (dict(period=0.0), "controller.schedule.period"),
                  (dict(start_time=-1.0), "controller.schedule.start_time"),
                  (dict(mpc_dt=0.0), "controller.mpc.dt"),
-                 (dict(horizon_steps=0), "controller.mpc.horizon_steps")]
+                 (dict(horizon_steps=0), "controller.mpc.horizon_steps"),
+                 (dict(early_contact_min_progress=0.0),
+                  "controller.schedule.early_contact_min_progress"),
+                 (dict(early_contact_min_progress=1.5),
+                  "controller.schedule.early_contact_min_progress")]
         for change, key in cases:
             with self.subTest(change=change):
                 params = GaitSchedulerParams(**change)
@@ -180,9 +185,11 @@ class TestGaitScheduler(unittest.TestCase):
                  "swing_duration": 4, "stance_duration": 4, "contact_table": 40}
         self.assertEqual({dut.get_output_port(i).get_name(): dut.get_output_port(i).size()
                           for i in range(dut.num_output_ports())}, sizes)
-        self.assertEqual(dut.num_input_ports(), 1)
+        self.assertEqual({dut.get_input_port(i).get_name(): dut.get_input_port(i).size()
+                          for i in range(dut.num_input_ports())},
+                         {"gait_command": 1, "detected_contact": 4})
         self.assertEqual(dut.gait_command_input.get_name(), "gait_command")
-        self.assertEqual(dut.gait_command_input.size(), 1)
+        self.assertEqual(dut.detected_contact_input.get_name(), "detected_contact")
 
     def test_default_context_stands(self):
         dut = GaitScheduler(params=GaitSchedulerParams())
