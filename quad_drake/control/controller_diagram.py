@@ -25,6 +25,7 @@ from quad_drake.estimation.linear_kalman_filter import (
 from quad_drake.gait.gait_scheduler import GaitScheduler, GaitSchedulerParams
 from quad_drake.planning.body_reference import BodyReference, BodyReferenceParams
 from quad_drake.planning.footstep_planner import FootstepPlanner, FootstepPlannerParams
+from quad_drake.planning.walking_plane import PitchRollHeuristics
 
 CONTROLLER_MODES = ("locomotion", "stand")
 
@@ -54,12 +55,18 @@ class ControllerConfig:
         parameters) instead of the leg controller's swing impedance and stance J^T f
         (`legs` parameters). Default on: on the A1 it tracks better in every measured
         scenario (trot_flat pitch rms 0.005 vs 0.090 rad; apps/bench.py wbic).
+    walking_plane: body height, pitch and roll from the local walking plane (paper eq.
+        6-8) instead of a level body at the nominal height above the stance feet.
+    pitch_roll_heuristics: add the velocity heuristics (paper 3.3) with the coefficients in
+        `heuristics` to the pitch and roll references.
     estimator: kalman (from the sensors) or ground_truth (the plant's state; ablations).
     """
 
     mode: str = "locomotion"
     gait: str = "trot"
     wbic: bool = True
+    walking_plane: bool = False
+    pitch_roll_heuristics: bool = False
     estimator: str = "kalman"
     stand: StandControllerParams = dataclasses.field(default_factory=StandControllerParams)
     schedule: GaitTiming = dataclasses.field(default_factory=GaitTiming)
@@ -71,6 +78,7 @@ class ControllerConfig:
     legs: LegControllerParams = dataclasses.field(default_factory=LegControllerParams)
     whole_body: WholeBodyControllerParams = dataclasses.field(
         default_factory=WholeBodyControllerParams)
+    heuristics: PitchRollHeuristics = dataclasses.field(default_factory=PitchRollHeuristics)
 
     def validate(self):
         if self.mode not in CONTROLLER_MODES:
@@ -82,6 +90,7 @@ class ControllerConfig:
         for part in (self.stand, self.kalman, self.body, self.footstep, self.mpc, self.legs,
                      self.whole_body):
             part.validate()
+        self.heuristics.validate()
         self.schedule_params().validate()
 
     def schedule_params(self) -> GaitSchedulerParams:
@@ -121,9 +130,10 @@ def _make_locomotion(builder, *, robot, config, ground_truth_estimator=None):
     else:
         estimator = builder.AddSystem(ground_truth_estimator)
     # 3. Where the body should go: the operator's command integrated over the horizon.
-    body = builder.AddSystem(BodyReference(robot=robot, params=config.body,
-                                           horizon_steps=config.mpc.horizon_steps,
-                                           mpc_dt=config.mpc.dt))
+    body = builder.AddSystem(BodyReference(
+        robot=robot, params=config.body, horizon_steps=config.mpc.horizon_steps,
+        mpc_dt=config.mpc.dt, walking_plane=config.walking_plane,
+        heuristics=config.heuristics if config.pitch_roll_heuristics else None))
     connect(estimator.GetOutputPort("base_state"), body.base_state_input)
     connect(estimator.GetOutputPort("foot_positions"), body.foot_positions_input)
     connect(gait.contact_output, body.contact_input)

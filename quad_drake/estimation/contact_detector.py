@@ -148,8 +148,10 @@ class ContactDetector(LeafSystem):
     foot_forces (4) [N]: the foot sensors' normal forces (mode "force").
     joint_positions (12) [rad], joint_velocities (12) [rad/s], joint_torques (12) [N m],
       base_state (13): the momentum observer's inputs (mode "momentum"); joint_torques are
-      those applied to the joints, base_state is quaternion wxyz, p_WB, w_WB in W, v_WB in W
-      of the floating base (the estimator's base_state).
+      those applied to the joints (inside the controller: the motor drivers' law
+      clip(kp (q_des - q) + kd (v_des - v) + tau_ff, +-torque_limits) on the motor command
+      and the encoders), base_state is quaternion wxyz, p_WB, w_WB in W, v_WB in W of the
+      floating base (the estimator's base_state).
     contact (4): 1 contact, 0 none, after the update of the last tick.
     contact_force_filtered (4) [N]: the force the thresholds were applied to at the last
       tick (low-passed sensor reading, or the observer's estimate).
@@ -238,10 +240,8 @@ class ContactDetector(LeafSystem):
         self._pin = pinocchio
         self._model = model
         self._data = model.createData()  # scratch space for the computations, not state
-        self._v_rows = np.array([model.joints[model.getJointId(name)].idx_v
-                                 for name in robot.joint_names])
-        self._q_rows = np.array([model.joints[model.getJointId(name)].idx_q
-                                 for name in robot.joint_names])
+        self._v_rows = np.asarray(robot.pinocchio_v_joints)
+        self._q_rows = np.asarray(robot.pinocchio_q_joints)
         self._foot_frames = [model.getFrameId(name) for name in robot.foot_frame_names]
         self._foot_radius = robot.foot_radius
 
@@ -322,8 +322,9 @@ class ContactDetector(LeafSystem):
             columns = self._v_rows[3 * leg:3 * leg + 3]
             J = jacobians[leg][:, columns]  # 3x3: foot point velocity in W per joint rate
             r_leg = residual[3 * leg:3 * leg + 3]
-            # J^T f = r  ->  f = J (J^T J + damping)^-1 r (damped near a straight knee).
-            f_W = J @ np.linalg.solve(J.T @ J + 1e-8 * np.eye(3), r_leg)
+            # J^T f = r (least squares, truncating the singular direction of a straight
+            # knee).
+            f_W = np.linalg.lstsq(J.T, r_leg, rcond=1e-6)[0]
             forces[leg] = f_W[2]
         return forces
 

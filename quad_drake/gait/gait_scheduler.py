@@ -464,13 +464,17 @@ class GaitScheduler(LeafSystem):
     def _calc_stance_progress(self, context, output):
         output.SetFromVector(self._legs(self._state(context))[2])
 
+    def _gait_fractions(self, x) -> np.ndarray:
+        """The active gait's stance fractions (not eq. 9's), 1 in the stand."""
+        return self._gait_segments(int(x[_ACTIVE]))[1]
+
     def _calc_swing_duration(self, context, output):
         x = self._state(context)
-        output.SetFromVector((1.0 - x[_FRACTIONS]) * x[_CYCLE])
+        output.SetFromVector((1.0 - self._gait_fractions(x)) * x[_CYCLE])
 
     def _calc_stance_duration(self, context, output):
         x = self._state(context)
-        output.SetFromVector(x[_FRACTIONS] * x[_CYCLE])
+        output.SetFromVector(self._gait_fractions(x) * x[_CYCLE])
 
     def _calc_contact_table(self, context, output):
         output.SetFromVector(self._predict_contacts(self._state(context)).reshape(-1))

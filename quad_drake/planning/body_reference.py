@@ -6,7 +6,12 @@ limited) is integrated into a desired position and yaw, kept within a bounded di
 the estimate so a disturbance does not wind it up; the height reference is the nominal body
 height above the mean height of the feet, reached from the start crouch along a smooth
 rise. The feet's height is the mean of the stance feet, latched while a foot is in stance
-(a swing foot's height says nothing about the ground). Roll and pitch references are level here; F4 adds the walking plane (eq. 6-8).
+(a swing foot's height says nothing about the ground). Roll and pitch references are level.
+
+With `walking_plane` (paper 3.2-3.3) the height and the pitch and roll come instead from the
+local walking plane fitted to each leg's last contact point (eq. 6; planning/walking_plane):
+the body h* above the plane, parallel to it (eq. 7-8). With `pitch_roll_heuristics` the
+velocity heuristics psi~ = k_vx vx_d + k_ox, phi~ = k_vy vy_d + k_oy are added.
 
 The MPC state layout (12): [roll, pitch, yaw, p_WC (3), w_WB in W (3), v_WC in W (3)], with C
 the whole-robot centre of mass at the nominal stance (offset p_BC from the base origin).
@@ -20,6 +25,11 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from quad_drake.common.rotations import cross, roll_pitch_yaw, rotation_from_quaternion
 from quad_drake.common.timing import timed
+from quad_drake.planning.walking_plane import (
+    PitchRollHeuristics,
+    update_contact_points,
+    walking_plane_reference,
+)
 
 
 @dataclasses.dataclass
@@ -52,6 +62,11 @@ def mpc_state_from_base_state(base_state, p_BC) -> np.ndarray:
                            base_state[10:13] + cross(w_W, offset_W)])
 
 
+_CONTACT_POINTS = slice(8, 20)
+_PLANE_HEIGHT, _PLANE_PITCH, _PLANE_ROLL = 20, 21, 22
+_STATE_SIZE = 23
+
+
 class BodyReference(LeafSystem):
     """The MPC's state and reference trajectory (see module docstring).
 
@@ -74,10 +89,15 @@ class BodyReference(LeafSystem):
     """
 
     def __init__(self, *, robot, params: BodyReferenceParams, horizon_steps: int,
-                 mpc_dt: float):
+                 mpc_dt: float, walking_plane: bool = False,
+                 heuristics: PitchRollHeuristics = None):
+        """walking_plane: height, pitch and roll from the walking plane (eq. 6-8).
+        heuristics: the velocity heuristics' coefficients, or None for none."""
         super().__init__()
         self.set_name("body_reference")
         self._params = params
+        self._walking_plane = walking_plane
+        self._heuristics = heuristics
         self._horizon = horizon_steps
         self._mpc_dt = mpc_dt
         self._p_BC = robot.p_BCom_nominal
@@ -88,8 +108,9 @@ class BodyReference(LeafSystem):
         self.foot_positions_input = self.DeclareVectorInputPort("foot_positions", 12)
         self.contact_input = self.DeclareVectorInputPort("contact", 4)
         # State: desired p_WC xy (2), yaw (1), filtered command (3), start COM height (1),
-        # stance feet height (1).
-        self._desired = self.DeclareDiscreteState(8)
+        # stance feet height (1), each leg's last contact point in W (12), and the walking
+        # plane's COM height, pitch and roll references (3).
+        self._desired = self.DeclareDiscreteState(_STATE_SIZE)
         self.DeclareInitializationDiscreteUpdateEvent(self._calc_initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(
             params.period, 0.0, timed("body_reference")(self._calc_update))
@@ -107,8 +128,10 @@ class BodyReference(LeafSystem):
     def _calc_initialize(self, context, state):
         x0 = mpc_state_from_base_state(self.base_state_input.Eval(context), self._p_BC)
         feet = self.foot_positions_input.Eval(context).reshape(4, 3)
-        state.get_mutable_vector(self._desired).SetFromVector(
-            np.concatenate([x0[3:5], [x0[2]], np.zeros(3), [x0[5]], [feet[:, 2].mean()]]))
+        target = feet[:, 2].mean() + self._leg_height + self._p_BC[2]
+        state.get_mutable_vector(self._desired).SetFromVector(np.concatenate([
+            x0[3:5], [x0[2]], np.zeros(3), [x0[5]], [feet[:, 2].mean()], feet.reshape(12),
+            [target, 0.0, 0.0]]))
 
     def _calc_update(self, context, state):
         params = self._params
@@ -132,18 +155,27 @@ class BodyReference(LeafSystem):
         yaw = x0[2] + float(np.clip(yaw_error, -params.max_yaw_error, params.max_yaw_error))
         stance = self.contact_input.Eval(context) > 0.5
         feet_height = desired[7]
+        feet = self.foot_positions_input.Eval(context).reshape(4, 3)
         if stance.any():
-            feet = self.foot_positions_input.Eval(context).reshape(4, 3)
             feet_height = feet[stance, 2].mean()
-        state.get_mutable_vector(self._desired).SetFromVector(
-            np.concatenate([xy, [yaw], filtered, desired[6:7], [feet_height]]))
+        points = update_contact_points(desired[_CONTACT_POINTS].reshape(4, 3), feet, stance)
+        plane = desired[_PLANE_HEIGHT:_STATE_SIZE]
+        if self._walking_plane:
+            reference = walking_plane_reference(points, xy, yaw, self._leg_height)
+            plane = np.array([reference.height + self._p_BC[2], reference.pitch,
+                              reference.roll])
+        state.get_mutable_vector(self._desired).SetFromVector(np.concatenate([
+            xy, [yaw], filtered, desired[6:7], [feet_height], points.reshape(12), plane]))
 
     def _calc_mpc_state(self, context, output: BasicVector):
         output.SetFromVector(
             mpc_state_from_base_state(self.base_state_input.Eval(context), self._p_BC))
 
     def _height_reference(self, context, desired) -> float:
-        target = desired[7] + self._leg_height + self._p_BC[2]
+        if self._walking_plane:
+            target = desired[_PLANE_HEIGHT]
+        else:
+            target = desired[7] + self._leg_height + self._p_BC[2]
         s = min(context.get_time() / self._params.rise_duration, 1.0)
         blend = 10 * s**3 - 15 * s**4 + 6 * s**5
         return desired[6] + blend * (target - desired[6])
@@ -163,6 +195,13 @@ class BodyReference(LeafSystem):
         yaw_k = yaw + filtered[2] * elapsed
         c, s = np.cos(yaw_k), np.sin(yaw_k)
         rows = np.zeros((len(elapsed), 12))
+        if self._walking_plane:
+            rows[:, 0] = desired[_PLANE_ROLL]
+            rows[:, 1] = desired[_PLANE_PITCH]
+        if self._heuristics is not None:
+            offsets = self._heuristics.offsets(filtered[0:2])
+            rows[:, 0] += offsets.roll
+            rows[:, 1] += offsets.pitch
         rows[:, 2] = yaw_k
         rows[:, 9] = c * filtered[0] - s * filtered[1]
         rows[:, 10] = s * filtered[0] + c * filtered[1]
