@@ -18,6 +18,7 @@ from quad_drake.control.whole_body_controller import (
     WholeBodyController,
     WholeBodyControllerParams,
 )
+from quad_drake.estimation.contact_detector import ContactDetector, ContactDetectorParams
 from quad_drake.estimation.linear_kalman_filter import (
     LinearKalmanFilter,
     LinearKalmanFilterParams,
@@ -33,11 +34,14 @@ CONTROLLER_MODES = ("locomotion", "stand")
 @dataclasses.dataclass
 class GaitTiming:
     """cycle_duration [s] of the gait (trot: 0.3 = 10 MPC steps of 30 ms); start_time [s]:
-    the robot stands (all legs in stance) before it; period [s]: scheduler tick."""
+    the robot stands (all legs in stance) before it; period [s]: scheduler tick;
+    early_contact_min_progress: with early contact, a touchdown is believed from this swing
+    progress on (earlier, a loaded sensor is the foot leaving the ground)."""
 
     cycle_duration: float = 0.3
     start_time: float = 1.0
     period: float = 0.002
+    early_contact_min_progress: float = 0.5
 ESTIMATORS = ("kalman", "ground_truth")
 
 # The controller Diagram's ports (sensor signals and the operator command in).
@@ -55,6 +59,8 @@ class ControllerConfig:
         parameters) instead of the leg controller's swing impedance and stance J^T f
         (`legs` parameters). Default on: on the A1 it tracks better in every measured
         scenario (trot_flat pitch rms 0.005 vs 0.090 rad; apps/bench.py wbic).
+    early_contact: a swing leg whose foot sensor reports contact enters stance at once
+        (paper eq. 9, gait_scheduler; the contact detector binarises the sensor, 3.4).
     walking_plane: body height, pitch and roll from the local walking plane (paper eq.
         6-8) instead of a level body at the nominal height above the stance feet.
     pitch_roll_heuristics: add the velocity heuristics (paper 3.3) with the coefficients in
@@ -65,6 +71,7 @@ class ControllerConfig:
     mode: str = "locomotion"
     gait: str = "trot"
     wbic: bool = True
+    early_contact: bool = False
     walking_plane: bool = False
     pitch_roll_heuristics: bool = False
     estimator: str = "kalman"
@@ -79,6 +86,7 @@ class ControllerConfig:
     whole_body: WholeBodyControllerParams = dataclasses.field(
         default_factory=WholeBodyControllerParams)
     heuristics: PitchRollHeuristics = dataclasses.field(default_factory=PitchRollHeuristics)
+    contact: ContactDetectorParams = dataclasses.field(default_factory=ContactDetectorParams)
 
     def validate(self):
         if self.mode not in CONTROLLER_MODES:
@@ -91,6 +99,7 @@ class ControllerConfig:
                      self.whole_body):
             part.validate()
         self.heuristics.validate()
+        self.contact.validate()
         self.schedule_params().validate()
 
     def schedule_params(self) -> GaitSchedulerParams:
@@ -99,7 +108,8 @@ class ControllerConfig:
         return GaitSchedulerParams(
             gait=self.gait, cycle_duration=self.schedule.cycle_duration,
             start_time=self.schedule.start_time, period=self.schedule.period,
-            mpc_dt=self.mpc.dt, horizon_steps=self.mpc.horizon_steps)
+            mpc_dt=self.mpc.dt, horizon_steps=self.mpc.horizon_steps,
+            early_contact_min_progress=self.schedule.early_contact_min_progress)
 
 
 def _make_stand(builder, *, robot, config):
@@ -120,8 +130,12 @@ def _make_locomotion(builder, *, robot, config, ground_truth_estimator=None):
         for port in ports[1:]:
             builder.ConnectInput(name, port)
 
-    # 1. When each leg should be on the ground (paper 3.5).
-    gait = builder.AddSystem(GaitScheduler(params=config.schedule_params()))
+    # 1. Which feet touch the ground (foot sensors, paper 3.4), and when each leg should
+    #    (paper 3.5; with early contact, eq. 9, a sensed touchdown starts the stance).
+    contact = builder.AddSystem(ContactDetector(robot=robot, params=config.contact))
+    gait = builder.AddSystem(GaitScheduler(params=config.schedule_params(),
+                                           early_contact=config.early_contact))
+    connect(contact.contact_output, gait.detected_contact_input)
     # 2. Where the body is (Kalman filter over legs and IMU; or ground truth for ablations).
     if ground_truth_estimator is None:
         estimator = builder.AddSystem(LinearKalmanFilter(robot=robot, params=config.kalman))
@@ -180,8 +194,10 @@ def _make_locomotion(builder, *, robot, config, ground_truth_estimator=None):
     else:
         export("plant_state", estimator.GetInputPort("plant_state"))
     export("command", body.command_input, footsteps.command_input)
+    export("foot_forces", contact.foot_forces_input)
     builder.ExportOutput(legs.GetOutputPort("motor_command"), "motor_command")
     builder.ExportOutput(gait.contact_output, "planned_contact")
+    builder.ExportOutput(contact.contact_output, "detected_contact")
     builder.ExportOutput(estimator.GetOutputPort("base_state"), "estimated_base_state")
     builder.ExportOutput(mpc.statistics_output, "mpc_statistics")
     builder.ExportOutput(footsteps.footholds_output, "footholds")
