@@ -14,17 +14,25 @@ def _cubic_rest_to_rest(s):
     return 3 * s**2 - 2 * s**3, 6 * s - 6 * s**2, 6 - 12 * s
 
 
-def swing_reference(p0, pf, height, s, duration):
+def swing_reference(p0, pf, height, s, duration, *, lift_fraction: float = 0.0):
     """(p, v, a) of the swing foot, each (..., 3), world frame.
 
     p0, pf: lift-off and foothold (..., 3); height: apex above max(z0, zf);
     s: progress in [0, 1]; duration: swing time [s] (> 0).
+    lift_fraction: the horizontal motion waits this fraction of the swing at each end, so
+    the foot leaves and reaches the ground vertically (clears a riser it lifts off next to;
+    0 = the plain Bezier).
     """
     p0 = np.asarray(p0, dtype=float)
     pf = np.asarray(pf, dtype=float)
     s = np.clip(np.asarray(s, dtype=float), 0.0, 1.0)
     duration = np.asarray(duration, dtype=float)
-    b, db, ddb = _cubic_rest_to_rest(s)
+    span = 1.0 - 2.0 * lift_fraction
+    horizontal = np.clip((s - lift_fraction) / span, 0.0, 1.0)
+    moving = (s > lift_fraction) & (s < 1.0 - lift_fraction)
+    b, db, ddb = _cubic_rest_to_rest(horizontal)
+    db = np.where(moving, db / span, 0.0)
+    ddb = np.where(moving, ddb / span**2, 0.0)
     position = p0 + b[..., None] * (pf - p0)
     velocity = (db / duration)[..., None] * (pf - p0)
     acceleration = (ddb / duration**2)[..., None] * (pf - p0)

@@ -98,6 +98,8 @@ class WholeBodyControllerParams:
     kp_joint_swing [N m/rad], kd_joint_swing [N m s/rad]: motor PD of swing legs around the
         task hierarchy's joint targets; kp_joint_stance, kd_joint_stance: the same in stance.
     swing_height [m]: swing apex above the higher end point (as LegControllerParams).
+    lift_fraction: the swing foot moves only vertically for this fraction of the swing at
+        each end (control/swing_trajectory.py; for stairs).
     touchdown_depth [m]: the swing reference ends this far below the foothold (MIT's
         Cheetah uses 3 mm), so a foot that tracks its reference closely is on the ground
         when its stance begins (a foot still in the air then, latched by the Kalman filter
@@ -130,6 +132,7 @@ class WholeBodyControllerParams:
     kd_joint_stance: float = 0.5
     swing_height: float = 0.08
     touchdown_depth: float = 0.005
+    lift_fraction: float = 0.0
     solver: str = "closed_form_then_clarabel"
     pseudo_inverse_damping: float = 1e-8
     singularity_threshold: float = 1e-3
@@ -172,6 +175,9 @@ class WholeBodyControllerParams:
                              f"got {self.fz_max!r}")
         if finite("swing_height") <= 0:
             raise ValueError(f"{prefix}swing_height: must be > 0, got {self.swing_height!r}")
+        if not 0 <= finite("lift_fraction") < 0.5:
+            raise ValueError(f"{prefix}lift_fraction: must be in [0, 0.5), "
+                             f"got {self.lift_fraction!r}")
         if not 0 <= finite("touchdown_depth") < self.swing_height:
             raise ValueError(f"{prefix}touchdown_depth: must be in [0, swing_height), "
                              f"got {self.touchdown_depth!r}")
@@ -495,7 +501,7 @@ class WholeBodyController(LeafSystem):
             p_swing, v_swing, a_swing = swing_reference(
                 liftoff[swing_legs], targets_W,
                 params.swing_height, progress[swing_legs],
-                np.maximum(duration[swing_legs], 1e-3))
+                np.maximum(duration[swing_legs], 1e-3), lift_fraction=params.lift_fraction)
             p_ref[swing_legs] = p_swing
             swing_error = (p_swing - p_WF[swing_legs]).reshape(-1)
             v_swing = v_swing.reshape(-1)

@@ -49,3 +49,24 @@ class TestSwingReference(unittest.TestCase):
         p_after, _, _ = swing_reference(P0, PF, HEIGHT, np.full(4, 1.3), DURATION)
         assert_allclose(p_before, P0, atol=1e-12)
         assert_allclose(p_after, PF, atol=1e-12)
+
+
+class TestLiftFirst(unittest.TestCase):
+    def test_vertical_at_both_ends(self):
+        """With lift_fraction a, the foot moves only vertically for s < a and s > 1 - a, and
+        the derivatives still match finite differences."""
+        a = 0.2
+        for s in (0.05, 0.15, 0.85, 0.95):
+            p, v, _ = swing_reference(P0, PF, HEIGHT, np.full(4, s), DURATION, lift_fraction=a)
+            end = P0 if s < 0.5 else PF
+            assert_allclose(p[:, :2], end[:, :2], atol=1e-12)
+            assert_allclose(v[:, :2], 0.0, atol=1e-12)
+        step = 1e-6
+        for s in (0.3, 0.45, 0.6, 0.7):
+            t = s * DURATION
+            p_plus, _, _ = swing_reference(P0, PF, HEIGHT, (t + step) / DURATION, DURATION,
+                                           lift_fraction=a)
+            p_minus, _, _ = swing_reference(P0, PF, HEIGHT, (t - step) / DURATION, DURATION,
+                                            lift_fraction=a)
+            _, v, _ = swing_reference(P0, PF, HEIGHT, np.full(4, s), DURATION, lift_fraction=a)
+            assert_allclose((p_plus - p_minus) / (2 * step), v, rtol=1e-6, atol=1e-6)
