@@ -7,6 +7,7 @@ import time
 import typing
 from pathlib import Path
 
+from pydrake.common import RandomGenerator
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
 from quad_drake.common.timing import reset_timing
@@ -52,6 +53,8 @@ def prepare_simulator(scenario: Scenario, sim):
     simulator = Simulator(sim.diagram)
     ApplySimulatorConfig(scenario.simulator_config, simulator)
     context = simulator.get_mutable_context()
+    # Every noise source (IMU, foot sensors) draws from the scenario's seed.
+    sim.diagram.SetRandomContext(context, RandomGenerator(scenario.seed))
     plant_context = sim.plant.GetMyMutableContextFromRoot(context)
     X_WB, joint_positions = initial_configuration(sim.robot, scenario.terrain,
                                                   scenario.initial_state)

@@ -38,3 +38,17 @@ class TestLocomotionSmoke(unittest.TestCase):
         self.assertFalse(report["fell"], report["fall_reason"])
         self.assertIn("leg_controller", report["timing"])
         self.assertNotIn("whole_body_controller", report["timing"])
+
+
+class TestSeed(unittest.TestCase):
+    def test_seed_drives_the_sensor_noise(self):
+        """Same seed, same run; another seed, another run (the IMU and foot sensors are
+        noisy, so the estimate differs)."""
+        def run(seed):
+            scenario = load_scenario(scenario_name="trot_flat", scenario_text=f"seed: {seed}")
+            return run_scenario(scenario, "trot_flat", RunOptions(duration=2.0))
+
+        first, again, other = run(1), run(1), run(2)
+        self.assertEqual(first["final_base_position_W"], again["final_base_position_W"])
+        self.assertEqual(first["estimator"], again["estimator"])
+        self.assertNotEqual(first["estimator"], other["estimator"])
