@@ -7,7 +7,6 @@ monitors, visualisation) that simulation, analysis and export all use.
 """
 
 import dataclasses
-import io
 import typing
 from pathlib import Path
 
@@ -20,18 +19,18 @@ from pydrake.systems.primitives import LogVectorOutput
 
 from quad_drake.common.config_loading import ConfigError, dump_typed, load_typed
 from quad_drake.control.controller_diagram import ControllerConfig, make_controller_diagram
+from quad_drake.control.motor_drivers import MotorDriverConfig, MotorDrivers
 from quad_drake.estimation.ground_truth import GroundTruthEstimator
 from quad_drake.planning.commands import CommandVariant, ScriptedCommandSource, Stand, Teleop
 from quad_drake.planning.teleop_command import TeleopCommandSource
-from quad_drake.sensors.foot_force import FootForceParams, add_foot_force_sensors
-from quad_drake.sensors.imu import ImuParams, add_imu
-from quad_drake.control.motor_drivers import MotorDriverConfig, MotorDrivers
 from quad_drake.robot.drake_plant import add_robot_to_plant
 from quad_drake.robot.index_maps import IndexMaps
 from quad_drake.robot.model import Robot, RobotConfig
+from quad_drake.sensors.foot_force import FootForceParams, add_foot_force_sensors
+from quad_drake.sensors.imu import ImuParams, add_imu
 from quad_drake.sensors.joint_encoders import JointEncoderParams, JointEncoders
 from quad_drake.simulation.fall_monitor import FallCriteria, FallMonitor
-from quad_drake.simulation.initial_state import InitialState
+from quad_drake.simulation.initial_state import InitialState, initial_configuration
 from quad_drake.terrain.terrains import Flat, TerrainError, TerrainVariant
 
 DEFAULT_SCENARIO_FILE = Path(__file__).resolve().parent.parent / "apps" / "scenarios.yaml"
@@ -52,7 +51,7 @@ class VisualizationConfig:
 
 
 def _default_plant_config():
-    # 1 kHz, point contact, SAP's lagged approximation (needed for the implicit joint PD).
+    # 1 kHz, point contact, SAP's lagged approximation (Drake 1.58 has no TAMSI).
     return MultibodyPlantConfig(time_step=0.001, contact_model="point",
                                 discrete_contact_approximation="lagged")
 
@@ -160,8 +159,6 @@ class SimulationDiagram:
 def _with_known_start(scenario: Scenario, robot) -> ControllerConfig:
     """The controller config with the estimator told where the robot starts (the one
     thing a real robot is told too: its start pose on the map)."""
-    from quad_drake.simulation.initial_state import initial_configuration
-
     X_WB, _ = initial_configuration(robot, scenario.terrain, scenario.initial_state)
     p_WF = X_WB.multiply(robot.nominal_p_BF.T).T
     ground = scenario.terrain.height_at(p_WF[:, 0], p_WF[:, 1])

@@ -15,7 +15,7 @@ import dataclasses
 
 import numpy as np
 import pinocchio
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import LeafSystem
 
 from quad_drake.common.rotations import cross_rows, rotation_from_quaternion
 from quad_drake.common.timing import timed

@@ -16,7 +16,7 @@ foot Jacobian in B, m the model's total mass).
 import dataclasses
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import LeafSystem
 
 from quad_drake.common.timing import timed
 from quad_drake.control import motor_command

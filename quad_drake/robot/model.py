@@ -109,8 +109,6 @@ class Robot:
     @functools.cached_property
     def trunk_inertia_B(self) -> np.ndarray:
         """Rotational inertia of the trunk link alone about its COM, in B (3x3)."""
-        import pinocchio
-
         model = self.pinocchio_model
         frame = model.frames[model.getFrameId(self.trunk_body_name)]
         return np.array(model.inertias[frame.parentJoint].inertia)
