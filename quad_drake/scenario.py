@@ -63,6 +63,9 @@ class Scenario:
     friction: Coulomb coefficient of every terrain-robot contact.
     duration [s]: simulated time. seed: for every random choice (noise, sweeps).
     stop_on_fall: end the simulation at the first fall (the report says when and why).
+    plant_mass_scale: every robot link's mass (and so its inertia) in the simulated plant
+        is multiplied by this; the controller keeps the URDF's model (model mismatch, as
+        the success-rate sweep's mass +-10 %).
     """
 
     robot: RobotConfig = dataclasses.field(default_factory=RobotConfig)
@@ -76,6 +79,7 @@ class Scenario:
     duration: float = 5.0
     seed: int = 0
     stop_on_fall: bool = True
+    plant_mass_scale: float = 1.0
     fall: FallCriteria = dataclasses.field(default_factory=FallCriteria)
     plant_config: MultibodyPlantConfig = dataclasses.field(default_factory=_default_plant_config)
     simulator_config: SimulatorConfig = dataclasses.field(default_factory=SimulatorConfig)
@@ -92,6 +96,8 @@ class Scenario:
                 check()
             except (TerrainError, ValueError) as error:
                 raise ConfigError(str(error)) from None
+        if not 0.5 <= self.plant_mass_scale <= 2.0:
+            raise ConfigError(f"plant_mass_scale: must be in [0.5, 2], got {self.plant_mass_scale}")
         if not 0.0 < self.friction <= 3.0:
             raise ConfigError(f"friction: must be in (0, 3], got {self.friction}")
         if self.duration <= 0:

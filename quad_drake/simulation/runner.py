@@ -56,6 +56,13 @@ def prepare_simulator(scenario: Scenario, sim):
     # Every noise source (IMU, foot sensors) draws from the scenario's seed.
     sim.diagram.SetRandomContext(context, RandomGenerator(scenario.seed))
     plant_context = sim.plant.GetMyMutableContextFromRoot(context)
+    if scenario.plant_mass_scale != 1.0:
+        # Drake keeps the unit inertia, so scaling the mass scales the inertia with it.
+        for index in sim.plant.GetBodyIndices(sim.model_instance):
+            body = sim.plant.get_body(index)
+            mass = body.get_mass(plant_context)
+            if mass > 0:
+                body.SetMass(plant_context, mass * scenario.plant_mass_scale)
     X_WB, joint_positions = initial_configuration(sim.robot, scenario.terrain,
                                                   scenario.initial_state)
     floating_body = sim.plant.GetBodyByName(sim.robot.floating_body_name, sim.model_instance)

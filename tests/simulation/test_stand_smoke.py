@@ -49,3 +49,18 @@ class TestStandSmoke(unittest.TestCase):
         self.assertIsNotNone(report["fall_reason"])
         self.assertFalse(report["success"])
         self.assertLess(report["fall_time_s"], DURATION_S)
+
+
+class TestPlantMassScale(unittest.TestCase):
+    def test_scales_the_simulated_robot_only(self):
+        """plant_mass_scale changes the plant's mass, not the controller's model."""
+        from quad_drake.scenario import make_diagram
+        from quad_drake.simulation.runner import prepare_simulator
+
+        scenario = load_scenario(scenario_name="stand", scenario_text="plant_mass_scale: 1.1")
+        sim = make_diagram(scenario)
+        simulator = prepare_simulator(scenario, sim)
+        plant_context = sim.plant.GetMyContextFromRoot(simulator.get_context())
+        self.assertAlmostEqual(sim.plant.CalcTotalMass(plant_context, [sim.model_instance]),
+                               1.1 * sim.robot.mass, places=9)
+        self.assertAlmostEqual(sim.robot.mass, 13.741, places=3)
