@@ -1,0 +1,198 @@
+"""apps/sweep.py: the paired, seeded plan; the per-config scenarios; the summary; the CLI."""
+
+import csv
+import dataclasses
+import importlib.util
+import json
+import subprocess
+import sys
+import tempfile
+import time
+import unittest
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+APP = ROOT / "apps" / "sweep.py"
+
+
+def _load_app():
+    spec = importlib.util.spec_from_file_location("sweep", APP)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+app = _load_app()
+
+
+def _app(*args, timeout=60):
+    return subprocess.run([sys.executable, str(APP), *args], capture_output=True, text=True,
+                          cwd=ROOT, timeout=timeout)
+
+
+class TestTrialPlan(unittest.TestCase):
+    def plan(self, **overrides):
+        kwargs = dict(seed=3, trials=4, step_heights=[0.10, 0.15],
+                      configs=["baseline", "modified"])
+        kwargs.update(overrides)
+        return app.trial_plan(**kwargs)
+
+    def test_deterministic(self):
+        self.assertEqual(self.plan(), self.plan())
+        self.assertNotEqual(self.plan(), self.plan(seed=4))
+
+    def test_size_and_order(self):
+        rows = self.plan()
+        self.assertEqual(len(rows), 2 * 2 * 4)
+        self.assertEqual([r["config"] for r in rows[:8]], ["baseline"] * 8)
+        self.assertEqual({r["trial"] for r in rows}, set(range(4)))
+
+    def test_paired_across_configs(self):
+        rows = self.plan()
+        draws = [k for k in rows[0] if k != "config"]
+        by_key = {}
+        for row in rows:
+            by_key.setdefault((row["step_height"], row["trial"]), []).append(row)
+        for pair in by_key.values():
+            self.assertEqual(len(pair), 2)
+            self.assertEqual({k: pair[0][k] for k in draws}, {k: pair[1][k] for k in draws})
+        # Trials differ from each other.
+        self.assertEqual(len({r["vx"] for r in rows}), 8)
+
+    def test_independent_of_other_heights_and_configs(self):
+        alone = self.plan(step_heights=[0.15], configs=["modified"])
+        full = [r for r in self.plan() if r["step_height"] == 0.15 and
+                r["config"] == "modified"]
+        self.assertEqual(alone, full)
+
+    def test_ranges(self):
+        for row in self.plan(trials=50):
+            self.assertLessEqual(abs(row["start_dx"]), 0.05)
+            self.assertLessEqual(abs(row["start_dy"]), 0.05)
+            self.assertLessEqual(abs(row["yaw_offset_deg"]), 5.0)
+            self.assertTrue(0.2 <= row["vx"] <= 0.4)
+            self.assertTrue(0.6 <= row["friction"] <= 1.0)
+            self.assertTrue(0.9 <= row["mass_factor"] <= 1.1)
+            self.assertTrue(row["mass_applied"])
+
+
+class TestTrialScenario(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        from quad_drake.common.config_loading import dump_typed
+        from quad_drake.scenario import load_scenario
+
+        cls.loaded = load_scenario(scenario_name="stairs_blind_15cm")
+        cls.base_yaml = dump_typed(app.prepare_base(cls.loaded, duration=12.0))
+        cls.rows = app.trial_plan(seed=0, trials=1, step_heights=[0.12],
+                                  configs=["baseline", "modified"])
+
+    def scenario(self, row):
+        from quad_drake.scenario import load_scenario
+
+        text = app.trial_scenario_text(row, self.base_yaml)
+        return load_scenario(scenario_name="stairs_blind_15cm", scenario_text=text)
+
+    def test_controller_keys(self):
+        names = {f.name for f in dataclasses.fields(self.loaded.controller)}
+        for row, value in zip(self.rows, (False, True)):
+            scenario = self.scenario(row)
+            for key in app.MODIFICATION_KEYS:
+                if key in names:  # global_height_heuristic: set once it exists
+                    self.assertIs(getattr(scenario.controller, key), value, (row["config"], key))
+            self.assertEqual(scenario.controller.mode, "locomotion")
+
+    def test_forced_command_and_draws(self):
+        from quad_drake.planning.commands import ConstantVelocity
+
+        row = self.rows[0]
+        scenario = self.scenario(row)
+        self.assertIsInstance(scenario.command, ConstantVelocity)
+        self.assertAlmostEqual(scenario.command.vx, row["vx"])
+        self.assertEqual((scenario.command.vy, scenario.command.wz), (0.0, 0.0))
+        self.assertAlmostEqual(scenario.terrain.step_height, 0.12)
+        self.assertEqual(scenario.terrain.step_heights, [])
+        self.assertAlmostEqual(scenario.friction, row["friction"])
+        self.assertAlmostEqual(scenario.plant_mass_scale, row["mass_factor"])
+        self.assertAlmostEqual(scenario.initial_state.x, self.loaded.initial_state.x
+                               + row["start_dx"])
+        self.assertAlmostEqual(scenario.initial_state.yaw_deg, row["yaw_offset_deg"])
+        self.assertEqual(scenario.seed, row["trial_seed"])
+        self.assertEqual(scenario.duration, 12.0)
+        self.assertTrue(scenario.stop_on_fall)
+
+    def test_default_duration_for_forced_locomotion(self):
+        self.assertEqual(app.prepare_base(self.loaded).duration, app.DEFAULT_STAIRS_DURATION)
+
+
+class TestSummarize(unittest.TestCase):
+    def test_arithmetic(self):
+        def row(config, h, success, fell, steps=0, error=None):
+            return {"config": config, "step_height": h, "success": success, "fell": fell,
+                    "steps_climbed": steps, "error": error}
+
+        rows = [row("baseline", 0.1, True, False, 5), row("baseline", 0.1, False, True, 2),
+                row("baseline", 0.1, False, False, 1), row("baseline", 0.1, True, False, 5),
+                row("modified", 0.1, True, False, 5), row("modified", 0.15, False, False, 0,
+                                                         error="boom")]
+        summary = app.summarize(rows)
+        cell = summary["baseline"]["0.10"]
+        self.assertEqual((cell["trials"], cell["successes"], cell["falls"], cell["errors"]),
+                         (4, 2, 1, 0))
+        self.assertAlmostEqual(cell["success_rate"], 0.5)
+        self.assertAlmostEqual(cell["mean_steps_climbed"], 13 / 4)
+        self.assertEqual(summary["modified"]["0.10"]["success_rate"], 1.0)
+        self.assertEqual(summary["modified"]["0.15"]["errors"], 1)
+        self.assertEqual(summary["modified"]["0.15"]["success_rate"], 0.0)
+        table = app.markdown_table(summary)
+        self.assertIn("| 0.10 | 2/4 = 50 % (1 falls) | 1/1 = 100 % (0 falls) |", table)
+        self.assertIn("| 0.15 | - |", table)
+
+    def test_height_key(self):
+        self.assertEqual(app.height_key(0.1), "0.10")
+        self.assertEqual(app.height_key(0.125), "0.125")
+
+
+class TestCli(unittest.TestCase):
+    def assert_error(self, flag, *args):
+        result = _app("--out", tempfile.mkdtemp(), *args)
+        self.assertEqual(result.returncode, 2, result.stderr)
+        lines = result.stderr.strip().splitlines()
+        self.assertEqual(len(lines), 1, result.stderr)
+        self.assertIn(flag, lines[0])
+
+    def test_errors_name_the_flag(self):
+        self.assert_error("--configs", "--configs", "baseline,fancy")
+        self.assert_error("--step-heights", "--step-heights", "0.1,abc")
+        self.assert_error("--step-heights", "--step-heights", "0.9")
+        self.assert_error("--trials", "--trials", "0")
+        self.assert_error("--workers", "--workers", "0")
+        self.assert_error("--scenario", "--scenario", "trot_flat")
+
+    def test_tiny_real_sweep(self):
+        with tempfile.TemporaryDirectory() as out:
+            start = time.perf_counter()
+            result = _app("--step-heights", "0.10", "--trials", "1", "--configs",
+                          "baseline,modified", "--duration", "2", "--workers", "2",
+                          "--out", out, timeout=120)
+            elapsed = time.perf_counter() - start
+            self.assertEqual(result.returncode, 0, result.stderr)
+            self.assertLess(elapsed, 40.0)
+            out = Path(out)
+            for name in ("results.json", "trials.csv", "table.md", "success_rate.png"):
+                self.assertTrue((out / name).stat().st_size > 0, name)
+                self.assertTrue((out / name).with_name(Path(name).stem + ".scenario.yaml")
+                                .exists(), name)
+            results = json.loads((out / "results.json").read_text())
+            self.assertEqual(set(results), {"baseline", "modified"})
+            self.assertEqual(results["baseline"]["0.10"]["trials"], 1)
+            with open(out / "trials.csv") as stream:
+                rows = list(csv.DictReader(stream))
+            self.assertEqual(len(rows), 2)
+            self.assertEqual(rows[0]["mass_applied"], "True")
+            self.assertEqual(rows[0]["vx"], rows[1]["vx"])  # paired
+            self.assertEqual(float(rows[0]["sim_time"]), 2.0)
+
+
+if __name__ == "__main__":
+    unittest.main()
