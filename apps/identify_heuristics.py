@@ -203,20 +203,12 @@ def _run_task(task: dict) -> dict:
 
 def _speeds(text: str, flag: str):
     """Parses a comma list of speeds (empty: that experiment is skipped)."""
-    from quad_drake.cli import fail
+    from quad_drake.cli import fail, number_list
 
-    values = []
-    for item in (part.strip() for part in text.split(",")):
-        if not item:
-            continue
-        try:
-            value = float(item)
-        except ValueError:
-            fail(f"{flag}: '{item}' is not a number (expected a comma list, e.g. 0,0.2,0.4)")
-        if not math.isfinite(value) or abs(value) > MAX_SPEED[flag]:
-            fail(f"{flag}: {item} is outside [-{MAX_SPEED[flag]}, {MAX_SPEED[flag]}] m/s")
-        if value not in values:
-            values.append(value)
+    limit = MAX_SPEED[flag]
+    values = number_list(text, flag=flag, example="0,0.2,0.4",
+                         in_range=lambda value: abs(value) <= limit,
+                         range_text=f"[-{limit}, {limit}] m/s")
     if len(values) == 1:
         fail(f"{flag}: one speed ({values[0]}) cannot give a line; give two or more, "
              "or '' to skip this experiment")

@@ -47,7 +47,6 @@ import argparse
 import csv
 import dataclasses
 import json
-import math
 import multiprocessing
 import os
 import shlex
@@ -301,20 +300,10 @@ def write_plot(path: Path, summary: dict, *, title: str):
 
 
 def parse_heights(text: str) -> list:
-    from quad_drake.cli import fail
+    from quad_drake.cli import fail, number_list
 
-    heights = []
-    for item in (part.strip() for part in text.split(",")):
-        if not item:
-            continue
-        try:
-            value = float(item)
-        except ValueError:
-            fail(f"--step-heights: '{item}' is not a number (expected e.g. 0.10,0.15)")
-        if not math.isfinite(value) or not 0.0 < value <= 0.5:
-            fail(f"--step-heights: {item} is outside (0, 0.5] m")
-        if value not in heights:
-            heights.append(value)
+    heights = number_list(text, flag="--step-heights", example="0.10,0.15",
+                          in_range=lambda value: 0.0 < value <= 0.5, range_text="(0, 0.5] m")
     if not heights:
         fail("--step-heights: empty (expected a comma list, e.g. 0.10,0.15)")
     return heights

@@ -56,3 +56,23 @@ def scenario_from_arguments(args):
     if args.duration is not None:
         scenario.duration = args.duration
     return scenario
+
+
+def number_list(text: str, *, flag: str, example: str, in_range, range_text: str) -> list:
+    """The distinct numbers of a comma list (empty items skipped), in the order given; exits
+    2 naming `flag` on a non-number or a value for which in_range(value) is false."""
+    import math
+
+    values = []
+    for item in (part.strip() for part in text.split(",")):
+        if not item:
+            continue
+        try:
+            value = float(item)
+        except ValueError:
+            fail(f"{flag}: '{item}' is not a number (expected a comma list, e.g. {example})")
+        if not (math.isfinite(value) and in_range(value)):
+            fail(f"{flag}: {item} is outside {range_text}")
+        if value not in values:
+            values.append(value)
+    return values
