@@ -20,7 +20,7 @@ from pydrake.systems.framework import LeafSystem
 from quad_drake.common.rotations import cross_rows, rotation_from_quaternion
 from quad_drake.common.timing import timed
 from quad_drake.control import motor_command
-from quad_drake.control.swing_trajectory import swing_reference
+from quad_drake.control.swing_trajectory import latch_liftoff, swing_reference
 from quad_drake.robot.leg_kinematics import (
     damped_inverse_apply,
     foot_positions_in_base,
@@ -119,11 +119,10 @@ class LegController(LeafSystem):
         # Foot velocity in world: v_B + w x r + R (J qdot).
         v_WF = v_W + cross_rows(w_W, p_WF - p_WB) + v_BF_rel @ R_WB.T
 
-        liftoff = context.get_discrete_state(self._liftoff).get_value().reshape(4, 3).copy()
         was_stance = context.get_discrete_state(self._previous_contact).get_value() > 0.5
-        lifting = ~contact & was_stance
-        liftoff[lifting] = p_WF[lifting]
-        liftoff[contact] = p_WF[contact]
+        liftoff = latch_liftoff(
+            context.get_discrete_state(self._liftoff).get_value().reshape(4, 3), p_WF,
+            contact, was_stance)
 
         progress = self.swing_progress_input.Eval(context)
         duration = np.maximum(self.swing_duration_input.Eval(context), 1e-3)

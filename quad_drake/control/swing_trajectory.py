@@ -46,3 +46,10 @@ def swing_reference(p0, pf, height, s, duration, *, lift_fraction: float = 0.0):
     velocity[..., 2] = 2 * dbz / duration * (end - start)
     acceleration[..., 2] = 4 * ddbz / duration**2 * (end - start)
     return position, velocity, acceleration
+
+
+def latch_liftoff(liftoff_previous, p_WF, stance, was_stance) -> np.ndarray:
+    """The swing start points (4x3): a leg in stance, or in stance at the previous tick (it
+    is lifting off now), starts from where its foot is; a leg in swing keeps its point."""
+    return np.where((np.asarray(stance) | np.asarray(was_stance))[:, None], p_WF,
+                    liftoff_previous)

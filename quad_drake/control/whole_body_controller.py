@@ -48,9 +48,15 @@ import scipy.sparse
 from scipy.linalg import lapack
 from pydrake.systems.framework import LeafSystem
 
+from quad_drake.common.rotations import (
+    cross,
+    rotation_from_quaternion,
+    rotation_from_roll_pitch_yaw,
+    skew,
+)
 from quad_drake.common.timing import timed
 from quad_drake.control import motor_command
-from quad_drake.control.swing_trajectory import swing_reference
+from quad_drake.control.swing_trajectory import latch_liftoff, swing_reference
 
 SOLVERS = ("closed_form_then_clarabel", "clarabel", "osqp")
 
@@ -248,37 +254,6 @@ class WholeBodyControllerSolution:
         return self.tau is not None and bool(np.any(self.tau != self.tau_unclamped))
 
 
-def _skew(vector) -> np.ndarray:
-    x, y, z = vector
-    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-
-
-def _cross(a, b) -> np.ndarray:
-    """a x b for 3-vectors (np.cross costs ~20 us a call)."""
-    a0, a1, a2 = a.tolist()
-    b0, b1, b2 = b.tolist()
-    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
-
-
-def _rotation_from_quaternion(w, x, y, z) -> np.ndarray:
-    """R_WB from a unit quaternion (w, x, y, z)."""
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
-
-
-def _rotation_from_rpy(roll, pitch, yaw) -> np.ndarray:
-    """R = Rz(yaw) Ry(pitch) Rx(roll) (Drake's RollPitchYaw)."""
-    cr, sr = math.cos(roll), math.sin(roll)
-    cp, sp = math.cos(pitch), math.sin(pitch)
-    cy, sy = math.cos(yaw), math.sin(yaw)
-    return np.array([
-        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-        [-sp, cp * sr, cp * cr]])
-
-
 class WholeBodyController(LeafSystem):
     """WBIC (paper eq. 5, Kim et al. 2019): joint torques and targets (see module docstring).
 
@@ -341,7 +316,7 @@ class WholeBodyController(LeafSystem):
         self._eye = np.eye(model.nv)
         self._zero_v = np.zeros(model.nv)
         self._p_BC = np.asarray(robot.p_BCom_nominal, dtype=float)
-        self._minus_skew_p_BC = -_skew(self._p_BC)
+        self._minus_skew_p_BC = -skew(self._p_BC)
         self._zero3 = np.zeros(3)
         self._torque_limits = np.asarray(robot.torque_limits, dtype=float)
         self._joint_lower = np.asarray(robot.joint_lower_limits, dtype=float)
@@ -449,7 +424,7 @@ class WholeBodyController(LeafSystem):
         if not norm > 1e-9:
             raise ValueError("zero quaternion")
         qw, qx, qy, qz = (base[0:4] / norm).tolist()
-        R_WB = _rotation_from_quaternion(qw, qx, qy, qz)
+        R_WB = rotation_from_quaternion(base[0:4])
         p_WB, w_W, v_W = base[4:7], base[7:10], base[10:13]
         q = np.empty(self._model.nq)
         q[0:3] = p_WB
@@ -466,16 +441,15 @@ class WholeBodyController(LeafSystem):
         # Contact and swing references (lift-off points latched as in LegController).
         stance = contact > 0.5
         _, swing_legs, stance_rows, swing_rows = self._contact_indices(stance)
-        liftoff = np.where((stance | was_stance)[:, None], p_WF,
-                           liftoff_previous.reshape(4, 3))
+        liftoff = latch_liftoff(liftoff_previous.reshape(4, 3), p_WF, stance, was_stance)
         p_ref = p_WF.copy()
 
         # Body tasks: orientation (w_WB = R_WB w_B: J = [0, R, 0], Jdot v = 0) and the point
         # C (p_WC = p_WB + R p_BC: J = [R, -R [p_BC]x, 0], Jdot v = w x v_WC).
         r_W = R_WB @ self._p_BC
         p_WC = p_WB + r_W
-        v_WC = v_W + _cross(w_W, r_W)
-        R_ref = _rotation_from_rpy(*body_reference[0:3].tolist())
+        v_WC = v_W + cross(w_W, r_W)
+        R_ref = rotation_from_roll_pitch_yaw(*body_reference[0:3].tolist())
         orientation_error = pinocchio.log3(R_ref @ R_WB.T)
         J_orientation = np.zeros((3, nv))
         J_orientation[:, 3:6] = R_WB
@@ -492,7 +466,7 @@ class WholeBodyController(LeafSystem):
         targets = np.empty((3, 2))
         targets[:, 0] = position_error
         targets[:, 1] = body_reference[9:12]
-        tasks.append((J_position, _cross(w_W, v_WC),
+        tasks.append((J_position, cross(w_W, v_WC),
                       params.kp_body_position * position_error
                       + params.kd_body_position * (body_reference[9:12] - v_WC), targets))
         if swing_legs.size:
