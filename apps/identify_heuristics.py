@@ -2,7 +2,7 @@
 
     python apps/identify_heuristics.py [--scenario trot_flat] [--scenario-text YAML]
         [--vx 0.0,0.2,0.4,0.6,0.8] [--vy -0.3,-0.15,0.0,0.15,0.3] [--duration 6]
-        [--settle 2] [--workers N] [--out out/heuristics_<robot>.yaml]
+        [--settle 2] [--workers N] [--out models/<robot>/heuristics.yaml]
 
 The paper's experiment: linear motion on a flat horizontal surface at several constant
 speeds, first along X, then along Y, with the heuristics off; the body's mean pitch (X runs)
@@ -28,9 +28,10 @@ correction, +0.229 with the fit added as is, -0.011 with the negated fit; vy 0.3
 -0.173, -0.414, +0.070. (The paper's text fits k to the inclination and adds it; taken
 literally that doubles the tilt, so this tool writes the correction.)
 
-Writes FILE (YAML, for `--scenario-text "$(cat FILE)"`: controller.pitch_roll_heuristics
-true and controller.heuristics {k_vx, k_ox, k_vy, k_oy}; comments give R^2, the speeds, the
-scenario, the robot and the command) and FILE's stem + .samples.json (every run's numbers).
+Writes FILE (default models/<robot>/heuristics.yaml, which the controller loads when
+controller.pitch_roll_heuristics is on: {k_vx, k_ox, k_vy, k_oy}; comments give R^2, the
+speeds, the scenario, the robot and the command) and FILE's stem + .samples.json (every
+run's numbers).
 """
 
 import argparse
@@ -278,13 +279,12 @@ def _yaml_text(*, fit, path, scenario_name, robot, vx_speeds, vy_speeds, skipped
     if skipped:
         lines.append(f"# skipped (fell): {', '.join(skipped)}")
     lines.append(f"# {_comparison(heuristics)}")
-    lines.append(f'# Use: python apps/simulate.py --scenario {scenario_name} --scenario-text '
-                 f'"$(cat {shlex.quote(str(path))})"')
-    body = ", ".join(f"{key}: {heuristics[key]:.6g}" for key in ("k_vx", "k_ox", "k_vy", "k_oy")
-                     if key in heuristics)
-    lines += ["controller:", "  pitch_roll_heuristics: true",
-              f"  heuristics: {{{body}}}", ""]
-    return "\n".join(lines)
+    lines.append("# Loaded as controller.heuristics when controller.pitch_roll_heuristics is on")
+    lines.append(f"# (controller.heuristics_file: robot = models/{robot}/heuristics.yaml, or "
+                 "this file's path).")
+    lines += [f"{key}: {heuristics[key]:.6g}" for key in ("k_vx", "k_ox", "k_vy", "k_oy")
+              if key in heuristics]
+    return "\n".join(lines) + "\n"
 
 
 def run(*, scenario_name="trot_flat", scenario_file=None, scenario_text="", vx_speeds=None,
@@ -324,8 +324,14 @@ def run(*, scenario_name="trot_flat", scenario_file=None, scenario_text="", vx_s
         fail(f"--scenario: {scenario_name} has terrain !{type(base.terrain).__name__}; the "
              "identification is defined on !Flat ground")
     robot = base.robot.name
-    out = Path(out) if out is not None else Path("out") / f"heuristics_{robot}.yaml"
-    samples_path = out.with_name(out.stem + ".samples.json")
+    from quad_drake import MODELS_DIR
+
+    if out is None:
+        out = MODELS_DIR / robot / "heuristics.yaml"
+        samples_path = Path("out") / f"heuristics_{robot}.samples.json"
+    else:
+        out = Path(out)
+        samples_path = out.with_name(out.stem + ".samples.json")
 
     keys = [(v, 0.0) for v in vx_speeds] + [(0.0, v) for v in vy_speeds]
     keys = list(dict.fromkeys(keys))  # (0, 0) serves both experiments
@@ -393,6 +399,7 @@ def run(*, scenario_name="trot_flat", scenario_file=None, scenario_text="", vx_s
     out.write_text(_yaml_text(fit=fit, path=out, scenario_name=scenario_name, robot=robot,
                               vx_speeds=vx_speeds, vy_speeds=vy_speeds, skipped=skipped,
                               command=command_line, controller_note=controller_note))
+    samples_path.parent.mkdir(parents=True, exist_ok=True)
     samples_path.write_text(json.dumps(_json_clean({
         "command": command_line, "scenario": scenario_name, "scenario_text": scenario_text,
         "robot": robot, "wbic": base.controller.wbic, "duration_s": duration,
@@ -454,7 +461,8 @@ def main(argv=None):
     parser.add_argument("--workers", type=int, default=None,
                         help="parallel runs (default: os.cpu_count())")
     parser.add_argument("--out", type=Path, default=None,
-                        help="YAML to write (default out/heuristics_<robot>.yaml); the "
+                        help="YAML to write (default models/<robot>/heuristics.yaml, the "
+                             "controller's default source); the "
                              "samples go next to it as <stem>.samples.json")
     args = parser.parse_args(_join_negative_lists(argv))
     vx_speeds = _speeds(args.vx, "--vx")

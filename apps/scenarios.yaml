@@ -17,12 +17,61 @@ stand_on_step:
   duration: 5.0
 
 stairs_blind_15cm:
-  # The main job: 5 steps of 15 cm rise and 30 cm tread. Until F4 lands the controller
-  # stands at the foot of the stairs (climbing arrives with the locomotion controller).
+  # The main job (paper section 4.1): 5 steps of 15 cm rise and 30 cm tread, climbed blind
+  # with the paper's modifications and ours (see README, "Stairs"). The baseline MIT
+  # controller is the same scenario with --scenario-text "controller: {baseline: true}".
   robot: {name: a1}
   terrain: !Stairs {step_height: 0.15, step_depth: 0.30, num_steps: 5, width: 1.6, start_x: 0.8}
-  controller: {mode: stand}
-  duration: 5.0
+  command: !ConstantVelocity {vx: 0.3, vy: 0.0, wz: 0.0, start_time: 1.0}
+  controller: &stairs_controller
+    gait: trot
+    wbic: true
+    early_contact: true
+    walking_plane: true
+    pitch_roll_heuristics: true
+    global_height_heuristic: false
+    # A slower trot (0.25 s swings) with an 18 cm swing: blind, every riser must be cleared
+    # from any lift-off. A foot that still hits one restarts its swing upwards (stub).
+    # (The swing that rises first and moves at the apex, rise_fraction 0.35 and
+    # lift_fraction 0.15, measured worse: 2/10 against 6/10 at 10 cm in apps/sweep.py.)
+    schedule: {cycle_duration: 0.5, early_contact_min_progress: 0.65}
+    whole_body: {swing_height: 0.18, stub_distance: 0.05}
+    footstep: {follow_the_leader: true, foothold_height: liftoff}
+    body: {height_offset: 0.03}
+  duration: 15.0
+
+stairs_blind_10cm:
+  # The same flight with 10 cm rises.
+  robot: {name: a1}
+  terrain: !Stairs {step_height: 0.10, step_depth: 0.30, num_steps: 5, width: 1.6, start_x: 0.8}
+  command: !ConstantVelocity {vx: 0.3, vy: 0.0, wz: 0.0, start_time: 1.0}
+  controller: *stairs_controller
+  duration: 15.0
+
+stairs_down_15cm:
+  # Down the 15 cm flight: the robot starts on the top landing (late contacts: every
+  # stance begins by reaching down for a tread that is lower than the last).
+  robot: {name: a1}
+  terrain: !Stairs {step_height: 0.15, step_depth: 0.30, num_steps: 5, width: 1.6, start_x: 0.8,
+                    descending: true}
+  command: !ConstantVelocity {vx: 0.3, vy: 0.0, wz: 0.0, start_time: 1.0}
+  controller: *stairs_controller
+  duration: 15.0
+
+balance_step:
+  # Paper section 4.2: trot forward until the right front paw lands on a 10 cm block, stop
+  # there and step in place for 5 s. The block (10 cm; the paper gives no height) is
+  # narrow enough that only the right front foot reaches it.
+  robot: {name: a1}
+  terrain: !Step {height: 0.10, x: 0.45, depth: 0.30, width: 0.16, y: -0.13}
+  command: !VelocitySchedule
+    points: [[1.0, 0.3, 0.0, 0.0], [2.5, 0.0, 0.0, 0.0]]
+  controller:
+    gait: trot
+    early_contact: true
+    walking_plane: true
+    pitch_roll_heuristics: true
+  duration: 8.0
 
 trot_flat:
   # MIT's convex MPC baseline trotting at 0.5 m/s on flat ground (F2).

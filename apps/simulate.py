@@ -30,7 +30,7 @@ def main(argv=None):
     if args.meshcat or args.html:
         meshcat = start_meshcat(announce=args.meshcat)
     options = RunOptions(
-        meshcat=meshcat, html_path=args.html, report_path=args.report,
+        meshcat=meshcat, html_path=args.html, report_path=args.report, logs_path=args.logs,
         realtime_rate=1.0 if args.realtime else 0.0,
         progress=not args.quiet and sys.stderr.isatty() and scenario.duration > 3.0)
     report = run(scenario=scenario, name=args.scenario, options=options)

@@ -5,8 +5,10 @@ person can watch, writes the HTML replay and the report, prints where they are a
 one-line verdict. Interactive: keeps the page served until Enter or Ctrl-C; not a terminal:
 exits when done.
 
-Until the locomotion controller lands (issues F2-F4) the robot rises from a crouch and
-stands at the foot of the stairs; the verdict says the climb has not happened.
+The default scenario is stairs_blind_15cm: the A1 trots at 0.3 m/s onto five 15 cm steps
+blind, with the paper's modifications and ours (README, "Stairs"); the run ends a second
+after the robot stands past the top step (success) or at a fall. Compare MIT's baseline with
+--scenario-text "controller: {baseline: true}".
 
     python apps/stairs.py [--scenario NAME] [--out DIR] [--fast] [other simulate flags]
 """
@@ -41,15 +43,12 @@ def main(argv=None):
     meshcat = start_meshcat(announce=args.meshcat)
     interactive = sys.stdin.isatty() and sys.stdout.isatty()
     options = RunOptions(
-        meshcat=meshcat, html_path=html_path, report_path=report_path,
+        meshcat=meshcat, html_path=html_path, report_path=report_path, logs_path=args.logs,
         realtime_rate=0.0 if args.fast else 1.0,
         progress=not args.quiet and sys.stderr.isatty())
     report = run(scenario=scenario, name=args.scenario, options=options)
     print(f"replay: {html_path}")
     print(f"report: {report_path}")
-    if report["steps_climbed"] == 0 and not report["fell"]:
-        print("note: the locomotion controller (F2-F4) is not in yet; the robot stands at the "
-              "foot of the stairs")
     print(verdict(report))
     if interactive and args.meshcat:
         try:

@@ -7,10 +7,13 @@
 Configurations (controller keys; a key the ControllerConfig does not have is skipped, so the
 tool keeps working as keys are added):
     baseline    early_contact, walking_plane, pitch_roll_heuristics, global_height_heuristic
-                all false (MIT's convex-MPC controller as is).
-    modified    the same keys all true (the paper's modifications).
+                all false and baseline true (MIT's convex-MPC controller as is: also none
+                of our stairs additions, see ControllerConfig.resolved).
+    modified    the scenario's own controller (baseline false): for stairs_blind_15cm
+                early contact, walking plane, heuristics and our additions on, the global
+                height heuristic off (it measured worse: README, "Stairs").
     perceptive  modified plus perception true (refused, exit 2, while controller.perception
-                does not exist).
+                cannot be switched on: F5).
 Every trial forces controller.mode locomotion, a !ConstantVelocity command (vy = wz = 0,
 from the scenario's command start_time when it is one, else 1.0 s), stop_on_fall true, and
 the terrain's rise to the trial's step height (step_heights cleared: a regular flight).
@@ -57,13 +60,13 @@ from pathlib import Path
 
 import numpy as np
 
-# Paper modifications: every one false in the baseline, true in modified.
+# Paper modifications: every one false in the baseline (modified is the scenario as written).
 MODIFICATION_KEYS = ("early_contact", "walking_plane", "pitch_roll_heuristics",
                      "global_height_heuristic")
 CONFIGS = {
-    "baseline": {key: False for key in MODIFICATION_KEYS},
-    "modified": {key: True for key in MODIFICATION_KEYS},
-    "perceptive": {**{key: True for key in MODIFICATION_KEYS}, "perception": True},
+    "baseline": {**{key: False for key in MODIFICATION_KEYS}, "baseline": True},
+    "modified": {"baseline": False},
+    "perceptive": {"baseline": False, "perception": True},
 }
 # Keys a configuration cannot do without (refused when the ControllerConfig lacks them).
 REQUIRED_KEYS = {"perceptive": ("perception",)}
@@ -353,6 +356,11 @@ def run(*, scenario_name, scenario_file=None, scenario_text="", step_heights, tr
             if key not in controller_keys(config, loaded.controller):
                 fail(f"--configs: {config} needs controller.{key}, which ControllerConfig "
                      "does not have yet")
+        try:
+            dataclasses.replace(loaded.controller,
+                                **controller_keys(config, loaded.controller)).validate()
+        except ValueError as error:
+            fail(f"--configs: {config}: {error}")
     seed = loaded.seed if seed is None else int(seed)
     base = prepare_base(loaded, duration=duration)
     base_yaml = dump_typed(base)

@@ -34,7 +34,7 @@ def main(argv=None):
     meshcat = start_meshcat(announce=True)
     print("Keys: W/S forward/back, A/D left/right, Q/E turn, space stop (or a gamepad).",
           flush=True)
-    options = RunOptions(meshcat=meshcat, html_path=args.html, report_path=args.report,
+    options = RunOptions(meshcat=meshcat, html_path=args.html, report_path=args.report, logs_path=args.logs,
                          realtime_rate=1.0, progress=not args.quiet and sys.stderr.isatty())
     try:
         report = run(scenario=scenario, name=args.scenario, options=options)

@@ -1,7 +1,7 @@
 """The command-line contract every app shares (DESIGN.md section 4).
 
     --scenario NAME [--scenario-file F] [--scenario-text YAML] [--duration S] [--seed N]
-    [--meshcat | --no-meshcat] [--html PATH] [--report PATH] [--quiet]
+    [--meshcat | --no-meshcat] [--html PATH] [--report PATH] [--logs PATH] [--quiet]
 
 Bad input exits with status 2 and one line naming what is wrong; no traceback.
 """
@@ -31,6 +31,9 @@ def add_scenario_arguments(parser: argparse.ArgumentParser, *, default_scenario=
     parser.add_argument("--html", type=Path, default=None,
                         help="write a self-contained Meshcat replay (HTML) here")
     parser.add_argument("--report", type=Path, default=None, help="write the report JSON here")
+    parser.add_argument("--logs", type=Path, default=None,
+                        help="write every logged signal (state, contacts, forces, torques, "
+                             "references) to this .npz")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 

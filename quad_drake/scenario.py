@@ -17,11 +17,14 @@ from pydrake.systems.analysis import SimulatorConfig
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
+from quad_drake import MODELS_DIR
 from quad_drake.common.config_loading import ConfigError, dump_typed, load_typed
 from quad_drake.control.controller_diagram import ControllerConfig, make_controller_diagram
 from quad_drake.control.motor_drivers import MotorDriverConfig, MotorDrivers
 from quad_drake.estimation.ground_truth import GroundTruthEstimator
 from quad_drake.planning.commands import CommandVariant, ScriptedCommandSource, Stand, Teleop
+from quad_drake.planning.global_height import fit_global_height_line
+from quad_drake.planning.walking_plane import PitchRollHeuristics
 from quad_drake.planning.teleop_command import TeleopCommandSource
 from quad_drake.robot.drake_plant import add_robot_to_plant
 from quad_drake.robot.index_maps import IndexMaps
@@ -31,7 +34,7 @@ from quad_drake.sensors.imu import ImuParams, add_imu
 from quad_drake.sensors.joint_encoders import JointEncoderParams, JointEncoders
 from quad_drake.simulation.fall_monitor import FallCriteria, FallMonitor
 from quad_drake.simulation.initial_state import InitialState, initial_configuration
-from quad_drake.terrain.terrains import Flat, TerrainError, TerrainVariant
+from quad_drake.terrain.terrains import Flat, Stairs, TerrainError, TerrainVariant
 
 DEFAULT_SCENARIO_FILE = Path(__file__).resolve().parent.parent / "apps" / "scenarios.yaml"
 
@@ -63,6 +66,9 @@ class Scenario:
     friction: Coulomb coefficient of every terrain-robot contact.
     duration [s]: simulated time. seed: for every random choice (noise, sweeps).
     stop_on_fall: end the simulation at the first fall (the report says when and why).
+    stop_on_success: on stairs, end the simulation once the base has stood past the goal
+        (the last riser plus the success margin) for a second: a robot that made it
+        should not then walk off the far end of the landing.
     plant_mass_scale: every robot link's mass (and so its inertia) in the simulated plant
         is multiplied by this; the controller keeps the URDF's model (model mismatch, as
         the success-rate sweep's mass +-10 %).
@@ -79,6 +85,7 @@ class Scenario:
     duration: float = 5.0
     seed: int = 0
     stop_on_fall: bool = True
+    stop_on_success: bool = True
     plant_mass_scale: float = 1.0
     fall: FallCriteria = dataclasses.field(default_factory=FallCriteria)
     plant_config: MultibodyPlantConfig = dataclasses.field(default_factory=_default_plant_config)
@@ -162,6 +169,26 @@ class SimulationDiagram:
     """Signal logs for the report: command, reference (first MPC row), estimate, mpc."""
 
 
+def load_heuristics(heuristics_file: str, *, robot_name: str) -> PitchRollHeuristics:
+    """The identified velocity heuristics: "robot" = models/<robot>/heuristics.yaml (written
+    by apps/identify_heuristics.py), else the file at that path."""
+    path = (MODELS_DIR / robot_name / "heuristics.yaml" if heuristics_file == "robot"
+            else Path(heuristics_file))
+    if not path.is_absolute() and not path.exists():
+        path = MODELS_DIR.parent / path  # relative to the project, from anywhere
+    if not path.exists():
+        raise ConfigError(f"controller.heuristics_file: {path} does not exist (write it with "
+                          f"python apps/identify_heuristics.py --scenario-text "
+                          f"'robot: {{name: {robot_name}}}', or set heuristics_file: '' to "
+                          "use controller.heuristics)")
+    heuristics = load_typed(schema=PitchRollHeuristics, data=path.read_text())
+    try:
+        heuristics.validate(prefix=f"{path}")
+    except ValueError as error:
+        raise ConfigError(str(error)) from None
+    return heuristics
+
+
 def _with_known_start(scenario: Scenario, robot) -> ControllerConfig:
     """The controller config with the estimator told where the robot starts (the one
     thing a real robot is told too: its start pose on the map)."""
@@ -171,7 +198,18 @@ def _with_known_start(scenario: Scenario, robot) -> ControllerConfig:
     kalman = dataclasses.replace(
         scenario.controller.kalman, initial_x=scenario.initial_state.x,
         initial_y=scenario.initial_state.y, initial_ground_height=float(ground.min()))
-    return dataclasses.replace(scenario.controller, kalman=kalman)
+    config = dataclasses.replace(scenario.controller.resolved(), kalman=kalman)
+    if config.pitch_roll_heuristics and config.heuristics_file:
+        config = dataclasses.replace(config, heuristics=load_heuristics(
+            config.heuristics_file, robot_name=scenario.robot.name))
+    if config.global_height_heuristic and not config.global_height.is_set():
+        # The heuristic is a prior on an obstacle of known geometry (paper Fig. 4).
+        if not isinstance(scenario.terrain, Stairs):
+            raise ConfigError("controller.global_height: set from_terrain: false and "
+                              "start_u, end_u, slope (only a !Stairs terrain provides them)")
+        config = dataclasses.replace(config,
+                                     global_height=fit_global_height_line(scenario.terrain))
+    return config
 
 
 def make_diagram(scenario: Scenario, *, meshcat: typing.Optional[Meshcat] = None,
@@ -235,9 +273,13 @@ def make_diagram(scenario: Scenario, *, meshcat: typing.Optional[Meshcat] = None
 
     state_logger = LogVectorOutput(plant.get_state_output_port(), builder, log_period)
     state_logger.set_name("state_logger")
-    loggers = {"command": LogVectorOutput(command.command_output, builder, log_period)}
+    loggers = {"command": LogVectorOutput(command.command_output, builder, log_period),
+               "foot_forces": LogVectorOutput(foot_forces.foot_forces_output, builder,
+                                              log_period),
+               "actuation": LogVectorOutput(drivers.actuation_output, builder, log_period)}
     if scenario.controller.mode == "locomotion":
-        names = ["reference_trajectory", "estimated_base_state", "mpc_statistics"]
+        names = ["reference_trajectory", "estimated_base_state", "mpc_statistics",
+                 "planned_contact", "swing_progress", "detected_contact", "footholds"]
         if scenario.controller.wbic:
             names.append("wbic_statistics")
         for name in names:

@@ -61,7 +61,8 @@ class TestNamedScenarios(unittest.TestCase):
         self.assertEqual(dut.terrain, Stairs(step_height=0.15, step_depth=0.30, num_steps=5,
                                              width=1.6, start_x=0.8))
         self.assertEqual(dut.robot, RobotConfig(name="a1"))
-        self.assertEqual(dut.duration, 5.0)
+        self.assertEqual(dut.duration, 15.0)
+        self.assertTrue(dut.controller.early_contact and dut.controller.walking_plane)
         # Unset keys keep the dataclass defaults.
         self.assertEqual(_comparable(dut.plant_config), _comparable(Scenario().plant_config))
         self.assertEqual(dut.plant_config.discrete_contact_approximation, "lagged")
@@ -189,3 +190,22 @@ class TestDump(unittest.TestCase):
         scenario = load_scenario(scenario_name="stand")
         dut = self._round_trip(scenario, "resolved")
         self.assertEqual(_comparable(dut), _comparable(scenario))
+
+
+class TestIdentifiedHeuristics(unittest.TestCase):
+    def test_robot_file_is_loaded(self):
+        from quad_drake.control.controller_diagram import ControllerConfig
+        from quad_drake.scenario import load_heuristics
+
+        heuristics = load_heuristics("robot", robot_name="a1")
+        heuristics.validate()
+        # The identified values are the robot's, not the paper's printed A1 values.
+        self.assertNotEqual(heuristics.k_vx, 0.072)
+        self.assertEqual(ControllerConfig().heuristics_file, "robot")
+
+    def test_missing_file_names_the_key(self):
+        from quad_drake.common.config_loading import ConfigError
+        from quad_drake.scenario import load_heuristics
+
+        with self.assertRaisesRegex(ConfigError, r"^controller\.heuristics_file: "):
+            load_heuristics("no/such/file.yaml", robot_name="a1")

@@ -26,6 +26,7 @@ from quad_drake.estimation.linear_kalman_filter import (
 from quad_drake.gait.gait_scheduler import GaitScheduler, GaitSchedulerParams
 from quad_drake.planning.body_reference import BodyReference, BodyReferenceParams
 from quad_drake.planning.footstep_planner import FootstepPlanner, FootstepPlannerParams
+from quad_drake.planning.global_height import GlobalHeightLine
 from quad_drake.planning.walking_plane import PitchRollHeuristics
 
 CONTROLLER_MODES = ("locomotion", "stand")
@@ -36,12 +37,15 @@ class GaitTiming:
     """cycle_duration [s] of the gait (trot: 0.3 = 10 MPC steps of 30 ms); start_time [s]:
     the robot stands (all legs in stance) before it; period [s]: scheduler tick;
     early_contact_min_progress: with early contact, a touchdown is believed from this swing
-    progress on (earlier, a loaded sensor is the foot leaving the ground)."""
+    progress on (earlier, a loaded sensor is the foot leaving the ground);
+    late_contact_min_progress: with early contact, a stance leg that senses no contact from
+    this stance progress on reaches down for the ground (paper 3.5, the opposite case)."""
 
     cycle_duration: float = 0.3
     start_time: float = 1.0
     period: float = 0.002
     early_contact_min_progress: float = 0.5
+    late_contact_min_progress: float = 0.2
 ESTIMATORS = ("kalman", "ground_truth")
 
 # The controller Diagram's ports (sensor signals and the operator command in).
@@ -60,12 +64,22 @@ class ControllerConfig:
         (`legs` parameters). Default on: on the A1 it tracks better in every measured
         scenario (trot_flat pitch rms 0.005 vs 0.090 rad; apps/bench.py wbic).
     early_contact: a swing leg whose foot sensor reports contact enters stance at once
-        (paper eq. 9, gait_scheduler; the contact detector binarises the sensor, 3.4).
+        (paper eq. 9, gait_scheduler; the contact detector binarises the sensor, 3.4), and
+        a stance leg that senses no contact reaches down for the ground (3.5).
     walking_plane: body height, pitch and roll from the local walking plane (paper eq.
         6-8) instead of a level body at the nominal height above the stance feet.
-    pitch_roll_heuristics: add the velocity heuristics (paper 3.3) with the coefficients in
-        `heuristics` to the pitch and roll references.
+    pitch_roll_heuristics: add the velocity heuristics (paper 3.3) to the pitch and roll
+        references, with the coefficients of `heuristics_file`: "robot" (default) the ones
+        apps/identify_heuristics.py identified for this robot, models/<robot>/heuristics.yaml;
+        a path, that file; "" the `heuristics` values given here.
+    global_height_heuristic: body height and pitch from the known obstacle's ground line
+        (paper Fig. 4, `global_height`; fitted to a !Stairs terrain when left unset).
     estimator: kalman (from the sensors) or ground_truth (the plant's state; ablations).
+    perception: the elevation map and foothold adaptation of F5 (not built yet: true is
+        refused with that message, so the DESIGN.md scenario keys load).
+    baseline: MIT's controller as the paper compares against (`controller: {baseline:
+        true}` over any scenario): every modification below is switched off, whatever the
+        other keys say (see `resolved`); timings, gains and the swing height stay.
     """
 
     mode: str = "locomotion"
@@ -74,7 +88,10 @@ class ControllerConfig:
     early_contact: bool = False
     walking_plane: bool = False
     pitch_roll_heuristics: bool = False
+    global_height_heuristic: bool = False
     estimator: str = "kalman"
+    perception: bool = False
+    baseline: bool = False
     stand: StandControllerParams = dataclasses.field(default_factory=StandControllerParams)
     schedule: GaitTiming = dataclasses.field(default_factory=GaitTiming)
     kalman: LinearKalmanFilterParams = dataclasses.field(
@@ -86,12 +103,17 @@ class ControllerConfig:
     whole_body: WholeBodyControllerParams = dataclasses.field(
         default_factory=WholeBodyControllerParams)
     heuristics: PitchRollHeuristics = dataclasses.field(default_factory=PitchRollHeuristics)
+    heuristics_file: str = "robot"
+    global_height: GlobalHeightLine = dataclasses.field(default_factory=GlobalHeightLine)
     contact: ContactDetectorParams = dataclasses.field(default_factory=ContactDetectorParams)
 
     def validate(self):
         if self.mode not in CONTROLLER_MODES:
             raise ValueError(f"controller.mode: unknown mode '{self.mode}' "
                              f"(choose one of {', '.join(CONTROLLER_MODES)})")
+        if self.perception:
+            raise ValueError("controller.perception: the perception stack (F5: depth camera, "
+                             "elevation map, foothold adaptation) is not built yet; use false")
         if self.estimator not in ESTIMATORS:
             raise ValueError(f"controller.estimator: unknown estimator '{self.estimator}' "
                              f"(choose one of {', '.join(ESTIMATORS)})")
@@ -99,8 +121,23 @@ class ControllerConfig:
                      self.whole_body):
             part.validate()
         self.heuristics.validate()
+        self.global_height.validate()
         self.contact.validate()
         self.schedule_params().validate()
+
+    def resolved(self) -> "ControllerConfig":
+        """The configuration that runs: itself, or with `baseline` every modification off
+        (the paper's four, and ours: follow-the-leader footholds at lift-off height, the
+        stumble reflex, the stairs swing profile)."""
+        if not self.baseline:
+            return self
+        return dataclasses.replace(
+            self, early_contact=False, walking_plane=False, pitch_roll_heuristics=False,
+            global_height_heuristic=False,
+            footstep=dataclasses.replace(self.footstep, follow_the_leader=False,
+                                         foothold_height="stance_mean"),
+            whole_body=dataclasses.replace(self.whole_body, stub_distance=0.0,
+                                           lift_fraction=0.0, rise_fraction=0.5))
 
     def schedule_params(self) -> GaitSchedulerParams:
         """The scheduler's parameters, each from its one place in the YAML (controller.gait,
@@ -109,7 +146,8 @@ class ControllerConfig:
             gait=self.gait, cycle_duration=self.schedule.cycle_duration,
             start_time=self.schedule.start_time, period=self.schedule.period,
             mpc_dt=self.mpc.dt, horizon_steps=self.mpc.horizon_steps,
-            early_contact_min_progress=self.schedule.early_contact_min_progress)
+            early_contact_min_progress=self.schedule.early_contact_min_progress,
+            late_contact_min_progress=self.schedule.late_contact_min_progress)
 
 
 def _make_stand(builder, *, robot, config):
@@ -134,7 +172,8 @@ def _make_locomotion(builder, *, robot, config, ground_truth_estimator=None):
     #    (paper 3.5; with early contact, eq. 9, a sensed touchdown starts the stance).
     contact = builder.AddSystem(ContactDetector(robot=robot, params=config.contact))
     gait = builder.AddSystem(GaitScheduler(params=config.schedule_params(),
-                                           early_contact=config.early_contact))
+                                           early_contact=config.early_contact,
+                                           late_contact=config.early_contact))
     connect(contact.contact_output, gait.detected_contact_input)
     # 2. Where the body is (Kalman filter over legs and IMU; or ground truth for ablations).
     if ground_truth_estimator is None:
@@ -147,7 +186,8 @@ def _make_locomotion(builder, *, robot, config, ground_truth_estimator=None):
     body = builder.AddSystem(BodyReference(
         robot=robot, params=config.body, horizon_steps=config.mpc.horizon_steps,
         mpc_dt=config.mpc.dt, walking_plane=config.walking_plane,
-        heuristics=config.heuristics if config.pitch_roll_heuristics else None))
+        heuristics=config.heuristics if config.pitch_roll_heuristics else None,
+        global_height=config.global_height if config.global_height_heuristic else None))
     connect(estimator.GetOutputPort("base_state"), body.base_state_input)
     connect(estimator.GetOutputPort("foot_positions"), body.foot_positions_input)
     connect(gait.contact_output, body.contact_input)
@@ -172,6 +212,7 @@ def _make_locomotion(builder, *, robot, config, ground_truth_estimator=None):
     if config.wbic:
         legs = builder.AddSystem(WholeBodyController(robot=robot, params=config.whole_body))
         connect(body.desired_state_output, legs.GetInputPort("body_reference"))
+        connect(footsteps.swing_heights_output, legs.GetInputPort("swing_heights"))
     else:
         legs = builder.AddSystem(LegController(robot=robot, params=config.legs))
     connect(estimator.GetOutputPort("base_state"), legs.GetInputPort("base_state"))
@@ -197,6 +238,7 @@ def _make_locomotion(builder, *, robot, config, ground_truth_estimator=None):
     export("foot_forces", contact.foot_forces_input)
     builder.ExportOutput(legs.GetOutputPort("motor_command"), "motor_command")
     builder.ExportOutput(gait.contact_output, "planned_contact")
+    builder.ExportOutput(gait.swing_progress_output, "swing_progress")
     builder.ExportOutput(contact.contact_output, "detected_contact")
     builder.ExportOutput(estimator.GetOutputPort("base_state"), "estimated_base_state")
     builder.ExportOutput(mpc.statistics_output, "mpc_statistics")
@@ -213,8 +255,10 @@ def make_controller_diagram(*, robot, config: ControllerConfig, ground_truth_est
     imu_orientation (4), imu_angular_velocity (3), imu_acceleration (3), command (3); with
     the ground-truth estimator, plant_state instead of the IMU.
     Outputs: motor_command ([q_des, v_des, tau_ff], 36); locomotion also planned_contact,
-    estimated_base_state, mpc_statistics, footholds, reference_trajectory.
+    swing_progress, detected_contact, estimated_base_state, mpc_statistics, footholds,
+    reference_trajectory.
     """
+    config = config.resolved()
     builder = DiagramBuilder()
     if config.mode == "stand":
         _make_stand(builder, robot=robot, config=config)

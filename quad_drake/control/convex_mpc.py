@@ -41,6 +41,7 @@ from pydrake.solvers import (
 )
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from quad_drake.common.rotations import rotation_from_roll_pitch_yaw
 from quad_drake.common.timing import timed
 
 GRAVITY = 9.81
@@ -85,6 +86,9 @@ class ConvexMpcParams:
         Drake's per-solve overhead).
     inertia: the single rigid body's rotational inertia: "trunk" (the trunk link, as MIT's
         A1 ports) or "composite" (the whole robot at the nominal stance).
+    full_attitude: linearise the angular dynamics at the body's roll and pitch too (exact
+        Euler-rate map and world inertia), not about yaw alone as MIT's model does (which
+        assumes a level body; on 15 cm stairs the A1 pitches up to 30 deg).
     inertia_scale: factor on that inertia. Measured on the A1 (J^T f legs, 0.5 m/s trot,
         6 s): 1.0 left 0.26 rad rms pitch error and trot_fast fell; 2.5 gives 0.09 rad and
         trot_fast walks; from 4 on (and with the composite inertia, ~9x) roll diverges
@@ -105,6 +109,7 @@ class ConvexMpcParams:
     solver: str = "clarabel"
     inertia: str = "trunk"
     inertia_scale: float = 2.5
+    full_attitude: bool = False
     replan_check_period: float = 0.002
 
     def validate(self):
@@ -246,12 +251,26 @@ class ConvexMpcProblem:
 
     # ----- model ---------------------------------------------------------------------------
 
-    def continuous_dynamics(self, r_feet, yaw: float):
+    def attitude_maps(self, yaw: float, roll: float = 0.0, pitch: float = 0.0):
+        """(E_inv, R): the map from w_WB (W) to Euler-angle rates and the rotation that
+        turns I_B into I_W. MIT's model (params.full_attitude false): R_z(yaw) for both,
+        exact for a level body. With full_attitude, the exact ones at (roll, pitch, yaw):
+        on stairs the body pitches 20-30 deg, where R_z^T mixes roll rate into yaw rate."""
+        if not self.params.full_attitude:
+            rotation = _rotation_z(yaw)
+            return rotation.T, rotation
+        cy, sy = math.cos(yaw), math.sin(yaw)
+        cp, sp = math.cos(pitch), math.sin(pitch)
+        # w_W = E [roll_dot, pitch_dot, yaw_dot] for R = Rz(yaw) Ry(pitch) Rx(roll).
+        euler = np.array([[cy * cp, -sy, 0.0], [sy * cp, cy, 0.0], [-sp, 0.0, 1.0]])
+        return np.linalg.inv(euler), rotation_from_roll_pitch_yaw(roll, pitch, yaw)
+
+    def continuous_dynamics(self, r_feet, yaw: float, roll: float = 0.0, pitch: float = 0.0):
         """A (13x13) and B (13x12) of eq. 4 for COM-to-foot vectors r_feet (4x3, world)."""
         r_feet = np.asarray(r_feet, dtype=float).reshape(NUM_LEGS, 3)
-        rotation = _rotation_z(yaw)
+        euler_inv, rotation = self.attitude_maps(yaw, roll, pitch)
         A = np.zeros((13, 13))
-        A[0:3, 6:9] = rotation.T
+        A[0:3, 6:9] = euler_inv
         A[3:6, 9:12] = np.eye(3)
         A[11, 12] = -1.0
         inertia_W_inv = np.linalg.inv(rotation @ self.inertia_B @ rotation.T)
@@ -274,7 +293,7 @@ class ConvexMpcProblem:
         B_d = B * dt + (A @ B) * (dt * dt / 2)
         return A_d, B_d
 
-    def _prediction_blocks(self, x0, r_feet, yaw):
+    def _prediction_blocks(self, x0, r_feet, yaw, roll=0.0, pitch=0.0):
         """The condensed model in blocks (gravity row dropped), without forming B_qp.
 
         Returns free (N x 12: x_1..x_N with zero forces, i.e. A_qp x0) and D
@@ -283,14 +302,14 @@ class ConvexMpcProblem:
         """
         n = self.horizon_steps
         dt = self.dt
-        A, _ = self.continuous_dynamics(np.zeros((NUM_LEGS, 3)), yaw)
+        A, _ = self.continuous_dynamics(np.zeros((NUM_LEGS, 3)), yaw, roll, pitch)
         # A^3 = 0, so A_d^j = expm(A j dt) = I + A j dt + A^2 (j dt)^2 / 2.
         steps = dt * np.arange(n + 1)
         A2 = A @ A
         powers = (np.eye(13)[None] + steps[:, None, None] * A[None]
                   + (steps[:, None, None] ** 2 / 2) * A2[None])          # (N+1, 13, 13)
         # B_d per step (r may vary along the horizon).
-        rotation = _rotation_z(yaw)
+        _, rotation = self.attitude_maps(yaw, roll, pitch)
         inertia_W_inv = np.linalg.inv(rotation @ self.inertia_B @ rotation.T)
         B = np.zeros((n, 13, FORCE_SIZE))
         skews = np.zeros((n, NUM_LEGS, 3, 3))
@@ -327,7 +346,7 @@ class ConvexMpcProblem:
                 self.horizon_steps, STATE_SIZE), self._r_feet_per_step(r_feet), yaw)
         return hessian, gradient
 
-    def _qp(self, x0, x_reference, r_feet, yaw):
+    def _qp(self, x0, x_reference, r_feet, yaw, roll=0.0, pitch=0.0):
         """H, g of `qp_matrices` plus the blocks to predict the states afterwards.
 
         Uses only 12x12 products (no large BLAS calls: OpenBLAS threads those, and under
@@ -336,7 +355,7 @@ class ConvexMpcProblem:
         H_jl = (P^(l-j) B_j)^T G_(N-1-l) B_l for j <= l.
         """
         n = self.horizon_steps
-        free, D, powers = self._prediction_blocks(x0, r_feet, yaw)
+        free, D, powers = self._prediction_blocks(x0, r_feet, yaw, roll, pitch)
         weights = self._weights[:STATE_SIZE]
         weighted_powers = powers * weights[None, :, None]
         G = np.cumsum(powers.transpose(0, 2, 1) @ weighted_powers, axis=0)   # (N, 12, 12)
@@ -375,7 +394,8 @@ class ConvexMpcProblem:
 
     # ----- solve ---------------------------------------------------------------------------
 
-    def solve(self, x0, x_reference, r_feet, contact_table, yaw: float) -> ConvexMpcSolution:
+    def solve(self, x0, x_reference, r_feet, contact_table, yaw: float, *, roll: float = 0.0,
+              pitch: float = 0.0) -> ConvexMpcSolution:
         """Solves the QP for the current state (see class and module docstrings).
 
         x0: 12-state [roll, pitch, yaw, p_WCom, w_WB (W), v_WCom (W)].
@@ -383,7 +403,8 @@ class ConvexMpcProblem:
             to within pi of x0's yaw).
         r_feet: N x 4 x 3 (or 4 x 3, constant) COM-to-foot vectors in W, legs FR, FL, RR, RL.
         contact_table: N x 4, 1 = stance (force allowed) at step k, 0 = swing (force zero).
-        yaw: yaw about which I_W and R_z are formed (usually x0's yaw).
+        yaw: yaw about which I_W and R_z are formed (usually x0's yaw); roll, pitch: the
+            rest of the attitude the model is linearised at (used with params.full_attitude).
         """
         start = time.perf_counter()
         n = self.horizon_steps
@@ -401,7 +422,7 @@ class ConvexMpcProblem:
         x_reference[:, 2] = x0[2] + np.remainder(x_reference[:, 2] - x0[2] + np.pi,
                                                  2 * np.pi) - np.pi
 
-        hessian, gradient, free, D = self._qp(x0, x_reference, r_feet, yaw)
+        hessian, gradient, free, D = self._qp(x0, x_reference, r_feet, yaw, roll, pitch)
 
         stance_variables = np.repeat(stance.reshape(-1), 3)
         lower = np.where(stance_variables, -np.inf, 0.0)
@@ -601,7 +622,9 @@ class ConvexMpc(LeafSystem):
         contact_table = self.contact_table_input.Eval(context).reshape(n, NUM_LEGS)
         solution = self.problem.solve(
             x0, x_reference, p_WF - x0[3:6], contact_table,
-            float(x0[2]) if np.isfinite(x0[2]) else 0.0)
+            float(x0[2]) if np.isfinite(x0[2]) else 0.0,
+            roll=float(x0[0]) if np.isfinite(x0[0]) else 0.0,
+            pitch=float(x0[1]) if np.isfinite(x0[1]) else 0.0)
 
         statistics = context.get_discrete_state(self._statistics).get_value().copy()
         statistics[0] += 1

@@ -56,7 +56,7 @@ from quad_drake.common.rotations import (
 )
 from quad_drake.common.timing import timed
 from quad_drake.control import motor_command
-from quad_drake.control.swing_trajectory import latch_liftoff, swing_reference
+from quad_drake.control.swing_trajectory import latch_liftoff, reach_down, swing_reference
 
 SOLVERS = ("closed_form_then_clarabel", "clarabel", "osqp")
 
@@ -106,6 +106,15 @@ class WholeBodyControllerParams:
     swing_height [m]: swing apex above the higher end point (as LegControllerParams).
     lift_fraction: the swing foot moves only vertically for this fraction of the swing at
         each end (control/swing_trajectory.py; for stairs).
+    rise_fraction: the swing foot rises to its apex in this fraction of the swing (and comes
+        down in the last one); 0.5 = MIT's curve, less = a plateau at the apex (stairs).
+    reach_speed [m/s]: a leg reaching for a late contact (swing_progress 1: planned in
+        stance, no contact sensed; gait_scheduler) moves its foot straight down at this speed.
+    stub_distance [m]: the stumble reflex (0 = off). A swing foot that lags its reference
+        horizontally by more than this before its descent has hit something it cannot see
+        (a riser): its swing restarts from where it is (backed off by stub_backoff [m]) over
+        the rest of the swing, rising first (stub_lift_fraction of the rest) to the apex
+        above that point before moving on.
     touchdown_depth [m]: the swing reference ends this far below the foothold (MIT's
         Cheetah uses 3 mm), so a foot that tracks its reference closely is on the ground
         when its stance begins (a foot still in the air then, latched by the Kalman filter
@@ -139,6 +148,11 @@ class WholeBodyControllerParams:
     swing_height: float = 0.08
     touchdown_depth: float = 0.005
     lift_fraction: float = 0.0
+    rise_fraction: float = 0.5
+    reach_speed: float = 0.3
+    stub_distance: float = 0.0
+    stub_lift_fraction: float = 0.4
+    stub_backoff: float = 0.01
     solver: str = "closed_form_then_clarabel"
     pseudo_inverse_damping: float = 1e-8
     singularity_threshold: float = 1e-3
@@ -184,6 +198,16 @@ class WholeBodyControllerParams:
         if not 0 <= finite("lift_fraction") < 0.5:
             raise ValueError(f"{prefix}lift_fraction: must be in [0, 0.5), "
                              f"got {self.lift_fraction!r}")
+        if not 0 < finite("rise_fraction") <= 0.5:
+            raise ValueError(f"{prefix}rise_fraction: must be in (0, 0.5], "
+                             f"got {self.rise_fraction!r}")
+        if finite("stub_distance") < 0 or finite("stub_backoff") < 0:
+            raise ValueError(f"{prefix}stub_distance, stub_backoff: must be >= 0")
+        if not 0 <= finite("stub_lift_fraction") < 0.5:
+            raise ValueError(f"{prefix}stub_lift_fraction: must be in [0, 0.5), "
+                             f"got {self.stub_lift_fraction!r}")
+        if finite("reach_speed") < 0:
+            raise ValueError(f"{prefix}reach_speed: must be >= 0, got {self.reach_speed!r}")
         if not 0 <= finite("touchdown_depth") < self.swing_height:
             raise ValueError(f"{prefix}touchdown_depth: must be in [0, swing_height), "
                              f"got {self.touchdown_depth!r}")
@@ -218,7 +242,9 @@ class WholeBodyControllerSolution:
     forces_W: 4x3 forces used (f_MPC + delta_f; zero for swing legs).
     tau_unclamped, tau: 12 joint torques before and after the torque limits.
     q_desired, v_desired: 12 joint targets. p_WF, p_ref: 4x3 feet and their references (a
-    stance foot's reference is itself). liftoff: 4x3 latched lift-off points.
+    stance foot's reference is itself). liftoff: 4x3 latched lift-off points (or stub
+    points); swing_start: 4 swing progresses at which they were latched (0 at lift-off),
+    then the 4 lift-off heights (the apex stays above them after a stub restart).
     q, v, M, h, J_feet (12 x 18), J_feet_dot_v (12): the dynamics terms (Pinocchio).
     """
 
@@ -238,6 +264,7 @@ class WholeBodyControllerSolution:
     p_WF: np.ndarray | None = None
     p_ref: np.ndarray | None = None
     liftoff: np.ndarray | None = None
+    swing_start: np.ndarray | None = None
     q: np.ndarray | None = None
     v: np.ndarray | None = None
     M: np.ndarray | None = None
@@ -270,6 +297,7 @@ class WholeBodyController(LeafSystem):
         - footholds
         - foot_forces
         - body_reference
+        - swing_heights (optional)
         output_ports:
         - motor_command
         - swing_reference
@@ -283,6 +311,9 @@ class WholeBodyController(LeafSystem):
       foot_forces (12): the MPC's ground reaction forces on the robot (f_MPC).
       body_reference (12): [roll, pitch, yaw, p_WC, w_WB in W, v_WC in W], C the point
           p_BC = robot.p_BCom_nominal of the base (the MPC's state layout).
+      swing_heights (4) [m]: per leg, the apex above the higher end of its swing; <= 0 (or
+          unconnected) = params.swing_height (the footstep planner gives less for a
+          foothold whose height it knows).
     Outputs (discrete state, updated every period and at initialization):
       motor_command (60): motor_command.pack(q_des, v_des, kp, kd, tau_ff).
       swing_reference (12): p_WF reference of every leg (a stance leg's is its foot).
@@ -340,10 +371,13 @@ class WholeBodyController(LeafSystem):
         self.foot_forces_input = self.DeclareVectorInputPort("foot_forces", 12)
         self.body_reference_input = self.DeclareVectorInputPort(
             "body_reference", BODY_REFERENCE_SIZE)
+        self.swing_heights_input = self.DeclareVectorInputPort("swing_heights", 4)
 
         # State: lift-off points (12), previous contact (4), command (60), reference (12),
         # statistics (3), QP solves (1).
-        self._liftoff = self.DeclareDiscreteState(12)
+        # Swing start per leg: 4x3 points, 4 progresses (0, or where a stub restarted it) and
+        # 4 lift-off heights.
+        self._liftoff = self.DeclareDiscreteState(20)
         self._previous_contact = self.DeclareDiscreteState(np.ones(4))
         self._command = self.DeclareDiscreteState(motor_command.MOTOR_COMMAND_SIZE)
         self._reference = self.DeclareDiscreteState(12)
@@ -376,10 +410,13 @@ class WholeBodyController(LeafSystem):
             self.footholds_input, self.foot_forces_input, self.body_reference_input)]
         if not math.isfinite(float(np.concatenate(inputs).sum())):
             return WholeBodyControllerSolution("hold: non-finite input")
+        heights = (self.swing_heights_input.Eval(context)
+                   if self.swing_heights_input.HasValue(context) else np.full(4, -1.0))
+        swing_heights = np.where(np.asarray(heights) > 0, heights, self._params.swing_height)
         liftoff = context.get_discrete_state(self._liftoff).get_value()
         was_stance = context.get_discrete_state(self._previous_contact).get_value() > 0.5
         try:
-            solution = self._calc_tick(*inputs, liftoff, was_stance)
+            solution = self._calc_tick(*inputs, liftoff, was_stance, swing_heights)
         except (ValueError, np.linalg.LinAlgError, FloatingPointError) as error:
             return WholeBodyControllerSolution(f"hold: {type(error).__name__}: {error}")
         if not math.isfinite(float(np.concatenate(
@@ -409,7 +446,8 @@ class WholeBodyController(LeafSystem):
             state.get_mutable_vector(self._command).SetFromVector(motor_command.pack(
                 solution.q_desired, solution.v_desired, kp, kd, solution.tau))
             state.get_mutable_vector(self._reference).SetFromVector(solution.p_ref.reshape(12))
-            state.get_mutable_vector(self._liftoff).SetFromVector(solution.liftoff.reshape(12))
+            state.get_mutable_vector(self._liftoff).SetFromVector(np.concatenate(
+                [solution.liftoff.reshape(12), solution.swing_start]))
             state.get_mutable_vector(self._previous_contact).SetFromVector(
                 solution.stance.astype(float))
         # (On a hold the command, reference, lift-off points and contact keep their values.)
@@ -417,7 +455,7 @@ class WholeBodyController(LeafSystem):
 
     def _calc_tick(self, base, joint_positions, joint_velocities, contact, progress,
                    duration, footholds, forces_mpc, body_reference, liftoff_previous,
-                   was_stance) -> WholeBodyControllerSolution:
+                   was_stance, swing_heights=None) -> WholeBodyControllerSolution:
         params = self._params
         nv = self._nv
         norm = math.sqrt(float(base[0:4] @ base[0:4]))
@@ -441,7 +479,11 @@ class WholeBodyController(LeafSystem):
         # Contact and swing references (lift-off points latched as in LegController).
         stance = contact > 0.5
         _, swing_legs, stance_rows, swing_rows = self._contact_indices(stance)
-        liftoff = latch_liftoff(liftoff_previous.reshape(4, 3), p_WF, stance, was_stance)
+        restart = stance | was_stance
+        liftoff = latch_liftoff(liftoff_previous[:12].reshape(4, 3), p_WF, stance, was_stance)
+        swing_start = np.where(restart, 0.0, liftoff_previous[12:16])
+        # The lift-off height survives a stub restart: the apex stays above it.
+        liftoff_z = np.where(restart, p_WF[:, 2], liftoff_previous[16:20])
         p_ref = p_WF.copy()
 
         # Body tasks: orientation (w_WB = R_WB w_B: J = [0, R, 0], Jdot v = 0) and the point
@@ -472,15 +514,47 @@ class WholeBodyController(LeafSystem):
         if swing_legs.size:
             targets_W = footholds.reshape(4, 3)[swing_legs]
             targets_W[:, 2] -= params.touchdown_depth
+            start = swing_start[swing_legs]
+            s_swing = progress[swing_legs]
+            restarted = start > 0.0
+            apex = np.maximum(liftoff_z[swing_legs], targets_W[:, 2]) + (
+                params.swing_height if swing_heights is None else swing_heights[swing_legs])
+            height = np.maximum(
+                apex - np.maximum(liftoff[swing_legs, 2], targets_W[:, 2]), 0.0)
             p_swing, v_swing, a_swing = swing_reference(
-                liftoff[swing_legs], targets_W,
-                params.swing_height, progress[swing_legs],
-                np.maximum(duration[swing_legs], 1e-3), lift_fraction=params.lift_fraction)
+                liftoff[swing_legs], targets_W, height,
+                np.clip((s_swing - start) / (1.0 - start), 0.0, 1.0),
+                np.maximum(duration[swing_legs] * (1.0 - start), 1e-3),
+                lift_fraction=np.where(restarted, params.stub_lift_fraction,
+                                       params.lift_fraction),
+                rise_fraction=params.rise_fraction)
+            if params.stub_distance > 0:
+                lag = p_swing[:, :2] - p_WF[swing_legs, :2]
+                distance = np.sqrt(np.sum(lag**2, axis=1))
+                direction = lag / np.maximum(distance, 1e-9)[:, None]
+                speed = np.sum(v_WF[swing_rows].reshape(-1, 3)[:, :2] * direction, axis=1)
+                # Blocked: far behind its reference, not moving towards it, below the apex.
+                stubbed = ((distance > params.stub_distance) & (speed < 0.1)
+                           & (p_WF[swing_legs, 2] < apex - 0.02)
+                           & (s_swing < 1.0 - params.rise_fraction))
+                if stubbed.any():
+                    legs = swing_legs[stubbed]
+                    back = lag[stubbed] / distance[stubbed, None] * params.stub_backoff
+                    liftoff[legs] = p_WF[legs]
+                    liftoff[legs, :2] -= back
+                    swing_start[legs] = s_swing[stubbed]
+            reaching = progress[swing_legs] >= 1.0
+            if reaching.any():
+                p_reach, v_reach, a_reach = reach_down(p_WF[swing_legs][reaching],
+                                                       params.reach_speed)
+                p_swing[reaching], v_swing[reaching], a_swing[reaching] = (
+                    p_reach, v_reach, a_reach)
             p_ref[swing_legs] = p_swing
             swing_error = (p_swing - p_WF[swing_legs]).reshape(-1)
             v_swing = v_swing.reshape(-1)
             swing_acceleration = (a_swing.reshape(-1) + params.kp_swing * swing_error
                                   + params.kd_swing * (v_swing - v_WF[swing_rows]))
+
             targets = np.empty((swing_error.size, 2))
             targets[:, 0] = swing_error
             targets[:, 1] = v_swing
@@ -510,6 +584,7 @@ class WholeBodyController(LeafSystem):
             delta_a=delta_a, delta_f=delta_f, forces_W=forces_W.reshape(4, 3),
             tau_unclamped=tau_unclamped, tau=tau, q_desired=q_desired,
             v_desired=qdot_cmd[self._v_joints], p_WF=p_WF, p_ref=p_ref, liftoff=liftoff,
+            swing_start=np.concatenate([swing_start, liftoff_z]),
             q=q, v=v, M=M, h=h, J_feet=J_feet, J_feet_dot_v=J_feet_dot_v)
 
     def _contact_indices(self, stance):

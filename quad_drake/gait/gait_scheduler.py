@@ -38,10 +38,19 @@ so its stance starts now and still ends at its scheduled lift-off sigma + phi; a
 lift-off the gait's values are restored (a gait switch also replaces them). Everything else
 follows from the state: contact 1 and swing_progress 0 from that tick, stance_progress over
 the lengthened segment, and the contact table predicts the leg in stance until the scheduled
-lift-off. Only this early case is contact-based: a leg planned in stance stays in stance
-whatever the sensor says (reaching down for a late contact is the leg controllers' job), and
-the table cannot foresee later early touchdowns. With early_contact=False, or
-detected_contact unconnected, the schedule is purely time-based.
+lift-off; the table cannot foresee later early touchdowns.
+
+The opposite case (paper 3.5: planned in stance, no contact) when built with
+late_contact=True: a leg planned in stance whose detected_contact is 0 at a tick at which
+its stance_progress >= params.late_contact_min_progress (earlier the foot may still be
+landing) is *reaching*: it reports contact 0 and swing_progress exactly 1 (its swing is
+over; the leg controllers move the foot straight down rather than push on air, and the
+MPC's table row 0 plans it no force) until its sensor reports contact or its scheduled
+lift-off comes. A foot that slips off a step's nose, or steps down into a lower tread, so
+finds the ground again instead of pushing the body over. The later table rows assume it
+finds the ground at once.
+
+With both off, or detected_contact unconnected, the schedule is purely time-based.
 """
 
 import dataclasses
@@ -71,7 +80,10 @@ class GaitSchedulerParams:
     mpc_dt [s], horizon_steps: spacing and number of rows of the contact_table output.
     early_contact_min_progress: with early contact on, a detected contact ends a swing early
       only once its swing_progress is at least this (in (0, 1]; before it the foot is taken
-      to be still leaving the ground)."""
+      to be still leaving the ground).
+    late_contact_min_progress: with early contact on, a leg planned in stance whose sensor
+      reports no contact from this stance_progress on reaches down for the ground (paper
+      3.5, the opposite case; before it the foot is taken to be still landing)."""
 
     gait: str = "trot"
     cycle_duration: float = 0.3
@@ -80,6 +92,7 @@ class GaitSchedulerParams:
     mpc_dt: float = 0.03
     horizon_steps: int = 10
     early_contact_min_progress: float = 0.5
+    late_contact_min_progress: float = 0.2
 
     def validate(self, gait_names=GAIT_NAMES):
         """gait_names: the names `gait` may take (the library's; a GaitScheduler built with
@@ -103,6 +116,9 @@ class GaitSchedulerParams:
         if not isinstance(self.horizon_steps, int) or self.horizon_steps < 1:
             raise ValueError("controller.mpc.horizon_steps: must be an integer >= 1, "
                              f"got {self.horizon_steps!r}")
+        if not 0 <= self.late_contact_min_progress < 1:
+            raise ValueError("controller.schedule.late_contact_min_progress: must be in "
+                             f"[0, 1), got {self.late_contact_min_progress}")
         if not 0 < self.early_contact_min_progress <= 1:
             raise ValueError("controller.schedule.early_contact_min_progress: must be in "
                              f"(0, 1], got {self.early_contact_min_progress}")
@@ -120,7 +136,8 @@ _HELD = slice(13, 17)         # 1: leg held in stance until its next scheduled l
 _HOLD_START = slice(17, 21)   # phase at which the hold started
 _HOLD_LENGTH = slice(21, 25)  # length of the hold, fraction of the cycle, in (0, 1]
 _EARLY = slice(25, 29)        # 1: leg touched down early, offset/fraction modified (eq. 9)
-_STATE_SIZE = 29
+_REACHING = slice(29, 33)     # 1: planned in stance, no contact sensed: reaching down
+_STATE_SIZE = 33
 
 _STAND_INDEX = -1
 
@@ -167,15 +184,19 @@ class GaitScheduler(LeafSystem):
       `contact`.
     """
 
-    def __init__(self, *, params: GaitSchedulerParams, gaits=None, early_contact: bool = False):
+    def __init__(self, *, params: GaitSchedulerParams, gaits=None, early_contact: bool = False,
+                 late_contact: bool = False):
         """gaits: the gaits gait_command indexes (a list of gaits.Gait, each with its own
         cycle duration); default the one library gait params.gait with
         params.cycle_duration. The (first) gait named params.gait runs when gait_command
         is unconnected; the stand before start_time reports its cycle duration.
         early_contact: end a swing at a detected contact (paper eq. 9; scenario key
-        controller.early_contact); False (the baseline) ignores detected_contact."""
+        controller.early_contact); False (the baseline) ignores detected_contact.
+        late_contact: a leg planned in stance that senses no contact reaches down for the
+        ground (module docstring; on with controller.early_contact)."""
         super().__init__()
         self._early_contact = bool(early_contact)
+        self._late_contact = bool(late_contact)
         if gaits is None:
             params.validate()
             gaits = [gait_named(params.gait, params.cycle_duration)]
@@ -276,9 +297,13 @@ class GaitScheduler(LeafSystem):
     def _calc_update(self, context, state):
         x = self._state(context)
         x_next = self._advance(x, context.get_time(), self._command(context, x))
-        if self._early_contact and self.detected_contact_input.HasValue(context):
+        if ((self._early_contact or self._late_contact)
+                and self.detected_contact_input.HasValue(context)):
             detected = np.asarray(self.detected_contact_input.Eval(context)) > 0.5
-            self._touch_down_early(x_next, detected)
+            if self._early_contact:
+                self._touch_down_early(x_next, detected)
+            if self._late_contact:
+                self._reach_for_late_contact(x_next, detected)
         state.get_mutable_vector(self._state_index).SetFromVector(x_next)
 
     def _command(self, context, x) -> int:
@@ -313,6 +338,7 @@ class GaitScheduler(LeafSystem):
             x[_OFFSETS] = np.where(restore, offsets, x[_OFFSETS])
             x[_FRACTIONS] = np.where(restore, fractions, x[_FRACTIONS])
             x[_EARLY] = np.where(restore, 0.0, x[_EARLY])
+        x[_REACHING] = np.where(liftoff, 0.0, x[_REACHING])
         x[_TIME] = time
         x[_PHASE] = phase
         x[_HELD] = held
@@ -333,7 +359,7 @@ class GaitScheduler(LeafSystem):
     def _touch_down_early(self, x, detected):
         """Applies eq. 9 in place to the legs of tick-state x that are in swing, with
         swing_progress >= early_contact_min_progress, and whose `detected` is True."""
-        contact, swing_progress, _ = self._legs(x)
+        contact, swing_progress, _ = self._legs(x, reaching=False)
         early = detected & ~contact & (
             swing_progress >= self._params.early_contact_min_progress)
         if np.any(early):
@@ -342,6 +368,15 @@ class GaitScheduler(LeafSystem):
             x[_OFFSETS] = np.where(early, offsets, x[_OFFSETS])
             x[_FRACTIONS] = np.where(early, fractions, x[_FRACTIONS])
             x[_EARLY] = np.where(early, 1.0, x[_EARLY])
+
+    def _reach_for_late_contact(self, x, detected):
+        """Paper 3.5, the opposite case, in place on tick-state x: a leg planned in stance
+        (stance_progress >= late_contact_min_progress) whose foot senses no contact reaches
+        down (reported as a swing at progress 1, no force planned) until it senses one."""
+        planned, _, stance_progress = self._legs(x, reaching=False)
+        lost = planned & ~detected & (
+            stance_progress >= self._params.late_contact_min_progress)
+        x[_REACHING] = np.where(planned & ((x[_REACHING] > 0.5) | lost) & ~detected, 1.0, 0.0)
 
     def _switch_allowed(self, time: float) -> bool:
         return time >= self._params.start_time - 0.5 * self._params.period
@@ -381,16 +416,25 @@ class GaitScheduler(LeafSystem):
         x[_HOLD_START] = start
         x[_HOLD_LENGTH] = hold_length
         x[_EARLY] = 0.0  # the new gait's values replace eq. 9's
+        x[_REACHING] = 0.0
 
-    def _legs(self, x):
-        """(contact, swing_progress, stance_progress) of state x, per leg."""
+    def _legs(self, x, reaching: bool = True):
+        """(contact, swing_progress, stance_progress) of state x, per leg; with `reaching`
+        False the planned ones (a leg reaching for a late contact counted in stance)."""
         contact, swing_progress, stance_progress = leg_schedule(
             x[_PHASE], x[_OFFSETS], x[_FRACTIONS])
         held = x[_HELD] > 0.5
         hold_progress = np.clip(np.mod(x[_PHASE] - x[_HOLD_START], 1.0) / x[_HOLD_LENGTH],
                                 0.0, 1.0)
-        return (contact | held, np.where(held, 0.0, swing_progress),
-                np.where(held, hold_progress, stance_progress))
+        contact = contact | held
+        swing_progress = np.where(held, 0.0, swing_progress)
+        stance_progress = np.where(held, hold_progress, stance_progress)
+        if reaching:
+            lost = x[_REACHING] > 0.5
+            contact = contact & ~lost
+            swing_progress = np.where(lost, 1.0, swing_progress)
+            stance_progress = np.where(lost, 0.0, stance_progress)
+        return contact, swing_progress, stance_progress
 
     def _in_transition(self, x) -> bool:
         return (int(x[_PENDING]) != int(x[_ACTIVE]) or bool(np.any(x[_HELD] > 0.5))
@@ -477,4 +521,9 @@ class GaitScheduler(LeafSystem):
         output.SetFromVector(self._gait_fractions(x) * x[_CYCLE])
 
     def _calc_contact_table(self, context, output):
-        output.SetFromVector(self._predict_contacts(self._state(context)).reshape(-1))
+        x = self._state(context)
+        rows = self._predict_contacts(x)
+        # A leg reaching for a late contact gets no force now; the rows after assume it
+        # finds the ground (the MPC re-plans when it does).
+        rows[0] = self._legs(x)[0]
+        output.SetFromVector(rows.reshape(-1))

@@ -25,6 +25,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from quad_drake.common.rotations import cross, roll_pitch_yaw, rotation_from_quaternion
 from quad_drake.common.timing import timed
+from quad_drake.planning.global_height import GlobalHeightLine
 from quad_drake.planning.walking_plane import (
     PitchRollHeuristics,
     update_contact_points,
@@ -37,7 +38,13 @@ class BodyReferenceParams:
     """max_acceleration [m/s^2] and max_yaw_acceleration [rad/s^2]: limits on the command.
     max_position_error [m] / max_yaw_error [rad]: how far the integrated reference may lead
     the estimate. rise_duration [s]: crouch to nominal height. height_offset [m]: added to
-    the model's nominal base height."""
+    the model's nominal base height.
+    With the walking plane: plane_time_constant [s] low-passes its height, pitch and roll
+    references (the plane jumps at every touchdown; the MPC should see a ramp, not a step);
+    plane_max_pitch, plane_max_roll [rad] bound its angles. Why a roll bound: in a trot on
+    stairs the diagonal pairs stand on different treads, so the four last contacts of a
+    level staircase fit a plane rolled by up to atan(rise / stance width) (0.5 rad for the
+    A1 on 15 cm steps); a side slope steeper than the bound is not representable blind."""
 
     max_acceleration: float = 1.5
     max_yaw_acceleration: float = 4.0
@@ -45,9 +52,18 @@ class BodyReferenceParams:
     max_yaw_error: float = 0.2
     rise_duration: float = 0.8
     height_offset: float = 0.0
+    plane_time_constant: float = 0.1
+    plane_max_pitch: float = 0.6
+    plane_max_roll: float = 0.1
     period: float = 0.002
 
     def validate(self):
+        if self.plane_time_constant < 0:
+            raise ValueError("controller.body.plane_time_constant: must be >= 0")
+        if not 0 <= self.plane_max_pitch < math.pi / 2:
+            raise ValueError("controller.body.plane_max_pitch: must be in [0, pi/2) rad")
+        if not 0 <= self.plane_max_roll < math.pi / 2:
+            raise ValueError("controller.body.plane_max_roll: must be in [0, pi/2) rad")
         if min(self.max_acceleration, self.max_yaw_acceleration) <= 0:
             raise ValueError("controller.body.max_acceleration: must be > 0")
         if self.rise_duration <= 0:
@@ -90,13 +106,21 @@ class BodyReference(LeafSystem):
 
     def __init__(self, *, robot, params: BodyReferenceParams, horizon_steps: int,
                  mpc_dt: float, walking_plane: bool = False,
-                 heuristics: PitchRollHeuristics = None):
+                 heuristics: PitchRollHeuristics = None,
+                 global_height: GlobalHeightLine = None):
         """walking_plane: height, pitch and roll from the walking plane (eq. 6-8).
-        heuristics: the velocity heuristics' coefficients, or None for none."""
+        heuristics: the velocity heuristics' coefficients, or None for none.
+        global_height: the known obstacle's ground line (Fig. 4), or None: height and
+        pitch from it instead (roll still from the walking plane when that is on)."""
         super().__init__()
         self.set_name("body_reference")
         self._params = params
-        self._walking_plane = walking_plane
+        self._walking_plane = walking_plane or global_height is not None
+        self._plane_from_contacts = walking_plane
+        self._global_height = global_height
+        hips_x = robot.p_BH[:, 0]
+        self._body_length = float(hips_x.max() - hips_x.min())
+        self._foot_radius = robot.foot_radius
         self._heuristics = heuristics
         self._horizon = horizon_steps
         self._mpc_dt = mpc_dt
@@ -161,9 +185,21 @@ class BodyReference(LeafSystem):
         points = update_contact_points(desired[_CONTACT_POINTS].reshape(4, 3), feet, stance)
         plane = desired[_PLANE_HEIGHT:_STATE_SIZE]
         if self._walking_plane:
-            reference = walking_plane_reference(points, xy, yaw, self._leg_height)
-            plane = np.array([reference.height + self._p_BC[2], reference.pitch,
-                              reference.roll])
+            target = np.array([feet_height + self._leg_height + self._p_BC[2], 0.0, 0.0])
+            if self._plane_from_contacts:
+                reference = walking_plane_reference(points, xy, yaw, self._leg_height)
+                target = np.array([
+                    reference.height + self._p_BC[2],
+                    np.clip(reference.pitch, -params.plane_max_pitch, params.plane_max_pitch),
+                    np.clip(reference.roll, -params.plane_max_roll, params.plane_max_roll)])
+            if self._global_height is not None:
+                # The line is the ground; the plane runs through the foot centres.
+                z, pitch = self._global_height.reference(
+                    xy, self._leg_height + self._foot_radius, self._body_length)
+                target[0:2] = z + self._p_BC[2], pitch
+            blend = 1.0 if params.plane_time_constant == 0 else min(
+                1.0, dt / params.plane_time_constant)
+            plane = plane + blend * (target - plane)
         state.get_mutable_vector(self._desired).SetFromVector(np.concatenate([
             xy, [yaw], filtered, desired[6:7], [feet_height], points.reshape(12), plane]))
 

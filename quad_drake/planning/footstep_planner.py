@@ -5,8 +5,18 @@
 p_hip(t_td) is the hip's position when the foot will touch down: the hip offset rotated by
 the yaw the body will have turned (yaw rate w_z) and moved by the commanded velocity over
 the remaining swing. The step is clamped to a fraction of the leg's reach (from the model)
-around the hip. Heights: blind, the foothold takes the mean height of the stance feet (F5
-replaces it with the elevation map).
+around the hip. Heights, blind: `foothold_height` stance_mean (the mean height of the
+stance feet, MIT's choice) or liftoff (the foot's own lift-off height); F5 replaces it with
+the elevation map.
+
+Follow the leader (`follow_the_leader`, ours, not the paper's): a blind robot's front feet
+find the terrain, and every place a front foot stood is a known good foothold. A hind foot
+in swing whose Raibert point lies within `snap_radius` of one of the last few touchdowns
+of the front foot on its side steps there instead (x, y and z). On stairs this keeps the
+hind feet off the step noses and tells them the tread's height, which the mean of the
+stance feet (one foot a step higher) gets wrong by half a riser. And since such a
+foothold's height is known, its swing needs only `known_foothold_clearance` above the
+higher end (output swing_heights; -1 = the leg controller's own, blind, swing height).
 """
 
 import dataclasses
@@ -19,6 +29,10 @@ from quad_drake.common.rotations import roll_pitch_yaw
 from quad_drake.common.timing import timed
 
 GRAVITY = 9.81
+# Blind foothold heights: the mean height of the stance feet (MIT's flat-ground
+# assumption), or the swing foot's own lift-off height (the ground continues as it was;
+# early contact finds a higher tread, reaching down a lower one).
+FOOTHOLD_HEIGHTS = ("stance_mean", "liftoff")
 
 
 @dataclasses.dataclass
@@ -29,10 +43,27 @@ class FootstepPlannerParams:
     velocity_gain: float = 0.03
     max_step_fraction: float = 0.35
     centrifugal: bool = True
+    foothold_height: str = "stance_mean"
+    follow_the_leader: bool = False
+    snap_radius: float = 0.08
+    known_foothold_clearance: float = 0.08
+    leader_history: int = 4
+    period: float = 0.002
 
     def validate(self):
         if not 0 < self.max_step_fraction <= 1:
             raise ValueError("controller.footstep.max_step_fraction: must be in (0, 1]")
+        if self.foothold_height not in FOOTHOLD_HEIGHTS:
+            raise ValueError(f"controller.footstep.foothold_height: unknown {self.foothold_height!r} "
+                             f"(choose one of {', '.join(FOOTHOLD_HEIGHTS)})")
+        if not self.known_foothold_clearance > 0:
+            raise ValueError("controller.footstep.known_foothold_clearance: must be > 0 m")
+        if not self.snap_radius > 0:
+            raise ValueError("controller.footstep.snap_radius: must be > 0 m")
+        if not isinstance(self.leader_history, int) or self.leader_history < 1:
+            raise ValueError("controller.footstep.leader_history: must be an integer >= 1")
+        if not self.period > 0:
+            raise ValueError("controller.footstep.period: must be > 0 s")
 
 
 def raibert_footholds(*, p_BH_shoulders, p_WB, yaw, v_WB, command, swing_remaining,
@@ -64,6 +95,32 @@ def raibert_footholds(*, p_BH_shoulders, p_WB, yaw, v_WB, command, swing_remaini
     return footholds
 
 
+# Which front leg leads each hind leg (same side): FR, FL, RR, RL.
+LEADER_OF = {2: 0, 3: 1}
+
+
+def follow_the_leader(footholds, leader_points, swing, *, snap_radius):
+    """(footholds, snapped): footholds (4x3) with each hind leg in `swing` whose Raibert
+    point is within snap_radius (horizontally) of one of its leader's touchdown points
+    (leader_points[leg]: K x 3, rows of NaN unused) moved onto the nearest of them (a new
+    array), and which legs were (4 bools)."""
+    result = np.array(footholds, dtype=float)
+    snapped = np.zeros(4, dtype=bool)
+    for hind, points in leader_points.items():
+        if not swing[hind]:
+            continue
+        points = np.asarray(points, dtype=float)
+        points = points[np.isfinite(points[:, 0])]
+        if points.size == 0:
+            continue
+        distance = np.hypot(*(points[:, :2] - result[hind, :2]).T)
+        nearest = int(np.argmin(distance))
+        if distance[nearest] <= snap_radius:
+            result[hind] = points[nearest]
+            snapped[hind] = True
+    return result, snapped
+
+
 class FootstepPlanner(LeafSystem):
     """Raibert footholds (eq. 10) for the legs in swing.
 
@@ -80,9 +137,12 @@ class FootstepPlanner(LeafSystem):
         - foot_positions
         output_ports:
         - footholds
+        - swing_heights
 
     base_state: [quaternion wxyz, p_WB, w_WB (W), v_WB (W)] (13); footholds: p_WF per leg
     (12, world, FR FL RR RL); a stance leg's foothold is where its foot is.
+    With follow_the_leader, the state keeps each front foot's last leader_history
+    touchdown points (updated every period from contact and foot_positions).
     """
 
     def __init__(self, *, robot, params: FootstepPlannerParams):
@@ -101,8 +161,36 @@ class FootstepPlanner(LeafSystem):
         self.swing_duration_input = self.DeclareVectorInputPort("swing_duration", 4)
         self.stance_duration_input = self.DeclareVectorInputPort("stance_duration", 4)
         self.foot_positions_input = self.DeclareVectorInputPort("foot_positions", 12)
+        # State: the front feet's touchdown points, K per front leg (FR then FL), and the
+        # contact at the last update (to see touchdowns).
+        self._history = params.leader_history
+        self._touchdowns = self.DeclareDiscreteState(np.full(2 * self._history * 3, np.nan))
+        self._previous_contact = self.DeclareDiscreteState(np.ones(4))
+        self._liftoff_heights = self.DeclareDiscreteState(np.zeros(4))
+        self.DeclareInitializationDiscreteUpdateEvent(self._calc_record)
+        self.DeclarePeriodicDiscreteUpdateEvent(params.period, 0.0, self._calc_record)
         self.footholds_output = self.DeclareVectorOutputPort(
             "footholds", 12, timed("footstep_planner")(self._calc_footholds))
+        self.swing_heights_output = self.DeclareVectorOutputPort(
+            "swing_heights", 4, self._calc_swing_heights)
+
+    def _calc_record(self, context, state):
+        contact = self.contact_input.Eval(context) > 0.5
+        before = context.get_discrete_state(self._previous_contact).get_value() > 0.5
+        if context.get_time() == 0.0:
+            before = np.zeros(4, dtype=bool)  # the initial stance counts as touchdowns
+        points = context.get_discrete_state(self._touchdowns).get_value().reshape(
+            2, self._history, 3).copy()
+        feet = self.foot_positions_input.Eval(context).reshape(4, 3)
+        for leg in (0, 1):
+            if contact[leg] and not before[leg]:
+                points[leg] = np.roll(points[leg], 1, axis=0)
+                points[leg, 0] = feet[leg]
+        state.get_mutable_vector(self._touchdowns).SetFromVector(points.reshape(-1))
+        heights = context.get_discrete_state(self._liftoff_heights).get_value()
+        state.get_mutable_vector(self._liftoff_heights).SetFromVector(
+            np.where(contact, feet[:, 2], heights))
+        state.get_mutable_vector(self._previous_contact).SetFromVector(contact.astype(float))
 
     def _calc_footholds(self, context, output: BasicVector):
         base = self.base_state_input.Eval(context)
@@ -117,7 +205,27 @@ class FootstepPlanner(LeafSystem):
             stance_duration=self.stance_duration_input.Eval(context), height=self._height,
             params=self._params, max_step=self._max_step)
         stance = contact > 0.5
-        ground = feet[stance, 2].mean() if stance.any() else feet[:, 2].min()
-        footholds[:, 2] = ground
+        if self._params.foothold_height == "liftoff":
+            footholds[:, 2] = context.get_discrete_state(self._liftoff_heights).get_value()
+        else:
+            footholds[:, 2] = feet[stance, 2].mean() if stance.any() else feet[:, 2].min()
+        if self._params.follow_the_leader:
+            footholds, _ = self._follow(context, footholds, ~stance)
         footholds[stance] = feet[stance]
         output.SetFromVector(footholds.reshape(12))
+
+    def _follow(self, context, footholds, swing):
+        points = context.get_discrete_state(self._touchdowns).get_value().reshape(
+            2, self._history, 3)
+        return follow_the_leader(
+            footholds, {hind: points[front] for hind, front in LEADER_OF.items()},
+            swing, snap_radius=self._params.snap_radius)
+
+    def _calc_swing_heights(self, context, output: BasicVector):
+        heights = np.full(4, -1.0)
+        if self._params.follow_the_leader:
+            footholds = self.footholds_output.Eval(context).reshape(4, 3)
+            swing = self.contact_input.Eval(context) < 0.5
+            _, snapped = self._follow(context, footholds, swing)
+            heights[snapped] = self._params.known_foothold_clearance
+        output.SetFromVector(heights)

@@ -13,7 +13,11 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from quad_drake.common.timing import reset_timing
 from quad_drake.scenario import Scenario, dump_scenario, make_diagram
 from quad_drake.simulation.initial_state import initial_configuration
-from quad_drake.simulation.report import build_report
+from quad_drake.simulation.report import SUCCESS_MARGIN_M, build_report
+from quad_drake.terrain.terrains import Stairs
+
+# With stop_on_success, how long the base must stay past the goal before the run ends [s].
+GOAL_HOLD_S = 1.0
 
 
 @dataclasses.dataclass
@@ -24,6 +28,8 @@ class RunOptions:
     meshcat: typing.Optional[object] = None
     html_path: typing.Optional[Path] = None
     report_path: typing.Optional[Path] = None
+    logs_path: typing.Optional[Path] = None
+    log_period: float = 0.01
     realtime_rate: float = 0.0
     progress: bool = False
 
@@ -77,7 +83,7 @@ def run_scenario(scenario: Scenario, name: str, options: RunOptions) -> dict:
     """Simulates the scenario and returns its report (also written where asked)."""
     reset_timing()
     duration = options.duration if options.duration is not None else scenario.duration
-    sim = make_diagram(scenario, meshcat=options.meshcat)
+    sim = make_diagram(scenario, meshcat=options.meshcat, log_period=options.log_period)
     simulator = prepare_simulator(scenario, sim)
     simulator.set_target_realtime_rate(options.realtime_rate)
     context = simulator.get_mutable_context()
@@ -89,12 +95,22 @@ def run_scenario(scenario: Scenario, name: str, options: RunOptions) -> dict:
     wall_start = time.perf_counter()
     simulator.Initialize()
     chunk = 0.1
+    goal_since = None
+    plant_context = sim.plant.GetMyContextFromRoot(context)
     while context.get_time() < duration - 1e-9:
         simulator.AdvanceTo(min(context.get_time() + chunk, duration))
         progress.update(context.get_time())
         record = sim.fall_monitor.fall_record_output.Eval(monitor_context)
         if record.fell and scenario.stop_on_fall:
             break
+        if scenario.stop_on_success and isinstance(scenario.terrain, Stairs):
+            x, y = sim.plant.GetPositions(plant_context, sim.model_instance)[4:6]
+            if not scenario.terrain.past_last_riser(x, y, SUCCESS_MARGIN_M):
+                goal_since = None
+            elif goal_since is None:
+                goal_since = context.get_time()
+            elif context.get_time() - goal_since >= GOAL_HOLD_S - 1e-9:
+                break
     wall_time = time.perf_counter() - wall_start
     progress.update(context.get_time(), final=True)
     logs = {"state": sim.state_logger.FindLog(context)}
@@ -110,11 +126,27 @@ def run_scenario(scenario: Scenario, name: str, options: RunOptions) -> dict:
         options.html_path.parent.mkdir(parents=True, exist_ok=True)
         options.html_path.write_text(options.meshcat.StaticHtml())
         _write_scenario_next_to(options.html_path, scenario, name)
+    if options.logs_path is not None:
+        write_logs(options.logs_path, logs)
+        _write_scenario_next_to(options.logs_path, scenario, name)
     if options.report_path is not None:
         options.report_path.parent.mkdir(parents=True, exist_ok=True)
         options.report_path.write_text(json.dumps(report, indent=2) + "\n")
         _write_scenario_next_to(options.report_path, scenario, name)
     return report
+
+
+def write_logs(path: Path, logs: dict):
+    """Every signal log as `<name>_t` (sample times) and `<name>` (samples x size) in one
+    .npz (the plant state is `state`: Drake's [q, v] order)."""
+    import numpy as np
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    arrays = {}
+    for key, log in logs.items():
+        arrays[f"{key}_t"] = log.sample_times()
+        arrays[key] = log.data().T
+    np.savez_compressed(path, **arrays)
 
 
 def _write_scenario_next_to(path: Path, scenario: Scenario, name: str):

@@ -100,21 +100,24 @@ class TestIdentify(unittest.TestCase):
         self.assertIn("two distinct speeds", fit["y"]["reason"])
         self.assertEqual(set(fit["heuristics"]), {"k_vx", "k_ox"})
 
-    def test_written_yaml_loads_as_scenario_text(self):
-        """The file is --scenario-text material: it sets controller.heuristics (on)."""
-        from quad_drake.scenario import load_scenario
+    def test_written_yaml_is_the_controllers_heuristics_file(self):
+        """The file loads as controller.heuristics through controller.heuristics_file (the
+        default location, models/<robot>/heuristics.yaml, is read the same way)."""
+        import tempfile
+
+        from quad_drake.scenario import load_heuristics
 
         vx, vy = [0.0, 0.4, 0.8], [-0.3, 0.0, 0.3]
         fit = app.identify(_samples("x", vx, [0.16 * v + 0.01 for v in vx])
                            + _samples("y", vy, [-0.56 * v - 0.004 for v in vy]))
-        text = app._yaml_text(fit=fit, path=Path("/tmp/h.yaml"), scenario_name="trot_flat",
-                              robot="a1", vx_speeds=vx, vy_speeds=vy, skipped=[],
-                              command="python apps/identify_heuristics.py",
-                              controller_note="WBIC")
-        self.assertIn("R^2", text)
-        scenario = load_scenario(scenario_name="trot_flat", scenario_text=text)
-        self.assertTrue(scenario.controller.pitch_roll_heuristics)
-        heuristics = scenario.controller.heuristics
+        with tempfile.TemporaryDirectory() as folder:
+            path = Path(folder) / "h.yaml"
+            path.write_text(app._yaml_text(
+                fit=fit, path=path, scenario_name="trot_flat", robot="a1", vx_speeds=vx,
+                vy_speeds=vy, skipped=[], command="python apps/identify_heuristics.py",
+                controller_note="WBIC"))
+            self.assertIn("R^2", path.read_text())
+            heuristics = load_heuristics(str(path), robot_name="a1")
         self.assertAlmostEqual(heuristics.k_vx, -0.16, places=5)
         self.assertAlmostEqual(heuristics.k_ox, -0.01, places=5)
         self.assertAlmostEqual(heuristics.k_vy, 0.56, places=5)

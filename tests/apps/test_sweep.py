@@ -1,7 +1,6 @@
 """apps/sweep.py: the paired, seeded plan; the per-config scenarios; the summary; the CLI."""
 
 import csv
-import dataclasses
 import importlib.util
 import json
 import subprocess
@@ -94,12 +93,19 @@ class TestTrialScenario(unittest.TestCase):
         return load_scenario(scenario_name="stairs_blind_15cm", scenario_text=text)
 
     def test_controller_keys(self):
-        names = {f.name for f in dataclasses.fields(self.loaded.controller)}
-        for row, value in zip(self.rows, (False, True)):
+        # Baseline: every paper modification off (and controller.baseline on); modified:
+        # the scenario's own controller.
+        for row in self.rows:
             scenario = self.scenario(row)
-            for key in app.MODIFICATION_KEYS:
-                if key in names:  # global_height_heuristic: set once it exists
-                    self.assertIs(getattr(scenario.controller, key), value, (row["config"], key))
+            resolved = scenario.controller.resolved()
+            if row["config"] == "baseline":
+                self.assertTrue(scenario.controller.baseline)
+                for key in app.MODIFICATION_KEYS:
+                    self.assertIs(getattr(resolved, key), False, key)
+            else:
+                self.assertFalse(scenario.controller.baseline)
+                self.assertEqual(resolved.early_contact, self.loaded.controller.early_contact)
+                self.assertEqual(resolved.walking_plane, self.loaded.controller.walking_plane)
             self.assertEqual(scenario.controller.mode, "locomotion")
 
     def test_forced_command_and_draws(self):

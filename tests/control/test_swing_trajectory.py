@@ -70,3 +70,50 @@ class TestLiftFirst(unittest.TestCase):
                                             lift_fraction=a)
             _, v, _ = swing_reference(P0, PF, HEIGHT, np.full(4, s), DURATION, lift_fraction=a)
             assert_allclose((p_plus - p_minus) / (2 * step), v, rtol=1e-6, atol=1e-6)
+
+
+class TestApexPlateau(unittest.TestCase):
+    """rise_fraction r < 0.5: the foot is at the apex from s = r to 1 - r (the stairs swing),
+    and the derivatives still agree with finite differences."""
+
+    def test_plateau_and_derivatives(self):
+        r, a = 0.3, 0.15
+        apex = np.maximum(P0[:, 2], PF[:, 2]) + HEIGHT
+        for s in (0.3, 0.4, 0.5, 0.6, 0.7):
+            p, v, _ = swing_reference(P0, PF, HEIGHT, np.full(4, s), DURATION,
+                                      lift_fraction=a, rise_fraction=r)
+            assert_allclose(p[:, 2], apex, atol=1e-12)
+            assert_allclose(v[:, 2], 0.0, atol=1e-12)
+        # Before the apex it is still rising; the horizontal motion has barely begun.
+        p, _, _ = swing_reference(P0, PF, HEIGHT, np.full(4, 0.2), DURATION,
+                                  lift_fraction=a, rise_fraction=r)
+        self.assertTrue(np.all(p[:, 2] < apex - 1e-3))
+        step = 1e-6
+        for s in (0.1, 0.2, 0.45, 0.8, 0.9):
+            t = s * DURATION
+            kwargs = dict(lift_fraction=a, rise_fraction=r)
+            p_plus, v_plus, _ = swing_reference(P0, PF, HEIGHT, (t + step) / DURATION,
+                                                DURATION, **kwargs)
+            p_minus, v_minus, _ = swing_reference(P0, PF, HEIGHT, (t - step) / DURATION,
+                                                  DURATION, **kwargs)
+            _, v, acc = swing_reference(P0, PF, HEIGHT, np.full(4, s), DURATION, **kwargs)
+            assert_allclose((p_plus - p_minus) / (2 * step), v, rtol=1e-6, atol=1e-6)
+            assert_allclose((v_plus - v_minus) / (2 * step), acc, rtol=1e-4, atol=1e-3)
+
+    def test_default_is_mit_curve(self):
+        for s in np.linspace(0, 1, 11):
+            a = swing_reference(P0, PF, HEIGHT, np.full(4, s), DURATION)
+            b = swing_reference(P0, PF, HEIGHT, np.full(4, s), DURATION, rise_fraction=0.5)
+            for x, y in zip(a, b):
+                assert_allclose(x, y, atol=0)
+
+
+class TestReachDown(unittest.TestCase):
+    def test_straight_down_at_speed(self):
+        from quad_drake.control.swing_trajectory import reach_down
+
+        p, v, a = reach_down(P0, 0.3)
+        assert_allclose(p[:, :2], P0[:, :2], atol=0)
+        self.assertTrue(np.all(p[:, 2] < P0[:, 2]))
+        assert_allclose(v, np.tile([0.0, 0.0, -0.3], (4, 1)), atol=0)
+        assert_allclose(a, 0.0, atol=0)

@@ -34,7 +34,7 @@ from quad_drake.robot.model import Robot, RobotConfig
 GRAVITY = 9.81
 INPUT_SIZES = {"base_state": 13, "joint_positions": 12, "joint_velocities": 12, "contact": 4,
                "swing_progress": 4, "swing_duration": 4, "footholds": 12, "foot_forces": 12,
-               "body_reference": 12}
+               "body_reference": 12, "swing_heights": 4}
 CONSTRAINT_SLACK = 1e-7  # [N] solver residual allowed on the friction pyramid / fz bounds
 
 
@@ -51,6 +51,8 @@ class Inputs:
     footholds: np.ndarray
     foot_forces: np.ndarray
     body_reference: np.ndarray
+    # <= 0: the controller's own swing_height (the footstep planner's "height unknown").
+    swing_heights: np.ndarray = dataclasses.field(default_factory=lambda: np.full(4, -1.0))
 
 
 class TestWholeBodyController(unittest.TestCase):

@@ -55,11 +55,11 @@ _OUTPUTS = ("contact", "swing_progress", "stance_progress", "swing_duration",
 
 
 def _scheduler(*, early_contact=True, gait="trot", cycle_duration=CYCLE, start_time=START,
-               gaits=None, **params):
+               gaits=None, late_contact=False, **params):
     return GaitScheduler(
         params=GaitSchedulerParams(gait=gait, cycle_duration=cycle_duration,
                                    start_time=start_time, period=PERIOD, **params),
-        gaits=gaits, early_contact=early_contact)
+        gaits=gaits, early_contact=early_contact, late_contact=late_contact)
 
 
 def _simulate(dut, ticks, sensor=None, commands=None):
@@ -283,8 +283,8 @@ class TestEarlyContact(unittest.TestCase):
 
     def test_late_contact_unchanged(self):
         # The foot finds no ground (a hole, a step down): the sensor never says contact.
-        # The leg planned in stance stays in stance (reaching down is the leg controllers'
-        # job); the schedule is exactly the time-based one.
+        # Without late_contact the leg planned in stance stays in stance (reaching down is
+        # then the leg controllers' job); the schedule is exactly the time-based one.
         record = _simulate(_scheduler(), 480, lambda n: np.zeros(4))
         _assert_records_equal(self, record, self.baseline)
         npt.assert_array_equal(record.contact[TOUCHDOWN:LIFTOFF, FR], 1.0)
@@ -359,3 +359,48 @@ class TestEarlyContact(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+class TestLateContact(unittest.TestCase):
+    """Paper 3.5, the opposite case: planned in stance, no contact -> reach down."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.baseline = _simulate(_scheduler(early_contact=False), 480)
+
+    def test_reaches_until_the_sensor_finds_ground(self):
+        base = self.baseline
+        # The other feet's sensors agree with the plan; FR finds no ground at its touchdown
+        # (a step down) until 40 ticks later.
+        found = TOUCHDOWN + 40
+        sensor = _pulse(FR, found, LIFTOFF, base=lambda n: base.contact[n] * [0, 1, 1, 1])
+        record = _simulate(_scheduler(late_contact=True), 480, sensor)
+        # Reaching starts once the stance is late_contact_min_progress (0.2 of its 100
+        # ticks) old: contact 0 and swing_progress exactly 1 (no force planned).
+        start = TOUCHDOWN + 20
+        npt.assert_array_equal(record.contact[TOUCHDOWN:start, FR], 1.0)
+        npt.assert_array_equal(record.contact[start:found, FR], 0.0)
+        npt.assert_array_equal(record.swing_progress[start:found, FR], 1.0)
+        tables = record.contact_table.reshape(len(record.contact), STEPS, 4)
+        npt.assert_array_equal(tables[start:found, 0, FR], 0.0)
+        # ... and the rows after expect the ground (the MPC replans when it comes).
+        npt.assert_array_equal(tables[start, 1:4, FR], 1.0)
+        # Found: stance again until the scheduled lift-off; then the time-based schedule
+        # (until the next stance, which, its sensor silent again, reaches again).
+        npt.assert_array_equal(record.contact[found:LIFTOFF, FR], 1.0)
+        later = slice(LIFTOFF, NEXT_TOUCHDOWN + 20)
+        npt.assert_array_equal(record.contact[later], base.contact[later])
+        npt.assert_array_equal(record.contact[NEXT_TOUCHDOWN + 20:, FR], 0.0)
+        # The other legs never notice.
+        npt.assert_array_equal(record.contact[:, [FL, RR, RL]], base.contact[:, [FL, RR, RL]])
+
+    def test_off_by_default_and_grace_period(self):
+        base = self.baseline
+        sensor = _pulse(FR, 0, 0, base=lambda n: base.contact[n] * [0, 1, 1, 1])
+        record = _simulate(_scheduler(), 480, sensor)  # early contact only
+        npt.assert_array_equal(record.contact[TOUCHDOWN:LIFTOFF, FR], 1.0)
+        # A contact found within the grace period never starts reaching.
+        quick = _simulate(_scheduler(late_contact=True), 480,
+                          _pulse(FR, TOUCHDOWN + 10, LIFTOFF,
+                                 base=lambda n: base.contact[n] * [0, 1, 1, 1]))
+        npt.assert_array_equal(quick.contact[TOUCHDOWN:LIFTOFF, FR], 1.0)

@@ -50,3 +50,30 @@ class TestRaibertFootholds(unittest.TestCase):
         yawed = self.footholds(yaw=np.pi / 2)
         assert_allclose(yawed[0, :2], [1.0 - self.shoulders[0, 1], 2.0 + self.shoulders[0, 0]],
                         atol=1e-12)
+
+
+class TestFollowTheLeader(unittest.TestCase):
+    """Hind feet step where the front foot on their side stood (ours, for blind stairs)."""
+
+    def test_snaps_hind_legs_within_radius_only(self):
+        from quad_drake.planning.footstep_planner import follow_the_leader
+
+        raibert = np.array([[0.9, -0.13, 0.02], [0.9, 0.13, 0.02],
+                            [0.52, -0.13, 0.02], [0.60, 0.13, 0.02]])
+        nan = [np.nan] * 3
+        leaders = {2: np.array([[0.55, -0.12, 0.17], [0.40, -0.13, 0.02], nan]),
+                   3: np.array([[0.75, 0.13, 0.17], nan, nan])}
+        swing = np.array([True, True, True, True])
+        footholds, snapped = follow_the_leader(raibert, leaders, swing, snap_radius=0.08)
+        # RR: the nearest of FR's touchdowns (3 cm away) with its height.
+        assert_allclose(footholds[2], [0.55, -0.12, 0.17], atol=0)
+        # RL: FL's only touchdown is 15 cm ahead: outside the radius, Raibert kept.
+        assert_allclose(footholds[3], raibert[3], atol=0)
+        # Front legs are never moved.
+        assert_allclose(footholds[:2], raibert[:2], atol=0)
+        self.assertEqual(snapped.tolist(), [False, False, True, False])
+        # A hind leg in stance is not moved either.
+        stance_rr = np.array([True, True, False, True])
+        footholds, snapped = follow_the_leader(raibert, leaders, stance_rr, snap_radius=0.08)
+        assert_allclose(footholds[2], raibert[2], atol=0)
+        self.assertFalse(snapped.any())

@@ -1,0 +1,14 @@
+# Pitch/roll velocity heuristics (paper section 3.3), identified by
+#   python apps/identify_heuristics.py --scenario-text 'controller: {wbic: false}' --out models/a1/heuristics_leg_controller.yaml
+# scenario: trot_flat (robot: a1; leg controller (no WBIC), estimator kalman), flat ground,
+# heuristics and walking plane off during the runs; Drake RollPitchYaw signs
+# (pitch > 0 nose down, roll > 0 left side up), angles in rad, speeds in m/s.
+# drift pitch = +0.159492 * vx +0.0102472 (the correction is its negative): R^2 = 0.9968 over vx = 0, 0.2, 0.4, 0.6, 0.8
+# drift roll = -0.565771 * vy -0.00417936 (the correction is its negative): R^2 = 1.0000 over vy = -0.3, -0.15, 0, 0.15, 0.3
+# correction vs the paper's printed values (A1, Raisim; see the sign note in the module docstring): k_vx -0.1595 (paper +0.072), k_ox -0.0102 (paper +0.047), k_vy +0.5658 (paper -0.33), k_oy +0.0042 (paper +0.00027)
+# Loaded as controller.heuristics when controller.pitch_roll_heuristics is on
+# (controller.heuristics_file: robot = models/a1/heuristics.yaml, or this file's path).
+k_vx: -0.159492
+k_ox: -0.0102472
+k_vy: 0.565771
+k_oy: 0.00417936

@@ -1,0 +1,49 @@
+"""Smoke tests for the paper's scenarios (F4): the blind stairs and the balance case, for a
+short time, judged by the report; and the baseline switch."""
+
+import dataclasses
+import unittest
+
+from quad_drake.scenario import load_scenario
+from quad_drake.simulation.runner import RunOptions, run_scenario
+
+
+class TestPaperScenarios(unittest.TestCase):
+    def test_stairs_blind_15cm_walks_to_the_stairs(self):
+        # 3.5 s: the rise, the start of the slow trot and the first strides towards the
+        # first riser (0.8 m ahead), every modification on.
+        scenario = load_scenario(scenario_name="stairs_blind_15cm")
+        report = run_scenario(scenario, "stairs_blind_15cm", RunOptions(duration=3.5))
+        self.assertFalse(report["fell"], report["fall_reason"])
+        self.assertGreater(report["final_base_position_W"][0], 0.3)
+        self.assertEqual(report["mpc"]["failures"], 0)
+        self.assertEqual(report["wbic"]["fallbacks"], 0)
+
+    def test_balance_step_puts_the_right_front_paw_on_the_block(self):
+        scenario = load_scenario(scenario_name="balance_step")
+        report = run_scenario(scenario, "balance_step", RunOptions(duration=4.0))
+        self.assertFalse(report["fell"], report["fall_reason"])
+        # Stopped (the command ends at 2.5 s) with the body level within a few degrees.
+        self.assertLess(report["pitch_rms_error_rad"], 0.1)
+        self.assertLess(report["roll_rms_error_rad"], 0.1)
+
+
+class TestBaselineSwitch(unittest.TestCase):
+    def test_baseline_turns_every_modification_off(self):
+        scenario = load_scenario(scenario_name="stairs_blind_15cm",
+                                 scenario_text="controller: {baseline: true}")
+        modified = load_scenario(scenario_name="stairs_blind_15cm").controller.resolved()
+        resolved = scenario.controller.resolved()
+        self.assertTrue(modified.early_contact and modified.walking_plane)
+        for key in ("early_contact", "walking_plane", "pitch_roll_heuristics",
+                    "global_height_heuristic"):
+            self.assertFalse(getattr(resolved, key), key)
+        self.assertFalse(resolved.footstep.follow_the_leader)
+        self.assertEqual(resolved.footstep.foothold_height, "stance_mean")
+        self.assertEqual(resolved.whole_body.stub_distance, 0.0)
+        self.assertEqual(resolved.whole_body.rise_fraction, 0.5)
+        # Timing, gains and the swing height are the scenario's, not the modification's.
+        self.assertEqual(resolved.schedule, modified.schedule)
+        self.assertEqual(resolved.whole_body.swing_height, modified.whole_body.swing_height)
+        self.assertEqual(dataclasses.replace(resolved, baseline=False).resolved(),
+                         dataclasses.replace(resolved, baseline=False))
