@@ -1,6 +1,6 @@
 """Benchmarks: medians over repeats, and ratios to a baseline measured in the same run.
 
-    python apps/bench.py [plant|mpc|wbic|loop|all] [--repeats N] [--sim-seconds S]
+    python apps/bench.py [plant|mpc|wbic|loop|map|all] [--repeats N] [--sim-seconds S]
                          [--json PATH]
 
 plant: the plant-only real-time factor -- the A1 standing on the stairs terrain, 1 ms, point
@@ -10,6 +10,8 @@ plant: the plant-only real-time factor -- the A1 standing on the stairs terrain,
 mpc: convex MPC solve times (program update + solve) over >= 1000 solves replayed from a
     recorded trot (trot_flat's MPC inputs every 30 ms), per solver: Drake's Clarabel, Drake's
     OSQP, and the clarabel package directly.
+map: perception (F5): the terrain mapper's time per depth frame and the closed-loop
+    real-time factor of stairs_perceptive_15cm (camera rendered by VTK), with its ratio.
 wbic: the loop scenario with WBIC and with the J^T f leg controller: body orientation,
     height and velocity errors of both (WBIC must not be worse), the WBIC tick (Pinocchio
     terms + QP, and the whole tick), and each one's real-time factor over plant-only.
@@ -236,7 +238,7 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("which", nargs="?", default="all",
-                        choices=["plant", "mpc", "wbic", "loop", "all"])
+                        choices=["plant", "mpc", "wbic", "loop", "map", "all"])
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--sim-seconds", type=float, default=3.0)
     parser.add_argument("--loop-scenario", default="trot_flat")
@@ -257,6 +259,20 @@ def main(argv=None):
             row["ratio_to_plant_only"] = (row["realtime_factor"]
                                           / results["plant"]["realtime_factor"])
         results.update(rows)
+    if args.which in ("map", "all"):
+        # Perception (F5): the mapper's time per depth frame, and the closed loop with the
+        # camera rendering (VTK) and the map in it.
+        loop = _run_isolated("loop", sim_seconds=args.sim_seconds, repeats=args.repeats,
+                             scenario_name="stairs_perceptive_15cm")
+        loop["ratio_to_plant_only"] = loop["realtime_factor"] / results["plant"]["realtime_factor"]
+        mapper = loop["timing"]["terrain_mapper"]
+        results["map"] = {
+            "median_ms": mapper["median_ms"], "p99_ms": mapper["p99_ms"],
+            "count": mapper["count"], "realtime_factor": float("nan"),
+            "peak_rss_mb": loop["peak_rss_mb"],
+            "what": "terrain_mapper update per depth frame (64x48 px, 2 m x 2 m at 2 cm)"}
+        loop["what"] += " (perception on)"
+        results["loop_perception"] = loop
     if args.which in ("loop", "all"):
         loop = _run_isolated("loop", sim_seconds=args.sim_seconds, repeats=args.repeats,
                              scenario_name=args.loop_scenario)

@@ -73,6 +73,32 @@ balance_step:
     pitch_roll_heuristics: true
   duration: 8.0
 
+stairs_perceptive_15cm:
+  # F5: the 15 cm flight with the head depth camera's elevation map: footholds moved off the
+  # step edges to the nearest steppable cell (Fig. 7), swing apex over the mapped steps.
+  robot: {name: a1}
+  terrain: !Stairs {step_height: 0.15, step_depth: 0.30, num_steps: 5, width: 1.6, start_x: 0.8}
+  command: !ConstantVelocity {vx: 0.3, vy: 0.0, wz: 0.0, start_time: 1.0}
+  controller: &perceptive_controller
+    gait: trot
+    early_contact: true
+    walking_plane: true
+    pitch_roll_heuristics: true
+    perception: true
+    schedule: {cycle_duration: 0.5, early_contact_min_progress: 0.65}
+    whole_body: {swing_height: 0.18, stub_distance: 0.05}
+    footstep: {foothold_height: liftoff}
+    body: {height_offset: 0.03}
+  duration: 15.0
+
+stairs_perceptive_18cm:
+  # Unitree's own stairs geometry: 18 cm rise, 25 cm tread, 4 steps.
+  robot: {name: a1}
+  terrain: !Stairs {step_height: 0.18, step_depth: 0.25, num_steps: 4, width: 1.6, start_x: 0.8}
+  command: !ConstantVelocity {vx: 0.3, vy: 0.0, wz: 0.0, start_time: 1.0}
+  controller: *perceptive_controller
+  duration: 15.0
+
 trot_flat:
   # MIT's convex MPC baseline trotting at 0.5 m/s on flat ground (F2).
   robot: {name: a1}

@@ -29,12 +29,14 @@ from quad_drake.planning.teleop_command import TeleopCommandSource
 from quad_drake.robot.drake_plant import add_robot_to_plant
 from quad_drake.robot.index_maps import IndexMaps
 from quad_drake.robot.model import Robot, RobotConfig
+from quad_drake.sensors.depth_camera import DepthCameraParams, add_depth_camera
 from quad_drake.sensors.foot_force import FootForceParams, add_foot_force_sensors
 from quad_drake.sensors.imu import ImuParams, add_imu
 from quad_drake.sensors.joint_encoders import JointEncoderParams, JointEncoders
 from quad_drake.simulation.fall_monitor import FallCriteria, FallMonitor
 from quad_drake.simulation.initial_state import InitialState, initial_configuration
 from quad_drake.terrain.terrains import Flat, Stairs, TerrainError, TerrainVariant
+from quad_drake.visualization.terrain_map_visualizer import TerrainMapVisualizer
 
 DEFAULT_SCENARIO_FILE = Path(__file__).resolve().parent.parent / "apps" / "scenarios.yaml"
 
@@ -44,6 +46,7 @@ class SensorsConfig:
     encoders: JointEncoderParams = dataclasses.field(default_factory=JointEncoderParams)
     imu: ImuParams = dataclasses.field(default_factory=ImuParams)
     foot_force: FootForceParams = dataclasses.field(default_factory=FootForceParams)
+    depth_camera: DepthCameraParams = dataclasses.field(default_factory=DepthCameraParams)
 
 
 @dataclasses.dataclass
@@ -97,7 +100,8 @@ class Scenario:
         checks = [self.robot.validate, self.terrain.validate, self.initial_state.validate,
                   self.command.validate, self.controller.validate,
                   self.sensors.encoders.validate, self.sensors.imu.validate,
-                  self.sensors.foot_force.validate, self.actuators.validate]
+                  self.sensors.foot_force.validate, self.sensors.depth_camera.validate,
+                  self.actuators.validate]
         for check in checks:
             try:
                 check()
@@ -244,7 +248,8 @@ def make_diagram(scenario: Scenario, *, meshcat: typing.Optional[Meshcat] = None
     if controller_config.estimator == "ground_truth":
         ground_truth = GroundTruthEstimator(plant=plant, model_instance=instance, robot=robot)
     controller = builder.AddSystem(make_controller_diagram(
-        robot=robot, config=controller_config, ground_truth_estimator=ground_truth))
+        robot=robot, config=controller_config, ground_truth_estimator=ground_truth,
+        camera=scenario.sensors.depth_camera))
     sources = {
         "joint_positions": encoders.joint_positions_output,
         "joint_velocities": encoders.joint_velocities_output,
@@ -255,6 +260,12 @@ def make_diagram(scenario: Scenario, *, meshcat: typing.Optional[Meshcat] = None
         "command": command.command_output,
         "plant_state": plant.get_state_output_port(),
     }
+    if controller_config.perception and controller_config.mode == "locomotion":
+        camera = add_depth_camera(
+            builder, plant=plant, scene_graph=scene_graph,
+            body=plant.GetBodyByName(robot.floating_body_name, instance),
+            params=scenario.sensors.depth_camera)
+        sources["depth_image"] = camera.depth_output
     for index in range(controller.num_input_ports()):
         port = controller.get_input_port(index)
         builder.Connect(sources[port.get_name()], port)
@@ -288,6 +299,11 @@ def make_diagram(scenario: Scenario, *, meshcat: typing.Optional[Meshcat] = None
         logger.set_name(f"{name}_logger")
 
     visualizer = None
+    if meshcat is not None and controller_config.perception \
+            and controller_config.mode == "locomotion":
+        overlay = builder.AddSystem(TerrainMapVisualizer(meshcat=meshcat))
+        builder.Connect(controller.GetOutputPort("terrain_map"), overlay.terrain_map_input)
+        builder.Connect(controller.GetOutputPort("footholds"), overlay.footholds_input)
     if meshcat is not None:
         visualizer = MeshcatVisualizer.AddToBuilder(
             builder, scene_graph, meshcat,

@@ -28,6 +28,8 @@ from quad_drake.planning.body_reference import BodyReference, BodyReferenceParam
 from quad_drake.planning.footstep_planner import FootstepPlanner, FootstepPlannerParams
 from quad_drake.planning.global_height import GlobalHeightLine
 from quad_drake.planning.walking_plane import PitchRollHeuristics
+from quad_drake.terrain.terrain_map import TerrainMapParams
+from quad_drake.terrain.terrain_mapper import TerrainMapper
 
 CONTROLLER_MODES = ("locomotion", "stand")
 
@@ -75,8 +77,8 @@ class ControllerConfig:
     global_height_heuristic: body height and pitch from the known obstacle's ground line
         (paper Fig. 4, `global_height`; fitted to a !Stairs terrain when left unset).
     estimator: kalman (from the sensors) or ground_truth (the plant's state; ablations).
-    perception: the elevation map and foothold adaptation of F5 (not built yet: true is
-        refused with that message, so the DESIGN.md scenario keys load).
+    perception: the head depth camera's elevation map (`terrain_map`, Fankhauser 2018) and
+        foothold adaptation (paper 3.6-3.7, Fig. 7) in the footstep planner (F5).
     baseline: MIT's controller as the paper compares against (`controller: {baseline:
         true}` over any scenario): every modification below is switched off, whatever the
         other keys say (see `resolved`); timings, gains and the swing height stay.
@@ -105,15 +107,13 @@ class ControllerConfig:
     heuristics: PitchRollHeuristics = dataclasses.field(default_factory=PitchRollHeuristics)
     heuristics_file: str = "robot"
     global_height: GlobalHeightLine = dataclasses.field(default_factory=GlobalHeightLine)
+    terrain_map: TerrainMapParams = dataclasses.field(default_factory=TerrainMapParams)
     contact: ContactDetectorParams = dataclasses.field(default_factory=ContactDetectorParams)
 
     def validate(self):
         if self.mode not in CONTROLLER_MODES:
             raise ValueError(f"controller.mode: unknown mode '{self.mode}' "
                              f"(choose one of {', '.join(CONTROLLER_MODES)})")
-        if self.perception:
-            raise ValueError("controller.perception: the perception stack (F5: depth camera, "
-                             "elevation map, foothold adaptation) is not built yet; use false")
         if self.estimator not in ESTIMATORS:
             raise ValueError(f"controller.estimator: unknown estimator '{self.estimator}' "
                              f"(choose one of {', '.join(ESTIMATORS)})")
@@ -122,6 +122,7 @@ class ControllerConfig:
             part.validate()
         self.heuristics.validate()
         self.global_height.validate()
+        self.terrain_map.validate()
         self.contact.validate()
         self.schedule_params().validate()
 
@@ -157,7 +158,7 @@ def _make_stand(builder, *, robot, config):
     builder.ExportOutput(stand.motor_command_output, "motor_command")
 
 
-def _make_locomotion(builder, *, robot, config, ground_truth_estimator=None):
+def _make_locomotion(builder, *, robot, config, ground_truth_estimator=None, camera=None):
     connect = builder.Connect
     inputs = {}
 
@@ -199,6 +200,12 @@ def _make_locomotion(builder, *, robot, config, ground_truth_estimator=None):
     connect(gait.swing_progress_output, footsteps.swing_progress_input)
     connect(gait.swing_duration_output, footsteps.swing_duration_input)
     connect(gait.stance_duration_output, footsteps.stance_duration_input)
+    #    With perception: the head camera's elevation map moves them off edges (Fig. 7).
+    if config.perception:
+        mapper = builder.AddSystem(TerrainMapper(camera=camera, params=config.terrain_map))
+        connect(estimator.GetOutputPort("base_state"), mapper.base_state_input)
+        connect(estimator.GetOutputPort("foot_positions"), mapper.foot_positions_input)
+        connect(mapper.terrain_map_output, footsteps.terrain_map_input)
     # 5. The ground reaction forces over the horizon (convex MPC, eq. 1-4).
     mpc = builder.AddSystem(ConvexMpc(robot=robot, params=config.mpc))
     connect(body.mpc_state_output, mpc.base_state_input)
@@ -236,6 +243,9 @@ def _make_locomotion(builder, *, robot, config, ground_truth_estimator=None):
         export("plant_state", estimator.GetInputPort("plant_state"))
     export("command", body.command_input, footsteps.command_input)
     export("foot_forces", contact.foot_forces_input)
+    if config.perception:
+        export("depth_image", mapper.depth_input)
+        builder.ExportOutput(mapper.terrain_map_output, "terrain_map")
     builder.ExportOutput(legs.GetOutputPort("motor_command"), "motor_command")
     builder.ExportOutput(gait.contact_output, "planned_contact")
     builder.ExportOutput(gait.swing_progress_output, "swing_progress")
@@ -248,7 +258,8 @@ def _make_locomotion(builder, *, robot, config, ground_truth_estimator=None):
         builder.ExportOutput(legs.GetOutputPort("statistics"), "wbic_statistics")
 
 
-def make_controller_diagram(*, robot, config: ControllerConfig, ground_truth_estimator=None):
+def make_controller_diagram(*, robot, config: ControllerConfig, ground_truth_estimator=None,
+                            camera=None):
     """Builds the controller for `config`.
 
     Inputs (those the mode uses): joint_positions, joint_velocities (12, project order),
@@ -263,8 +274,11 @@ def make_controller_diagram(*, robot, config: ControllerConfig, ground_truth_est
     if config.mode == "stand":
         _make_stand(builder, robot=robot, config=config)
     else:
+        if config.perception and camera is None:
+            raise ValueError("controller.perception: needs the depth camera's parameters "
+                             "(sensors.depth_camera)")
         _make_locomotion(builder, robot=robot, config=config,
-                         ground_truth_estimator=ground_truth_estimator)
+                         ground_truth_estimator=ground_truth_estimator, camera=camera)
     diagram = builder.Build()
     diagram.set_name("controller")
     return diagram

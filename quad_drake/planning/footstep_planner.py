@@ -17,16 +17,24 @@ hind feet off the step noses and tells them the tread's height, which the mean o
 stance feet (one foot a step higher) gets wrong by half a riser. And since such a
 foothold's height is known, its swing needs only `known_foothold_clearance` above the
 higher end (output swing_heights; -1 = the leg controller's own, blind, swing height).
+
+Foothold adaptation (perception, F5, paper Fig. 7), when the optional terrain_map input is
+connected: a swing leg's Raibert point moves to the nearest steppable map cell within
+search_radius (terrain_map.nearest_steppable: off step edges, onto flat cells), its height
+is the map's, and its swing apex clears the highest known cell on the straight line from
+the foot to the foothold by known_foothold_clearance.
 """
 
 import dataclasses
 import math
 
 import numpy as np
+from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from quad_drake.common.rotations import roll_pitch_yaw
 from quad_drake.common.timing import timed
+from quad_drake.terrain.terrain_map import ElevationMap, TerrainMapParams, nearest_steppable
 
 GRAVITY = 9.81
 # Blind foothold heights: the mean height of the stance feet (MIT's flat-ground
@@ -38,7 +46,8 @@ FOOTHOLD_HEIGHTS = ("stance_mean", "liftoff")
 @dataclasses.dataclass
 class FootstepPlannerParams:
     """velocity_gain (k) [s]: feedback on the velocity error. max_step_fraction: clamp of
-    |p_f - p_hip|_xy as a fraction of the leg's reach (thigh + calf length)."""
+    |p_f - p_hip|_xy as a fraction of the leg's reach (thigh + calf length). With a terrain
+    map (perception, F5): search_radius [m] of the foothold search (Fig. 7)."""
 
     velocity_gain: float = 0.03
     max_step_fraction: float = 0.35
@@ -47,6 +56,7 @@ class FootstepPlannerParams:
     follow_the_leader: bool = False
     snap_radius: float = 0.08
     known_foothold_clearance: float = 0.08
+    search_radius: float = 0.10
     leader_history: int = 4
     period: float = 0.002
 
@@ -56,6 +66,8 @@ class FootstepPlannerParams:
         if self.foothold_height not in FOOTHOLD_HEIGHTS:
             raise ValueError(f"controller.footstep.foothold_height: unknown {self.foothold_height!r} "
                              f"(choose one of {', '.join(FOOTHOLD_HEIGHTS)})")
+        if not self.search_radius > 0:
+            raise ValueError("controller.footstep.search_radius: must be > 0 m")
         if not self.known_foothold_clearance > 0:
             raise ValueError("controller.footstep.known_foothold_clearance: must be > 0 m")
         if not self.snap_radius > 0:
@@ -121,6 +133,36 @@ def follow_the_leader(footholds, leader_points, swing, *, snap_radius):
     return result, snapped
 
 
+def adapt_footholds(terrain, footholds, swing, *, radius, foot_radius=0.0):
+    """Footholds (4x3, foot centres) with each swing leg's moved to the nearest steppable
+    cell of the terrain map within radius, foot_radius above the map's height (unchanged
+    where none is found)."""
+    result = np.array(footholds, dtype=float)
+    steppable = terrain.steppable_layer()
+    centers = terrain.cell_centers()
+    for leg in np.flatnonzero(swing):
+        found = nearest_steppable(steppable, centers, result[leg, :2], radius)
+        if found is None:
+            continue
+        height = float(terrain.height_at(found))
+        if np.isfinite(height):
+            result[leg] = [found[0], found[1], height + foot_radius]
+    return result
+
+
+def path_clearance(terrain, start, end, clearance, samples: int = 12, foot_radius=0.0):
+    """Per leg, the swing apex above the higher end point (foot centres) that keeps the
+    foot `clearance` above the highest known map cell on the segment start -> end."""
+    start = np.asarray(start, dtype=float).reshape(-1, 3)
+    end = np.asarray(end, dtype=float).reshape(-1, 3)
+    s = np.linspace(0.0, 1.0, samples)
+    path = start[:, None, :2] + s[None, :, None] * (end - start)[:, None, :2]
+    heights = terrain.height_at(path)
+    highest = np.max(np.where(np.isfinite(heights), heights, -np.inf), axis=1)
+    ends = np.maximum(start[:, 2], end[:, 2])
+    return np.maximum(highest + foot_radius - ends, 0.0) + clearance
+
+
 class FootstepPlanner(LeafSystem):
     """Raibert footholds (eq. 10) for the legs in swing.
 
@@ -135,6 +177,7 @@ class FootstepPlanner(LeafSystem):
         - swing_duration
         - stance_duration
         - foot_positions
+        - terrain_map (optional)
         output_ports:
         - footholds
         - swing_heights
@@ -154,6 +197,7 @@ class FootstepPlanner(LeafSystem):
         self._p_BH_shoulders = shoulders
         self._max_step = params.max_step_fraction * robot.max_leg_reach
         self._height = robot.nominal_base_height
+        self._foot_radius = robot.foot_radius
         self.base_state_input = self.DeclareVectorInputPort("base_state", 13)
         self.command_input = self.DeclareVectorInputPort("command", 3)
         self.contact_input = self.DeclareVectorInputPort("contact", 4)
@@ -161,6 +205,8 @@ class FootstepPlanner(LeafSystem):
         self.swing_duration_input = self.DeclareVectorInputPort("swing_duration", 4)
         self.stance_duration_input = self.DeclareVectorInputPort("stance_duration", 4)
         self.foot_positions_input = self.DeclareVectorInputPort("foot_positions", 12)
+        self.terrain_map_input = self.DeclareAbstractInputPort(
+            "terrain_map", AbstractValue.Make(ElevationMap(TerrainMapParams())))
         # State: the front feet's touchdown points, K per front leg (FR then FL), and the
         # contact at the last update (to see touchdowns).
         self._history = params.leader_history
@@ -211,8 +257,20 @@ class FootstepPlanner(LeafSystem):
             footholds[:, 2] = feet[stance, 2].mean() if stance.any() else feet[:, 2].min()
         if self._params.follow_the_leader:
             footholds, _ = self._follow(context, footholds, ~stance)
+        terrain = self._terrain(context)
+        if terrain is not None:
+            footholds = adapt_footholds(terrain, footholds, ~stance,
+                                        radius=self._params.search_radius,
+                                        foot_radius=self._foot_radius)
         footholds[stance] = feet[stance]
         output.SetFromVector(footholds.reshape(12))
+
+    def _terrain(self, context):
+        """The terrain map, or None (unconnected, or no frame fused yet)."""
+        if not self.terrain_map_input.HasValue(context):
+            return None
+        terrain = self.terrain_map_input.Eval(context)
+        return terrain if terrain is not None and terrain.known().any() else None
 
     def _follow(self, context, footholds, swing):
         points = context.get_discrete_state(self._touchdowns).get_value().reshape(
@@ -223,6 +281,16 @@ class FootstepPlanner(LeafSystem):
 
     def _calc_swing_heights(self, context, output: BasicVector):
         heights = np.full(4, -1.0)
+        terrain = self._terrain(context)
+        if terrain is not None:
+            footholds = self.footholds_output.Eval(context).reshape(4, 3)
+            feet = self.foot_positions_input.Eval(context).reshape(4, 3)
+            swing = self.contact_input.Eval(context) < 0.5
+            heights[swing] = path_clearance(terrain, feet[swing], footholds[swing],
+                                            self._params.known_foothold_clearance,
+                                            foot_radius=self._foot_radius)
+            output.SetFromVector(heights)
+            return
         if self._params.follow_the_leader:
             footholds = self.footholds_output.Eval(context).reshape(4, 3)
             swing = self.contact_input.Eval(context) < 0.5

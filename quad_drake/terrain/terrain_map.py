@@ -1,0 +1,228 @@
+"""A robot-centric 2.5D elevation map after Fankhauser et al. 2018 (paper section 3.6), and
+the foothold search of section 3.7 (Fig. 7).
+
+The map is a square window of cells (`TerrainMapParams.size` wide, `resolution` per cell)
+that moves with the robot in whole cells, each cell holding a height estimate and its
+variance (inf: never seen). Per depth frame:
+
+1. the points (world frame, through the *estimated* pose) fall into cells; a cell's
+   measurement in a frame is its highest point (a 2.5D map holds the top surface: the
+   points of a riser's face below its nose must not pull the tread's height down);
+2. each observed cell is then updated by a 1-D Kalman filter, h' = (s_z h + s_h z) /
+   (s_h + s_z), s' = s_h s_z / (s_h + s_z), unless the measurement is a Mahalanobis
+   outlier, |z - h| / sqrt(s_h + s_z) > mahalanobis_threshold: then the cell keeps its
+   height and its variance grows by the outlier's (Fankhauser's rule: evidence that the
+   cell is uncertain, without trusting a single wild reading);
+3. between frames every known cell's variance grows with the estimator's motion
+   uncertainty (motion_variance_rate [m^2/s]), so old cells count less than fresh ones.
+
+Layers derived on demand: surface normal (central differences of the height), and
+traversability: a cell is steppable when its normal's z-projection is at least
+normal_z_threshold (0.98 in the paper) and it lies at least edge_margin from any cell that
+is not (keeping feet off step noses). Everything is vectorised numpy.
+"""
+
+import dataclasses
+import math
+
+import numpy as np
+
+
+@dataclasses.dataclass
+class TerrainMapParams:
+    """size [m]: window side; resolution [m]: cell side. mahalanobis_threshold [-]: outlier
+    gate. motion_variance_rate [m^2/s]: variance growth of known cells per second.
+    normal_z_threshold: steppable when n_z >= this (paper 3.7). edge_margin [m]: steppable
+    cells keep this distance from unsteppable ones. min_variance [m^2]: floor."""
+
+    size: float = 2.0
+    resolution: float = 0.02
+    mahalanobis_threshold: float = 3.0
+    motion_variance_rate: float = 1e-5
+    normal_z_threshold: float = 0.98
+    edge_margin: float = 0.03
+    min_variance: float = 1e-8
+
+    def validate(self):
+        prefix = "controller.terrain_map."
+        if not 0 < self.resolution < self.size:
+            raise ValueError(f"{prefix}resolution: must be in (0, size), got {self.resolution}")
+        if self.size / self.resolution > 400:
+            raise ValueError(f"{prefix}size: at most 400 cells a side, got "
+                             f"{self.size / self.resolution:.0f}")
+        if not self.mahalanobis_threshold > 0:
+            raise ValueError(f"{prefix}mahalanobis_threshold: must be > 0")
+        if not 0 < self.normal_z_threshold <= 1:
+            raise ValueError(f"{prefix}normal_z_threshold: must be in (0, 1]")
+        if self.motion_variance_rate < 0 or self.edge_margin < 0:
+            raise ValueError(f"{prefix}motion_variance_rate, edge_margin: must be >= 0")
+
+    @property
+    def cells(self) -> int:
+        return int(round(self.size / self.resolution))
+
+
+class ElevationMap:
+    """The map's data: height and variance (cells x cells, row i = x, column j = y) and the
+    world (x, y) of cell [0, 0]'s centre (a multiple of the resolution)."""
+
+    def __init__(self, params: TerrainMapParams, center_xy=(0.0, 0.0)):
+        self.params = params
+        n = params.cells
+        self.height = np.zeros((n, n))
+        self.variance = np.full((n, n), np.inf)
+        self.origin = self._origin_for(center_xy)
+        self._steppable = None  # cache of steppable(), cleared by every update
+
+    # ----- geometry ------------------------------------------------------------------------
+
+    def _origin_for(self, center_xy) -> np.ndarray:
+        r, n = self.params.resolution, self.params.cells
+        return np.round((np.asarray(center_xy, dtype=float) - 0.5 * (n - 1) * r) / r) * r
+
+    def cell_of(self, xy):
+        """Integer cell indices (..., 2) of world points (..., 2) (may be outside)."""
+        return np.round((np.asarray(xy, dtype=float) - self.origin) /
+                        self.params.resolution).astype(int)
+
+    def cell_centers(self) -> np.ndarray:
+        """World (x, y) of every cell's centre (cells x cells x 2)."""
+        n, r = self.params.cells, self.params.resolution
+        i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+        return self.origin + r * np.stack([i, j], axis=-1)
+
+    def known(self) -> np.ndarray:
+        return np.isfinite(self.variance)
+
+    # ----- updates -------------------------------------------------------------------------
+
+    def recenter(self, center_xy):
+        """Moves the window (in whole cells) so that center_xy is in its middle; cells that
+        leave are forgotten, cells that enter are unknown."""
+        origin = self._origin_for(center_xy)
+        shift = np.round((origin - self.origin) / self.params.resolution).astype(int)
+        if not shift.any():
+            return
+        n = self.params.cells
+        height = np.zeros((n, n))
+        variance = np.full((n, n), np.inf)
+        src = [slice(max(s, 0), n + min(s, 0)) for s in shift]
+        dst = [slice(max(-s, 0), n + min(-s, 0)) for s in shift]
+        if all(a.stop > a.start for a in src):
+            height[dst[0], dst[1]] = self.height[src[0], src[1]]
+            variance[dst[0], dst[1]] = self.variance[src[0], src[1]]
+        self.height, self.variance, self.origin = height, variance, origin
+        self._steppable = None
+
+    def grow_variance(self, seconds: float):
+        """Motion update: known cells lose certainty at motion_variance_rate."""
+        self.variance = self.variance + self.params.motion_variance_rate * max(seconds, 0.0)
+        self._steppable = None
+
+    def fuse(self, points_W, point_variances) -> dict:
+        """Fuses world points (N x 3) with their height variances (N) [m^2]; returns counts
+        {points, cells, outliers}."""
+        points = np.asarray(points_W, dtype=float).reshape(-1, 3)
+        variances = np.broadcast_to(np.asarray(point_variances, dtype=float),
+                                    points.shape[:1])
+        finite = np.all(np.isfinite(points), axis=1) & np.isfinite(variances) & (variances > 0)
+        points, variances = points[finite], variances[finite]
+        n = self.params.cells
+        cells = self.cell_of(points[:, :2])
+        inside = np.all((cells >= 0) & (cells < n), axis=1)
+        points, variances, cells = points[inside], variances[inside], cells[inside]
+        if not len(points):
+            return {"points": 0, "cells": 0, "outliers": 0}
+        flat = cells[:, 0] * n + cells[:, 1]
+        # One frame's measurement of a cell: its highest point (the map holds the top
+        # surface; a riser's face below its nose is not the tread's height).
+        order = np.lexsort((points[:, 2], flat))
+        flat_sorted = flat[order]
+        last = np.append(flat_sorted[1:] != flat_sorted[:-1], True)
+        observed = np.zeros(n * n, dtype=bool)
+        observed[flat_sorted[last]] = True
+        z = np.zeros(n * n)
+        z[flat_sorted[last]] = points[order[last], 2]
+        s_z = np.full(n * n, np.inf)
+        s_z[flat_sorted[last]] = variances[order[last]]
+
+        height = self.height.reshape(-1)
+        variance = self.variance.reshape(-1)
+        new = observed & ~np.isfinite(variance)
+        old = observed & np.isfinite(variance)
+        distance = np.zeros(n * n)
+        distance[old] = np.abs(z[old] - height[old]) / np.sqrt(variance[old] + s_z[old])
+        outlier = old & (distance > self.params.mahalanobis_threshold)
+        update = old & ~outlier
+        height[new], variance[new] = z[new], s_z[new]
+        s_h = variance[update]
+        height[update] = (s_z[update] * height[update] + s_h * z[update]) / (s_h + s_z[update])
+        variance[update] = s_h * s_z[update] / (s_h + s_z[update])
+        variance[outlier] += s_z[outlier]
+        np.maximum(variance, self.params.min_variance, out=variance)
+        self.height = height.reshape(n, n)
+        self.variance = variance.reshape(n, n)
+        self._steppable = None
+        return {"points": int(len(points)), "cells": int(observed.sum()),
+                "outliers": int(outlier.sum())}
+
+    # ----- layers --------------------------------------------------------------------------
+
+    def normals(self) -> np.ndarray:
+        """Unit surface normals (cells x cells x 3) from central differences; NaN where a
+        cell or a neighbour it needs is unknown."""
+        h = np.where(self.known(), self.height, np.nan)
+        r = self.params.resolution
+        dhdx = np.full_like(h, np.nan)
+        dhdy = np.full_like(h, np.nan)
+        dhdx[1:-1, :] = (h[2:, :] - h[:-2, :]) / (2 * r)
+        dhdy[:, 1:-1] = (h[:, 2:] - h[:, :-2]) / (2 * r)
+        normal = np.stack([-dhdx, -dhdy, np.ones_like(h)], axis=-1)
+        return normal / np.linalg.norm(normal, axis=-1, keepdims=True)
+
+    def steppable_layer(self) -> np.ndarray:
+        """steppable(), computed once per map update (the planner asks at 500 Hz)."""
+        if self._steppable is None:
+            self._steppable = self.steppable()
+        return self._steppable
+
+    def steppable(self) -> np.ndarray:
+        """Traversability (cells x cells, bool): known, flat enough (n_z >= threshold) and at
+        least edge_margin from every cell that is known but not flat enough."""
+        normal_z = self.normals()[..., 2]
+        flat = np.isfinite(normal_z) & (normal_z >= self.params.normal_z_threshold)
+        steep = np.isfinite(normal_z) & ~flat
+        margin = int(math.ceil(self.params.edge_margin / self.params.resolution - 1e-9))
+        if margin > 0 and steep.any():
+            near = steep.copy()
+            for di in range(-margin, margin + 1):
+                for dj in range(-margin, margin + 1):
+                    if di * di + dj * dj > margin * margin:
+                        continue
+                    near |= np.roll(np.roll(steep, di, axis=0), dj, axis=1)
+            flat &= ~near
+        return flat
+
+    def height_at(self, xy) -> np.ndarray:
+        """Height at world points (..., 2); NaN where unknown or outside."""
+        cells = self.cell_of(xy)
+        n = self.params.cells
+        inside = np.all((cells >= 0) & (cells < n), axis=-1)
+        i = np.clip(cells[..., 0], 0, n - 1)
+        j = np.clip(cells[..., 1], 0, n - 1)
+        value = np.where(self.known()[i, j], self.height[i, j], np.nan)
+        return np.where(inside, value, np.nan)
+
+
+def nearest_steppable(steppable, cell_centers, xy, radius: float):
+    """The steppable cell centre nearest to xy within `radius` (Fig. 7's outward spiral
+    search: cells in order of distance, the first steppable one), or None.
+
+    steppable: (cells x cells) bools; cell_centers: (cells x cells x 2) world xy."""
+    offsets = cell_centers.reshape(-1, 2) - np.asarray(xy, dtype=float)
+    distance = np.hypot(offsets[:, 0], offsets[:, 1])
+    candidates = steppable.reshape(-1) & (distance <= radius)
+    if not candidates.any():
+        return None
+    index = np.flatnonzero(candidates)[np.argmin(distance[candidates])]
+    return cell_centers.reshape(-1, 2)[index]

@@ -1,0 +1,190 @@
+"""The elevation map (F5, Fankhauser et al. 2018): fusion, outliers, the foothold search, and
+the map of a known staircase seen by the simulated head camera."""
+
+import unittest
+
+import numpy as np
+import numpy.testing as npt
+
+from quad_drake.terrain.terrain_map import ElevationMap, TerrainMapParams, nearest_steppable
+
+
+class TestFusion(unittest.TestCase):
+    def test_repeated_measurements_shrink_the_variance(self):
+        rng = np.random.default_rng(0)
+        terrain = ElevationMap(TerrainMapParams(size=0.2, resolution=0.02))
+        variances = []
+        for _ in range(30):
+            points = np.array([[0.0, 0.0, 0.10 + 0.01 * rng.standard_normal()]])
+            terrain.fuse(points, 1e-4)
+            variances.append(terrain.variance[terrain.cell_of([0.0, 0.0])[0],
+                                              terrain.cell_of([0.0, 0.0])[1]])
+        self.assertTrue(np.all(np.diff(variances) < 0))
+        npt.assert_allclose(variances[-1], 1e-4 / 30, rtol=1e-6)
+        self.assertAlmostEqual(float(terrain.height_at([0.0, 0.0])), 0.10, delta=0.01)
+
+    def test_an_outlier_is_rejected(self):
+        terrain = ElevationMap(TerrainMapParams(size=0.2, resolution=0.02))
+        for _ in range(10):
+            terrain.fuse([[0.0, 0.0, 0.05]], 1e-4)
+        before = float(terrain.height_at([0.0, 0.0]))
+        counts = terrain.fuse([[0.0, 0.0, 0.60]], 1e-4)
+        self.assertEqual(counts["outliers"], 1)
+        self.assertEqual(float(terrain.height_at([0.0, 0.0])), before)
+
+    def test_motion_update_and_recentering(self):
+        params = TerrainMapParams(size=0.4, resolution=0.02, motion_variance_rate=1e-3)
+        terrain = ElevationMap(params)
+        terrain.fuse([[0.1, 0.0, 0.2]], 1e-4)
+        cell = tuple(terrain.cell_of([0.1, 0.0]))
+        terrain.grow_variance(2.0)
+        npt.assert_allclose(terrain.variance[cell], 1e-4 + 2e-3)
+        terrain.recenter([0.1, 0.0])  # the window moves 5 cells; the point keeps its place
+        self.assertAlmostEqual(float(terrain.height_at([0.1, 0.0])), 0.2)
+        terrain.recenter([5.0, 0.0])  # far away: everything forgotten
+        self.assertFalse(terrain.known().any())
+
+
+def _step_map():
+    """A 10 cm step at x = 0 (x < 0 at 0, x >= 0 at 0.10), every cell known."""
+    terrain = ElevationMap(TerrainMapParams(size=0.6, resolution=0.02, edge_margin=0.04))
+    centers = terrain.cell_centers()
+    z = np.where(centers[..., 0] >= -1e-9, 0.10, 0.0)
+    terrain.fuse(np.concatenate([centers.reshape(-1, 2), z.reshape(-1, 1)], axis=1), 1e-6)
+    return terrain
+
+
+class TestSteppableAndSearch(unittest.TestCase):
+    def step_map(self):
+        return _step_map()
+
+    def test_edges_are_unsteppable_and_treads_steppable(self):
+        terrain = self.step_map()
+        steppable = terrain.steppable()
+        x = terrain.cell_centers()[..., 0]
+        inner = (slice(2, -2), slice(2, -2))  # the window's border has no neighbours
+        self.assertFalse(steppable[inner][np.abs(x[inner]) < 0.04].any())
+        self.assertTrue(steppable[inner][np.abs(x[inner]) > 0.08].all())
+
+    def test_search_returns_the_nearest_steppable_cell_within_the_radius(self):
+        terrain = self.step_map()
+        steppable = terrain.steppable()
+        centers = terrain.cell_centers()
+        # A Raibert point on the nose: the nearest safe cell is on the tread's side, at the
+        # margin (or the floor's, equally near); both are within 7 cm.
+        found = nearest_steppable(steppable, centers, [0.005, 0.0], radius=0.10)
+        self.assertIsNotNone(found)
+        i, j = terrain.cell_of(found)
+        self.assertTrue(steppable[i, j])
+        best = np.min(np.hypot(*(centers[steppable] - [0.005, 0.0]).T))
+        self.assertAlmostEqual(float(np.hypot(*(found - [0.005, 0.0]))), best, places=12)
+        # A radius smaller than the margin finds nothing.
+        self.assertIsNone(nearest_steppable(steppable, centers, [0.005, 0.0], radius=0.02))
+        # A point already steppable is its own answer.
+        npt.assert_allclose(nearest_steppable(steppable, centers, [0.2, 0.0], 0.1), [0.2, 0.0],
+                            atol=1e-12)
+
+
+class TestCameraMapOfStairs(unittest.TestCase):
+    def test_map_of_a_known_staircase(self):
+        """The head camera (VTK, noise and dropout) looking at 15 cm stairs from the A1's
+        standing pose 0.45 m before the first riser: over the cells it saw, the map's height
+        is within 1 cm rms of the terrain; the riser edges are unsteppable, the treads'
+        middles steppable."""
+        from pydrake.common import RandomGenerator
+        from pydrake.math import RigidTransform
+        from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+        from pydrake.multibody.tree import SpatialInertia
+        from pydrake.systems.analysis import Simulator
+        from pydrake.systems.framework import DiagramBuilder
+        from pydrake.systems.primitives import ConstantVectorSource
+
+        from quad_drake.sensors.depth_camera import DepthCameraParams, add_depth_camera
+        from quad_drake.terrain.terrain_mapper import TerrainMapper
+        from quad_drake.terrain.terrains import Stairs
+
+        stairs = Stairs(step_height=0.15, step_depth=0.30, num_steps=5, start_x=0.8)
+        builder = DiagramBuilder()
+        plant, scene_graph = AddMultibodyPlant(MultibodyPlantConfig(time_step=0.001), builder)
+        stairs.add_to_plant(plant, 0.8)
+        trunk = plant.AddRigidBody("trunk", SpatialInertia.SolidSphereWithMass(1.0, 0.05))
+        p_WB = np.array([0.35, 0.0, 0.30])
+        plant.WeldFrames(plant.world_frame(), trunk.body_frame(), RigidTransform(p_WB))
+        plant.Finalize()
+        camera = DepthCameraParams()
+        noise = add_depth_camera(builder, plant=plant, scene_graph=scene_graph, body=trunk,
+                                 params=camera)
+        mapper = builder.AddSystem(TerrainMapper(camera=camera, params=TerrainMapParams()))
+        base = builder.AddSystem(ConstantVectorSource(
+            np.concatenate([[1.0, 0, 0, 0], p_WB, np.zeros(6)])))
+        builder.Connect(noise.depth_output, mapper.depth_input)
+        builder.Connect(base.get_output_port(), mapper.base_state_input)
+        diagram = builder.Build()
+        simulator = Simulator(diagram)
+        diagram.SetRandomContext(simulator.get_mutable_context(), RandomGenerator(3))
+        simulator.AdvanceTo(1.0)  # 10 frames
+        terrain = mapper.terrain_map_output.Eval(
+            mapper.GetMyContextFromRoot(simulator.get_context()))
+        known = terrain.known()
+        centers = terrain.cell_centers()
+        truth = stairs.height_at(centers[..., 0], centers[..., 1])
+        # Cells at least 1.5 cells from a riser: a cell at a riser holds points of its face
+        # too (the rendered depth there is off by up to ~1 cm), so it has no single height;
+        # those are the cells the traversability layer marks unsteppable anyway.
+        u = centers[..., 0] - stairs.start_x
+        edges = stairs.edges_u()
+        away = np.min(np.abs(u[..., None] - edges), axis=-1) > 1.5 * terrain.params.resolution
+        observed = known & away
+        self.assertGreater(observed.sum(), 500)
+        self.assertGreater(centers[..., 0][observed].max(), stairs.start_x + 0.25)  # tread 1
+        error = terrain.height[observed] - truth[observed]
+        self.assertLess(float(np.sqrt(np.mean(error**2))), 0.01)
+        steppable = terrain.steppable()
+        near_edge = known & (np.min(np.abs(u[..., None] - edges), axis=-1) < 0.01)
+        self.assertGreater(near_edge.sum(), 10)
+        self.assertFalse(steppable[near_edge].any())
+        mid_tread = known & (np.abs(u - 0.15) < 0.05) & (np.abs(centers[..., 1]) < 0.3)
+        self.assertGreater(mid_tread.sum(), 10)
+        self.assertGreater(steppable[mid_tread].mean(), 0.9)
+
+
+class TestFootholdAdaptation(unittest.TestCase):
+    def test_raibert_point_on_a_nose_moves_to_the_tread(self):
+        from quad_drake.planning.footstep_planner import adapt_footholds, path_clearance
+
+        terrain = _step_map()
+        footholds = np.array([[0.01, 0.0, 0.02], [0.2, 0.1, 0.02], [-0.2, 0.0, 0.02],
+                              [0.0, 0.1, 0.02]])
+        swing = np.array([True, True, False, True])
+        adapted = adapt_footholds(terrain, footholds, swing, radius=0.1, foot_radius=0.02)
+        steppable = terrain.steppable()
+        for leg in (0, 1, 3):
+            i, j = terrain.cell_of(adapted[leg, :2])
+            self.assertTrue(steppable[i, j], leg)
+            self.assertAlmostEqual(adapted[leg, 2], terrain.height[i, j] + 0.02)
+        self.assertGreater(abs(adapted[0, 0]), 0.04)  # off the edge
+        npt.assert_allclose(adapted[2], footholds[2])  # stance: untouched
+        # The swing from the floor up onto the step clears the step by the clearance.
+        apex = path_clearance(terrain, [[-0.1, 0.0, 0.02]], [[0.1, 0.0, 0.12]], 0.05,
+                              foot_radius=0.02)
+        npt.assert_allclose(apex, [0.05], atol=1e-9)
+
+
+class TestPerceptiveScenario(unittest.TestCase):
+    def test_stairs_perceptive_maps_the_stairs_while_walking(self):
+        from quad_drake.scenario import load_scenario
+        from quad_drake.simulation.runner import RunOptions, run_scenario
+
+        from pydrake.geometry import Meshcat
+
+        scenario = load_scenario(scenario_name="stairs_perceptive_15cm")
+        meshcat = Meshcat()
+        report = run_scenario(scenario, "stairs_perceptive_15cm",
+                              RunOptions(duration=2.5, meshcat=meshcat))
+        self.assertFalse(report["fell"], report["fall_reason"])
+        # 10 Hz camera: ~25 frames fused.
+        self.assertGreaterEqual(report["timing"]["terrain_mapper"]["count"], 20)
+        # The overlay: the map's cells and the footholds are in the scene (and so in the
+        # HTML replay, which keeps the last objects).
+        self.assertTrue(meshcat.HasPath("/terrain_map/cells"))
+        self.assertTrue(meshcat.HasPath("/terrain_map/foothold_0"))
