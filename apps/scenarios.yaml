@@ -33,7 +33,8 @@ stairs_blind_15cm:
     # A slower trot (0.25 s swings) with an 18 cm swing: blind, every riser must be cleared
     # from any lift-off. A foot that still hits one restarts its swing upwards (stub).
     # (The swing that rises first and moves at the apex, rise_fraction 0.35 and
-    # lift_fraction 0.15, measured worse: 2/10 against 6/10 at 10 cm in apps/sweep.py.)
+    # lift_fraction 0.15, measured worse: 2/10 against 6/10 at 10 cm in apps/sweep.py,
+    # before the Kalman fix of the settling latch.)
     schedule: {cycle_duration: 0.5, early_contact_min_progress: 0.65}
     whole_body: {swing_height: 0.18, stub_distance: 0.05}
     footstep: {follow_the_leader: true, foothold_height: liftoff}

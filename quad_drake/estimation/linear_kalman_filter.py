@@ -20,7 +20,11 @@ and 28 measurements per tick:
 The second is the base velocity implied by a foot that does not move; the third holds a
 stance foot's height. The Cheetah measures that height as 0 (flat ground); on stairs the
 ground is not flat, so when a foot's contact flag rises its height is latched from the
-kinematics and the predicted base height (p_WB z + (R_WB p_BF) z) and held for the stance.
+kinematics and the predicted base height (p_WB z + (R_WB p_BF) z), re-latched while the
+foot settles (stance progress below trust_window, while its trust is still ramping up) and
+then held for the stance. (Latching only at the flag's rise made the height drift by the
+foot's settling on every step: 13 cm in 8 s of stepping in place on balance_step; with
+the settling window, 0.6 cm rms.)
 That keeps the feet, and hence the base, from drifting vertically while a foot is planted;
 across steps the height is relative (each touchdown inherits the estimate's error at that
 instant), as any leg-odometry height without a terrain map.
@@ -223,7 +227,8 @@ class LinearKalmanFilter(LeafSystem):
         self._covariance = self.DeclareDiscreteState(default_P.reshape(-1))
         # The IMU's attitude and w_WB in W at the last update (for base_state).
         self._attitude = self.DeclareDiscreteState(np.array([1.0, 0, 0, 0, 0, 0, 0]))
-        # Each foot's height latched at touchdown, and the contact flags of the last update.
+        # Each foot's height latched at touchdown (and while it settles), and the contact
+        # flags of the last update.
         self._touchdown_heights = self.DeclareDiscreteState(default_x[8::3].copy())
         self._previous_contact = self.DeclareDiscreteState(np.zeros(NUM_LEGS))
         self._initialized = self.DeclareDiscreteState(np.zeros(1))
@@ -352,7 +357,11 @@ class LinearKalmanFilter(LeafSystem):
         # height.
         contact = inputs["contact"] >= 0.5
         touchdown = contact & ~previous_contact
-        heights = np.where(touchdown, x[2] + p_rel_W[:, 2], heights)
+        # ... and keep re-latching it while it settles (the trust window): a foot that
+        # sinks or slides into place after the contact flag rose would otherwise leave its
+        # first, too high, reading latched, and every step would add that to the height.
+        settling = contact & (inputs["progress"] < self._params.trust_window)
+        heights = np.where(touchdown | settling, x[2] + p_rel_W[:, 2], heights)
         v_base_W = -(v_rel_B @ R_WB.T)
         weight = trust[:, None]
         velocity_measured = (1.0 - weight) * x[3:6] + weight * v_base_W

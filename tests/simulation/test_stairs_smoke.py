@@ -26,6 +26,9 @@ class TestPaperScenarios(unittest.TestCase):
         # Stopped (the command ends at 2.5 s) with the body level within a few degrees.
         self.assertLess(report["pitch_rms_error_rad"], 0.1)
         self.assertLess(report["roll_rms_error_rad"], 0.1)
+        # Stepping in place with one foot 10 cm up: the Kalman filter's height does not
+        # drift (it did by ~2 mm a step when a foot's settling stayed latched).
+        self.assertLess(report["estimator"]["height_rms_m"], 0.02)
 
 
 class TestBaselineSwitch(unittest.TestCase):
