@@ -124,6 +124,19 @@ def metrics_markdown(rows) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _save(fig, axes, path: Path, title):
+    """The figures' common tail: time axis label on the bottom panel, title, file."""
+    import matplotlib.pyplot as plt
+
+    if axes is not None:
+        axes[-1].set_xlabel("t [s]")
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def plot_all(out: Path, logs: dict, reports: dict, torques: dict):
     import matplotlib
 
@@ -157,9 +170,7 @@ def plot_all(out: Path, logs: dict, reports: dict, torques: dict):
     ax.set_ylabel("base height z [m]")
     ax.set_title("Fig. 4 analogue: body height vs position on 15 cm stairs")
     ax.legend(loc="upper left", fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out / "fig4_body_height.png", dpi=110)
-    plt.close(fig)
+    _save(fig, None, out / "fig4_body_height.png", None)
 
     # Fig. 5: desired vs actual pitch, heuristics off / on.
     fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
@@ -177,11 +188,8 @@ def plot_all(out: Path, logs: dict, reports: dict, torques: dict):
         ax.set_title(f"{RUNS[name][2]}: pitch rms error "
                      f"{_fmt(reports[name]['pitch_rms_error_rad'])} rad", fontsize=9)
         ax.legend(loc="lower left", fontsize=8)
-    axes[-1].set_xlabel("t [s]")
-    fig.suptitle("Fig. 5 analogue: pitch with and without the velocity heuristics")
-    fig.tight_layout()
-    fig.savefig(out / "fig5_pitch_heuristics.png", dpi=110)
-    plt.close(fig)
+    _save(fig, axes, out / "fig5_pitch_heuristics.png",
+          "Fig. 5 analogue: pitch with and without the velocity heuristics")
 
     # Fig. 6: FR swing phase vs its contact sensor at the unseen platform.
     fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
@@ -194,11 +202,8 @@ def plot_all(out: Path, logs: dict, reports: dict, torques: dict):
         ax.set_ylabel(RUNS[name][2])
         ax.set_xlim(1.8, 3.8)
         ax.legend(loc="upper right", fontsize=8)
-    axes[-1].set_xlabel("t [s]")
-    fig.suptitle("Fig. 6 analogue: swing phase vs contact at an unexpected 6 cm platform")
-    fig.tight_layout()
-    fig.savefig(out / "fig6_early_contact.png", dpi=110)
-    plt.close(fig)
+    _save(fig, axes, out / "fig6_early_contact.png",
+          "Fig. 6 analogue: swing phase vs contact at an unexpected 6 cm platform")
 
     # Fig. 8: balance case, COM height vs x and the feet's vertical forces.
     fig, axes = plt.subplots(3, 1, figsize=(7, 7))
@@ -215,11 +220,8 @@ def plot_all(out: Path, logs: dict, reports: dict, torques: dict):
             ax.plot(log["foot_forces_t"], log["foot_forces"][:, leg], lw=0.8, label=leg_name)
         ax.set_ylabel(f"{RUNS[name][2]}: f_z [N]")
         ax.legend(loc="upper right", fontsize=7, ncol=4)
-    axes[-1].set_xlabel("t [s]")
-    fig.suptitle("Fig. 8 analogue: balance on a 10 cm block (right front paw)")
-    fig.tight_layout()
-    fig.savefig(out / "fig8_balance.png", dpi=110)
-    plt.close(fig)
+    _save(fig, axes, out / "fig8_balance.png",
+          "Fig. 8 analogue: balance on a 10 cm block (right front paw)")
 
     # Fig. 9: front-right leg joint torques in the balance case.
     fig, axes = plt.subplots(3, 1, figsize=(7, 6), sharex=True)
@@ -230,11 +232,8 @@ def plot_all(out: Path, logs: dict, reports: dict, torques: dict):
                     lw=0.8, label=RUNS[name][2])
         ax.set_ylabel(["FR hip", "FR thigh", "FR calf"][joint] + " [N m]")
         ax.legend(loc="upper right", fontsize=8)
-    axes[-1].set_xlabel("t [s]")
-    fig.suptitle("Fig. 9 analogue: front-right leg joint torques, balance case")
-    fig.tight_layout()
-    fig.savefig(out / "fig9_torques.png", dpi=110)
-    plt.close(fig)
+    _save(fig, axes, out / "fig9_torques.png",
+          "Fig. 9 analogue: front-right leg joint torques, balance case")
 
 
 def main(argv=None):

@@ -193,9 +193,10 @@ def load_heuristics(heuristics_file: str, *, robot_name: str) -> PitchRollHeuris
     return heuristics
 
 
-def _with_known_start(scenario: Scenario, robot) -> ControllerConfig:
-    """The controller config with the estimator told where the robot starts (the one
-    thing a real robot is told too: its start pose on the map)."""
+def _resolved_controller(scenario: Scenario, robot) -> ControllerConfig:
+    """The controller config that runs: baseline resolved, the estimator told where the
+    robot starts (the one thing a real robot is told too: its start pose on the map), the
+    identified heuristics loaded and the global height line fitted to a known flight."""
     X_WB, _ = initial_configuration(robot, scenario.terrain, scenario.initial_state)
     p_WF = X_WB.multiply(robot.nominal_p_BF.T).T
     ground = scenario.terrain.height_at(p_WF[:, 0], p_WF[:, 1])
@@ -243,7 +244,7 @@ def make_diagram(scenario: Scenario, *, meshcat: typing.Optional[Meshcat] = None
     else:
         command = builder.AddSystem(ScriptedCommandSource(command=scenario.command))
 
-    controller_config = _with_known_start(scenario, robot)
+    controller_config = _resolved_controller(scenario, robot)
     ground_truth = None
     if controller_config.estimator == "ground_truth":
         ground_truth = GroundTruthEstimator(plant=plant, model_instance=instance, robot=robot)

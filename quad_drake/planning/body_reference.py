@@ -115,8 +115,10 @@ class BodyReference(LeafSystem):
         super().__init__()
         self.set_name("body_reference")
         self._params = params
-        self._walking_plane = walking_plane or global_height is not None
-        self._plane_from_contacts = walking_plane
+        # The height, pitch and roll come from the plane state (filtered) when either the
+        # walking plane or the global height line sets them.
+        self._plane_reference = walking_plane or global_height is not None
+        self._walking_plane = walking_plane
         self._global_height = global_height
         hips_x = robot.p_BH[:, 0]
         self._body_length = float(hips_x.max() - hips_x.min())
@@ -184,9 +186,9 @@ class BodyReference(LeafSystem):
             feet_height = feet[stance, 2].mean()
         points = update_contact_points(desired[_CONTACT_POINTS].reshape(4, 3), feet, stance)
         plane = desired[_PLANE_HEIGHT:_STATE_SIZE]
-        if self._walking_plane:
+        if self._plane_reference:
             target = np.array([feet_height + self._leg_height + self._p_BC[2], 0.0, 0.0])
-            if self._plane_from_contacts:
+            if self._walking_plane:
                 reference = walking_plane_reference(points, xy, yaw, self._leg_height)
                 target = np.array([
                     reference.height + self._p_BC[2],
@@ -208,7 +210,7 @@ class BodyReference(LeafSystem):
             mpc_state_from_base_state(self.base_state_input.Eval(context), self._p_BC))
 
     def _height_reference(self, context, desired) -> float:
-        if self._walking_plane:
+        if self._plane_reference:
             target = desired[_PLANE_HEIGHT]
         else:
             target = desired[7] + self._leg_height + self._p_BC[2]
@@ -231,7 +233,7 @@ class BodyReference(LeafSystem):
         yaw_k = yaw + filtered[2] * elapsed
         c, s = np.cos(yaw_k), np.sin(yaw_k)
         rows = np.zeros((len(elapsed), 12))
-        if self._walking_plane:
+        if self._plane_reference:
             rows[:, 0] = desired[_PLANE_ROLL]
             rows[:, 1] = desired[_PLANE_PITCH]
         if self._heuristics is not None:

@@ -138,15 +138,11 @@ def adapt_footholds(terrain, footholds, swing, *, radius, foot_radius=0.0):
     cell of the terrain map within radius, foot_radius above the map's height (unchanged
     where none is found)."""
     result = np.array(footholds, dtype=float)
-    steppable = terrain.steppable_layer()
-    centers = terrain.cell_centers()
+    cells_xy, cells_height = terrain.steppable_cells()
     for leg in np.flatnonzero(swing):
-        found = nearest_steppable(steppable, centers, result[leg, :2], radius)
-        if found is None:
-            continue
-        height = float(terrain.height_at(found))
-        if np.isfinite(height):
-            result[leg] = [found[0], found[1], height + foot_radius]
+        found = nearest_steppable(cells_xy, result[leg, :2], radius)
+        if found is not None:
+            result[leg] = [*cells_xy[found], cells_height[found] + foot_radius]
     return result
 
 
@@ -207,14 +203,17 @@ class FootstepPlanner(LeafSystem):
         self.foot_positions_input = self.DeclareVectorInputPort("foot_positions", 12)
         self.terrain_map_input = self.DeclareAbstractInputPort(
             "terrain_map", AbstractValue.Make(ElevationMap(TerrainMapParams())))
-        # State: the front feet's touchdown points, K per front leg (FR then FL), and the
-        # contact at the last update (to see touchdowns).
+
+        # State: the front feet's touchdown points, K per front leg (FR then FL), the
+        # contact at the last update (to see touchdowns) and each foot's last stance height;
+        # updated only when a parameter needs them.
         self._history = params.leader_history
         self._touchdowns = self.DeclareDiscreteState(np.full(2 * self._history * 3, np.nan))
         self._previous_contact = self.DeclareDiscreteState(np.ones(4))
         self._liftoff_heights = self.DeclareDiscreteState(np.zeros(4))
-        self.DeclareInitializationDiscreteUpdateEvent(self._calc_record)
-        self.DeclarePeriodicDiscreteUpdateEvent(params.period, 0.0, self._calc_record)
+        if params.follow_the_leader or params.foothold_height == "liftoff":
+            self.DeclareInitializationDiscreteUpdateEvent(self._calc_record)
+            self.DeclarePeriodicDiscreteUpdateEvent(params.period, 0.0, self._calc_record)
         self.footholds_output = self.DeclareVectorOutputPort(
             "footholds", 12, timed("footstep_planner")(self._calc_footholds))
         self.swing_heights_output = self.DeclareVectorOutputPort(

@@ -104,7 +104,8 @@ def run_scenario(scenario: Scenario, name: str, options: RunOptions) -> dict:
         if record.fell and scenario.stop_on_fall:
             break
         if scenario.stop_on_success and isinstance(scenario.terrain, Stairs):
-            x, y = sim.plant.GetPositions(plant_context, sim.model_instance)[4:6]
+            base = sim.index_maps.drake_q_base  # quaternion wxyz, then p_WB
+            x, y = sim.plant.GetPositions(plant_context)[base + 4:base + 6]
             if not scenario.terrain.past_last_riser(x, y, SUCCESS_MARGIN_M):
                 goal_since = None
             elif goal_since is None:

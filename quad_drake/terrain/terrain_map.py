@@ -72,7 +72,12 @@ class ElevationMap:
         self.height = np.zeros((n, n))
         self.variance = np.full((n, n), np.inf)
         self.origin = self._origin_for(center_xy)
-        self._steppable = None  # cache of steppable(), cleared by every update
+        self._invalidate()
+
+    def _invalidate(self):
+        """Clears the layers derived from height and variance (every update calls it)."""
+        self._steppable = None
+        self._steppable_cells = None
 
     # ----- geometry ------------------------------------------------------------------------
 
@@ -112,12 +117,12 @@ class ElevationMap:
             height[dst[0], dst[1]] = self.height[src[0], src[1]]
             variance[dst[0], dst[1]] = self.variance[src[0], src[1]]
         self.height, self.variance, self.origin = height, variance, origin
-        self._steppable = None
+        self._invalidate()
 
     def grow_variance(self, seconds: float):
         """Motion update: known cells lose certainty at motion_variance_rate."""
         self.variance = self.variance + self.params.motion_variance_rate * max(seconds, 0.0)
-        self._steppable = None
+        self._invalidate()
 
     def fuse(self, points_W, point_variances) -> dict:
         """Fuses world points (N x 3) with their height variances (N) [m^2]; returns counts
@@ -162,7 +167,7 @@ class ElevationMap:
         np.maximum(variance, self.params.min_variance, out=variance)
         self.height = height.reshape(n, n)
         self.variance = variance.reshape(n, n)
-        self._steppable = None
+        self._invalidate()
         return {"points": int(len(points)), "cells": int(observed.sum()),
                 "outliers": int(outlier.sum())}
 
@@ -185,6 +190,13 @@ class ElevationMap:
         if self._steppable is None:
             self._steppable = self.steppable()
         return self._steppable
+
+    def steppable_cells(self):
+        """(xy K x 2, height K) of the steppable cells, computed once per map update."""
+        if self._steppable_cells is None:
+            layer = self.steppable_layer()
+            self._steppable_cells = (self.cell_centers()[layer], self.height[layer])
+        return self._steppable_cells
 
     def steppable(self) -> np.ndarray:
         """Traversability (cells x cells, bool): known, flat enough (n_z >= threshold) and at
@@ -214,15 +226,12 @@ class ElevationMap:
         return np.where(inside, value, np.nan)
 
 
-def nearest_steppable(steppable, cell_centers, xy, radius: float):
-    """The steppable cell centre nearest to xy within `radius` (Fig. 7's outward spiral
-    search: cells in order of distance, the first steppable one), or None.
-
-    steppable: (cells x cells) bools; cell_centers: (cells x cells x 2) world xy."""
-    offsets = cell_centers.reshape(-1, 2) - np.asarray(xy, dtype=float)
+def nearest_steppable(candidates_xy, xy, radius: float):
+    """Index of the candidate (steppable cell centre, K x 2 world xy) nearest to xy within
+    `radius` (Fig. 7's outward spiral search: cells in order of distance, the first
+    steppable one), or None."""
+    offsets = np.asarray(candidates_xy, dtype=float).reshape(-1, 2) - np.asarray(xy, dtype=float)
     distance = np.hypot(offsets[:, 0], offsets[:, 1])
-    candidates = steppable.reshape(-1) & (distance <= radius)
-    if not candidates.any():
+    if not distance.size or distance.min() > radius:
         return None
-    index = np.flatnonzero(candidates)[np.argmin(distance[candidates])]
-    return cell_centers.reshape(-1, 2)[index]
+    return int(np.argmin(distance))

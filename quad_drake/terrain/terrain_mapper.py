@@ -96,5 +96,5 @@ class TerrainMapper(LeafSystem):
             keep = near > self._self_filter_radius
             points, variances = points[keep], variances[keep]
         terrain.fuse(points, variances)
-        terrain.steppable_layer()  # once per frame, not per planner query
+        terrain.steppable_cells()  # once per frame (10 Hz), not per planner query (500 Hz)
         state.get_mutable_abstract_state(self._map).set_value(terrain)

@@ -49,6 +49,8 @@ class TerrainMapVisualizer(LeafSystem):
         self.terrain_map_input = self.DeclareAbstractInputPort(
             "terrain_map", AbstractValue.Make(ElevationMap(TerrainMapParams())))
         self.footholds_input = self.DeclareVectorInputPort("footholds", 12)
+        for leg in range(4):
+            meshcat.SetObject(f"{PATH}/foothold_{leg}", Sphere(0.015), Rgba(0.1, 0.3, 1.0, 0.9))
         self.DeclarePeriodicPublishEvent(period, 0.0, self._publish)
 
     def _publish(self, context):
@@ -58,6 +60,4 @@ class TerrainMapVisualizer(LeafSystem):
             self._meshcat.SetTriangleColorMesh(f"{PATH}/cells", vertices, faces, colors)
         footholds = self.footholds_input.Eval(context).reshape(4, 3)
         for leg, p_WF in enumerate(footholds):
-            path = f"{PATH}/foothold_{leg}"
-            self._meshcat.SetObject(path, Sphere(0.015), Rgba(0.1, 0.3, 1.0, 0.9))
-            self._meshcat.SetTransform(path, RigidTransform(p_WF))
+            self._meshcat.SetTransform(f"{PATH}/foothold_{leg}", RigidTransform(p_WF))

@@ -1,33 +1,20 @@
 """apps/identify_heuristics.py: the least-squares fit, the written YAML and the CLI contract."""
 
-import importlib.util
 import json
 import math
-import subprocess
-import sys
 import tempfile
 import unittest
 from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[2]
-APP = ROOT / "apps" / "identify_heuristics.py"
+from tests.apps import load_app, run_app
 
-
-def _load_app():
-    spec = importlib.util.spec_from_file_location("identify_heuristics", APP)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-app = _load_app()
+app = load_app("identify_heuristics")
 
 
 def _app(*args, timeout=60):
-    return subprocess.run([sys.executable, str(APP), *args], capture_output=True, text=True,
-                          cwd=ROOT, timeout=timeout)
+    return run_app("identify_heuristics", *args, timeout=timeout)
 
 
 def _samples(axis, speeds, angles, fell=()):

@@ -1,32 +1,19 @@
 """apps/sweep.py: the paired, seeded plan; the per-config scenarios; the summary; the CLI."""
 
 import csv
-import importlib.util
 import json
-import subprocess
-import sys
 import tempfile
 import time
 import unittest
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[2]
-APP = ROOT / "apps" / "sweep.py"
+from tests.apps import load_app, run_app
 
-
-def _load_app():
-    spec = importlib.util.spec_from_file_location("sweep", APP)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-app = _load_app()
+app = load_app("sweep")
 
 
 def _app(*args, timeout=60):
-    return subprocess.run([sys.executable, str(APP), *args], capture_output=True, text=True,
-                          cwd=ROOT, timeout=timeout)
+    return run_app("sweep", *args, timeout=timeout)
 
 
 class TestTrialPlan(unittest.TestCase):

@@ -72,17 +72,19 @@ class TestSteppableAndSearch(unittest.TestCase):
         centers = terrain.cell_centers()
         # A Raibert point on the nose: the nearest safe cell is on the tread's side, at the
         # margin (or the floor's, equally near); both are within 7 cm.
-        found = nearest_steppable(steppable, centers, [0.005, 0.0], radius=0.10)
-        self.assertIsNotNone(found)
+        candidates = centers[steppable]
+        index = nearest_steppable(candidates, [0.005, 0.0], radius=0.10)
+        self.assertIsNotNone(index)
+        found = candidates[index]
         i, j = terrain.cell_of(found)
         self.assertTrue(steppable[i, j])
         best = np.min(np.hypot(*(centers[steppable] - [0.005, 0.0]).T))
         self.assertAlmostEqual(float(np.hypot(*(found - [0.005, 0.0]))), best, places=12)
         # A radius smaller than the margin finds nothing.
-        self.assertIsNone(nearest_steppable(steppable, centers, [0.005, 0.0], radius=0.02))
+        self.assertIsNone(nearest_steppable(candidates, [0.005, 0.0], radius=0.02))
         # A point already steppable is its own answer.
-        npt.assert_allclose(nearest_steppable(steppable, centers, [0.2, 0.0], 0.1), [0.2, 0.0],
-                            atol=1e-12)
+        npt.assert_allclose(candidates[nearest_steppable(candidates, [0.2, 0.0], 0.1)],
+                            [0.2, 0.0], atol=1e-12)
 
 
 class TestCameraMapOfStairs(unittest.TestCase):
