@@ -31,12 +31,12 @@ stairs_blind_15cm:
     pitch_roll_heuristics: true
     global_height_heuristic: false
     # A slower trot (0.25 s swings) with an 18 cm swing: blind, every riser must be cleared
-    # from any lift-off. A foot that still hits one restarts its swing upwards (stub).
-    # (The swing that rises first and moves at the apex, rise_fraction 0.35 and
-    # lift_fraction 0.15, measured worse: 2/10 against 6/10 at 10 cm in apps/sweep.py,
-    # before the Kalman fix of the settling latch.)
+    # from any lift-off, so the swing rises first and moves at its apex (rise_fraction
+    # 0.35, lift_fraction 0.15). A foot that still hits a riser restarts its swing upwards
+    # (stub). (Higher swings fold the leg past its reach: 20 cm fell on flat ground.)
     schedule: {cycle_duration: 0.5, early_contact_min_progress: 0.65}
-    whole_body: {swing_height: 0.18, stub_distance: 0.05}
+    whole_body: {swing_height: 0.18, stub_distance: 0.05, lift_fraction: 0.15,
+                 rise_fraction: 0.35}
     footstep: {follow_the_leader: true, foothold_height: liftoff}
     body: {height_offset: 0.03}
   duration: 15.0
@@ -76,7 +76,8 @@ balance_step:
 
 stairs_perceptive_15cm:
   # F5: the 15 cm flight with the head depth camera's elevation map: footholds moved off the
-  # step edges to the nearest steppable cell (Fig. 7), swing apex over the mapped steps.
+  # step edges to the nearest steppable cell (Fig. 7), swing apex 5 cm over the mapped
+  # steps, and a swing that crosses a step rises before it moves (step_lift_fraction).
   robot: {name: a1}
   terrain: !Stairs {step_height: 0.15, step_depth: 0.30, num_steps: 5, width: 1.6, start_x: 0.8}
   command: !ConstantVelocity {vx: 0.3, vy: 0.0, wz: 0.0, start_time: 1.0}

@@ -193,7 +193,8 @@ def _make_locomotion(builder, *, robot, config, ground_truth_estimator=None, cam
     connect(estimator.GetOutputPort("foot_positions"), body.foot_positions_input)
     connect(gait.contact_output, body.contact_input)
     # 4. Where the swing feet land (Raibert, eq. 10).
-    footsteps = builder.AddSystem(FootstepPlanner(robot=robot, params=config.footstep))
+    footsteps = builder.AddSystem(FootstepPlanner(robot=robot, params=config.footstep,
+                                                  terrain_map=config.perception))
     connect(estimator.GetOutputPort("base_state"), footsteps.base_state_input)
     connect(estimator.GetOutputPort("foot_positions"), footsteps.foot_positions_input)
     connect(gait.contact_output, footsteps.contact_input)
@@ -220,6 +221,8 @@ def _make_locomotion(builder, *, robot, config, ground_truth_estimator=None, cam
         legs = builder.AddSystem(WholeBodyController(robot=robot, params=config.whole_body))
         connect(body.desired_state_output, legs.GetInputPort("body_reference"))
         connect(footsteps.swing_heights_output, legs.GetInputPort("swing_heights"))
+        connect(footsteps.swing_lift_fractions_output,
+                legs.GetInputPort("swing_lift_fractions"))
     else:
         legs = builder.AddSystem(LegController(robot=robot, params=config.legs))
     connect(estimator.GetOutputPort("base_state"), legs.GetInputPort("base_state"))

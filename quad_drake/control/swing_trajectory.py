@@ -62,12 +62,15 @@ def swing_reference(p0, pf, height, s, duration, *, lift_fraction: float = 0.0,
     return position, velocity, acceleration
 
 
-def reach_down(p_WF, speed: float):
+def reach_down(p_WF, speed: float, hold_xy=None):
     """(p, v, a) references (each (..., 3)) for feet reaching for a contact they did not
-    find (paper 3.5): straight down from where they are at `speed` [m/s] (the position
-    reference a tenth of a second ahead, so the impedance pushes with ~speed)."""
+    find (paper 3.5): straight down at `speed` [m/s] (the position reference a tenth of a
+    second below the foot, so the impedance pushes with ~speed), over hold_xy (..., 2:
+    where the reach began; else where the feet are, which lets them drift)."""
     p_WF = np.asarray(p_WF, dtype=float)
     position = p_WF.copy()
+    if hold_xy is not None:
+        position[..., :2] = hold_xy
     position[..., 2] -= 0.1 * speed
     velocity = np.zeros_like(p_WF)
     velocity[..., 2] = -speed

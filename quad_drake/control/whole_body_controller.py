@@ -63,6 +63,9 @@ SOLVERS = ("closed_form_then_clarabel", "clarabel", "osqp")
 BODY_REFERENCE_SIZE = 12
 """[roll, pitch, yaw, p_WC (3), w_WB in W (3), v_WC in W (3)] (planning/body_reference.py)."""
 
+REACHING = 2.0
+"""Swing start progress that marks a leg reaching down for a late contact."""
+
 STATISTICS_SIZE = 3
 """[ticks, qp_failures_or_fallbacks, torque_saturation_count]."""
 
@@ -109,7 +112,9 @@ class WholeBodyControllerParams:
     rise_fraction: the swing foot rises to its apex in this fraction of the swing (and comes
         down in the last one); 0.5 = MIT's curve, less = a plateau at the apex (stairs).
     reach_speed [m/s]: a leg reaching for a late contact (swing_progress 1: planned in
-        stance, no contact sensed; gait_scheduler) moves its foot straight down at this speed.
+        stance, no contact sensed; gait_scheduler) moves its foot straight down at this speed,
+        over the point where the reach began (following the foot instead let it drift off
+        a tread it had almost reached).
     stub_distance [m]: the stumble reflex (0 = off). A swing foot that lags its reference
         horizontally by more than this before its descent has hit something it cannot see
         (a riser): its swing restarts from where it is (backed off by stub_backoff [m]) over
@@ -243,8 +248,9 @@ class WholeBodyControllerSolution:
     tau_unclamped, tau: 12 joint torques before and after the torque limits.
     q_desired, v_desired: 12 joint targets. p_WF, p_ref: 4x3 feet and their references (a
     stance foot's reference is itself). liftoff: 4x3 latched lift-off points (or stub
-    points); swing_start: 4 swing progresses at which they were latched (0 at lift-off),
-    then the 4 lift-off heights (the apex stays above them after a stub restart).
+    points, or where a reach for a late contact began); swing_start: 4 swing progresses at
+    which they were latched (0 at lift-off, REACHING while reaching down), then the 4
+    lift-off heights (the apex stays above them after a stub restart).
     q, v, M, h, J_feet (12 x 18), J_feet_dot_v (12): the dynamics terms (Pinocchio).
     """
 
@@ -298,6 +304,7 @@ class WholeBodyController(LeafSystem):
         - foot_forces
         - body_reference
         - swing_heights (optional)
+        - swing_lift_fractions (optional)
         output_ports:
         - motor_command
         - swing_reference
@@ -314,6 +321,9 @@ class WholeBodyController(LeafSystem):
       swing_heights (4) [m]: per leg, the apex above the higher end of its swing; <= 0 (or
           unconnected) = params.swing_height (the footstep planner gives less for a
           foothold whose height it knows).
+      swing_lift_fractions (4): per leg, the swing's lift_fraction (the foot rises before
+          it moves: the footstep planner asks for it where the map shows a riser just
+          ahead of the lift-off); < 0 (or unconnected) = params.lift_fraction.
     Outputs (discrete state, updated every period and at initialization):
       motor_command (60): motor_command.pack(q_des, v_des, kp, kd, tau_ff).
       swing_reference (12): p_WF reference of every leg (a stance leg's is its foot).
@@ -372,6 +382,7 @@ class WholeBodyController(LeafSystem):
         self.body_reference_input = self.DeclareVectorInputPort(
             "body_reference", BODY_REFERENCE_SIZE)
         self.swing_heights_input = self.DeclareVectorInputPort("swing_heights", 4)
+        self.swing_lift_fractions_input = self.DeclareVectorInputPort("swing_lift_fractions", 4)
 
         # State: lift-off points (12), previous contact (4), command (60), reference (12),
         # statistics (3), QP solves (1).
@@ -413,10 +424,15 @@ class WholeBodyController(LeafSystem):
         heights = (self.swing_heights_input.Eval(context)
                    if self.swing_heights_input.HasValue(context) else np.full(4, -1.0))
         swing_heights = np.where(np.asarray(heights) > 0, heights, self._params.swing_height)
+        fractions = (self.swing_lift_fractions_input.Eval(context)
+                     if self.swing_lift_fractions_input.HasValue(context) else np.full(4, -1.0))
+        lift_fractions = np.where(np.asarray(fractions) >= 0,
+                                  np.minimum(fractions, 0.45), self._params.lift_fraction)
         liftoff = context.get_discrete_state(self._liftoff).get_value()
         was_stance = context.get_discrete_state(self._previous_contact).get_value() > 0.5
         try:
-            solution = self._calc_tick(*inputs, liftoff, was_stance, swing_heights)
+            solution = self._calc_tick(*inputs, liftoff, was_stance, swing_heights,
+                                       lift_fractions)
         except (ValueError, np.linalg.LinAlgError, FloatingPointError) as error:
             return WholeBodyControllerSolution(f"hold: {type(error).__name__}: {error}")
         if not math.isfinite(float(np.concatenate(
@@ -455,7 +471,8 @@ class WholeBodyController(LeafSystem):
 
     def _calc_tick(self, base, joint_positions, joint_velocities, contact, progress,
                    duration, footholds, forces_mpc, body_reference, liftoff_previous,
-                   was_stance, swing_heights=None) -> WholeBodyControllerSolution:
+                   was_stance, swing_heights=None,
+                   lift_fractions=None) -> WholeBodyControllerSolution:
         params = self._params
         nv = self._nv
         norm = math.sqrt(float(base[0:4] @ base[0:4]))
@@ -526,7 +543,8 @@ class WholeBodyController(LeafSystem):
                 np.clip((s_swing - start) / (1.0 - start), 0.0, 1.0),
                 np.maximum(duration[swing_legs] * (1.0 - start), 1e-3),
                 lift_fraction=np.where(restarted, params.stub_lift_fraction,
-                                       params.lift_fraction),
+                                       params.lift_fraction if lift_fractions is None
+                                       else lift_fractions[swing_legs]),
                 rise_fraction=params.rise_fraction)
             if params.stub_distance > 0:
                 lag = p_swing[:, :2] - p_WF[swing_legs, :2]
@@ -545,8 +563,14 @@ class WholeBodyController(LeafSystem):
                     swing_start[legs] = s_swing[stubbed]
             reaching = progress[swing_legs] >= 1.0
             if reaching.any():
-                p_reach, v_reach, a_reach = reach_down(p_WF[swing_legs][reaching],
-                                                       params.reach_speed)
+                # The reach holds the xy where it began (latched as the leg's swing start,
+                # marked by a start progress of REACHING).
+                legs = swing_legs[reaching]
+                began = legs[swing_start[legs] < REACHING]
+                liftoff[began] = p_WF[began]
+                swing_start[began] = REACHING
+                p_reach, v_reach, a_reach = reach_down(p_WF[legs], params.reach_speed,
+                                                       hold_xy=liftoff[legs, :2])
                 p_swing[reaching], v_swing[reaching], a_swing[reaching] = (
                     p_reach, v_reach, a_reach)
             p_ref[swing_legs] = p_swing

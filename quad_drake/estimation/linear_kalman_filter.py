@@ -9,16 +9,20 @@ filter estimates
 
 with process model (period dt, a_W = R_WB a_imu + g_W, g_W = [0, 0, -9.81])
 
-    p_WB += v_WB dt + a_W dt^2 / 2,   v_WB += a_W dt,   p_WF constant,
+    p_WB += v_WB dt + a_W dt^2 / 2,   v_WB += a_W dt,   p_WF += v_roll,F dt,
 
 and 28 measurements per tick:
 
     p_WF,i - p_WB = R_WB p_BF,i(q)                                          (12, every leg)
-    v_WB          = -R_WB (J_i(q) dq + w_B x p_BF,i)                        (12, stance legs)
+    v_WB          = v_roll,i - R_WB (J_i(q) dq + w_B x p_BF,i)              (12, stance legs)
     p_WF,i z      = its height at touchdown                                  (4, stance legs)
 
-The second is the base velocity implied by a foot that does not move; the third holds a
-stance foot's height. The Cheetah measures that height as 0 (flat ground); on stairs the
+The second is the base velocity implied by a planted foot; the third holds a stance foot's
+height. A planted foot is a sphere (radius r, from the model) that rolls as its calf turns:
+its centre moves at v_roll = w_calf,W x (r z_W) (the Cheetah takes it as still, rolling_feet
+false). Ignoring it, the A1's estimate fell 4 cm behind the true base within 1.5 s of
+trotting (the centre moves r times the calf's swing angle, about 1 cm, every stance), which
+an elevation map fused through the estimate smears across treads. The Cheetah measures that height as 0 (flat ground); on stairs the
 ground is not flat, so when a foot's contact flag rises its height is latched from the
 kinematics and the predicted base height (p_WB z + (R_WB p_BF) z), re-latched while the
 foot settles (stance progress below trust_window, while its trust is still ramping up) and
@@ -92,6 +96,7 @@ class LinearKalmanFilterParams:
         on it.
     initial_position_std [m], initial_velocity_std [m/s]: initial covariance of the base
         and feet positions and of the base velocity (initial velocity 0: at rest).
+    rolling_feet: planted feet roll (see the module docstring); false = still (Cheetah).
     """
 
     period: float = 0.002
@@ -108,6 +113,7 @@ class LinearKalmanFilterParams:
     initial_ground_height: float = 0.0
     initial_position_std: float = 0.01
     initial_velocity_std: float = 0.1
+    rolling_feet: bool = True
 
     def validate(self):
         if not 0 < self.period <= 0.02:
@@ -184,6 +190,7 @@ class LinearKalmanFilter(LeafSystem):
         params.validate()
         self.set_name("state_estimator")
         self._robot = robot
+        self._foot_radius = robot.foot_radius
         self._params = params
         dt = params.period
 
@@ -337,10 +344,13 @@ class LinearKalmanFilter(LeafSystem):
         params = self._params
         R_WB = inputs["R_WB"]
 
-        # Predict.
+        # Predict (a trusted foot rolls, the others are held still: their own kinematics
+        # moves them).
         a_W = R_WB @ inputs["accel"] + self._gravity_W
         x = self._A @ x + self._B @ a_W
         trust = stance_trust(inputs["contact"], inputs["progress"], params.trust_window)
+        v_roll_W = self._rolling_velocity(R_WB, inputs)
+        x[6:18] += (trust[:, None] * v_roll_W).reshape(-1) * params.period
         suspicion = 1.0 + (1.0 - trust) * params.high_suspicion_factor
         Q = np.concatenate([self._Q_base, np.repeat(self._Q_foot * suspicion, 3)])
         P = self._A @ P @ self._A.T
@@ -362,7 +372,7 @@ class LinearKalmanFilter(LeafSystem):
         # first, too high, reading latched, and every step would add that to the height.
         settling = contact & (inputs["progress"] < self._params.trust_window)
         heights = np.where(touchdown | settling, x[2] + p_rel_W[:, 2], heights)
-        v_base_W = -(v_rel_B @ R_WB.T)
+        v_base_W = v_roll_W - v_rel_B @ R_WB.T
         weight = trust[:, None]
         velocity_measured = (1.0 - weight) * x[3:6] + weight * v_base_W
         height_measured = (1.0 - trust) * x[8::3] + trust * heights
@@ -386,6 +396,22 @@ class LinearKalmanFilter(LeafSystem):
         if not (np.all(np.isfinite(x)) and np.all(np.isfinite(P))):
             return None
         return x, P, heights, contact
+
+    def _rolling_velocity(self, R_WB, inputs) -> np.ndarray:
+        """v_roll (4x3, W) of each foot's centre if it rolls on a level surface: w_calf x r z_W,
+        w_calf = w_B + qdot_hip x_B + (qdot_thigh + qdot_calf) R_x(q_hip) y_B."""
+        if not self._params.rolling_feet:
+            return np.zeros((NUM_LEGS, 3))
+        q = inputs["q"].reshape(NUM_LEGS, 3)
+        dq = inputs["dq"].reshape(NUM_LEGS, 3)
+        w_B = np.tile(inputs["gyro"], (NUM_LEGS, 1))
+        pitch_rate = dq[:, 1] + dq[:, 2]
+        w_B[:, 0] += dq[:, 0]
+        w_B[:, 1] += pitch_rate * np.cos(q[:, 0])
+        w_B[:, 2] += pitch_rate * np.sin(q[:, 0])
+        w_W = w_B @ R_WB.T
+        return self._foot_radius * np.stack(
+            [w_W[:, 1], -w_W[:, 0], np.zeros(NUM_LEGS)], axis=1)
 
     # ----- outputs --------------------------------------------------------------------------
 

@@ -34,7 +34,12 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from quad_drake.common.rotations import roll_pitch_yaw
 from quad_drake.common.timing import timed
-from quad_drake.terrain.terrain_map import ElevationMap, TerrainMapParams, nearest_steppable
+from quad_drake.terrain.terrain_map import (
+    ElevationMap,
+    TerrainMapParams,
+    highest_near,
+    nearest_steppable,
+)
 
 GRAVITY = 9.81
 # Blind foothold heights: the mean height of the stance feet (MIT's flat-ground
@@ -46,8 +51,16 @@ FOOTHOLD_HEIGHTS = ("stance_mean", "liftoff")
 @dataclasses.dataclass
 class FootstepPlannerParams:
     """velocity_gain (k) [s]: feedback on the velocity error. max_step_fraction: clamp of
-    |p_f - p_hip|_xy as a fraction of the leg's reach (thigh + calf length). With a terrain
-    map (perception, F5): search_radius [m] of the foothold search (Fig. 7)."""
+    |p_f - p_hip|_xy as a fraction of the leg's reach (thigh + calf length).
+    Follow the leader: snap_radius [m], leader_history (touchdowns kept), and
+    known_foothold_clearance [m], the swing apex above a snapped foothold.
+    With a terrain map (perception, F5): search_radius [m] of the foothold search (Fig. 7);
+    map_clearance [m], the swing apex above the highest mapped cell on the way;
+    step_lift_fraction, the lift fraction (control/swing_trajectory.py) of a swing with a
+    mapped riser (3 cm or more above its lift-off) within step_lift_distance [m] of its
+    lift-off (it rises before it moves: with MIT's curve such a foot hit the riser);
+    latch_progress, the swing
+    progress from which a foothold keeps to the height (tread) it had then."""
 
     velocity_gain: float = 0.03
     max_step_fraction: float = 0.35
@@ -56,7 +69,11 @@ class FootstepPlannerParams:
     follow_the_leader: bool = False
     snap_radius: float = 0.08
     known_foothold_clearance: float = 0.08
-    search_radius: float = 0.10
+    map_clearance: float = 0.05
+    step_lift_fraction: float = 0.2
+    step_lift_distance: float = 0.10
+    latch_progress: float = 0.5
+    search_radius: float = 0.15
     leader_history: int = 4
     period: float = 0.002
 
@@ -70,6 +87,12 @@ class FootstepPlannerParams:
             raise ValueError("controller.footstep.search_radius: must be > 0 m")
         if not self.known_foothold_clearance > 0:
             raise ValueError("controller.footstep.known_foothold_clearance: must be > 0 m")
+        if not self.map_clearance > 0:
+            raise ValueError("controller.footstep.map_clearance: must be > 0 m")
+        if not 0 <= self.step_lift_fraction < 0.5:
+            raise ValueError("controller.footstep.step_lift_fraction: must be in [0, 0.5)")
+        if not 0 <= self.latch_progress <= 1:
+            raise ValueError("controller.footstep.latch_progress: must be in [0, 1]")
         if not self.snap_radius > 0:
             raise ValueError("controller.footstep.snap_radius: must be > 0 m")
         if not isinstance(self.leader_history, int) or self.leader_history < 1:
@@ -133,16 +156,31 @@ def follow_the_leader(footholds, leader_points, swing, *, snap_radius):
     return result, snapped
 
 
-def adapt_footholds(terrain, footholds, swing, *, radius, foot_radius=0.0):
+def adapt_footholds(terrain, footholds, swing, *, radius, foot_radius=0.0,
+                    latched_heights=None, height_tolerance=0.03):
     """Footholds (4x3, foot centres) with each swing leg's moved to the nearest steppable
-    cell of the terrain map within radius, foot_radius above the map's height (unchanged
-    where none is found)."""
+    cell of the terrain map within radius, foot_radius above the map's height. Where none
+    is found the foothold stays, at the highest known height under the foot there (a wrong
+    height is worse than a step edge: the swing would end in the air or in the riser).
+    latched_heights (4, NaN = none): a leg with one keeps to cells within height_tolerance
+    of it (its tread), or, finding none, to that height."""
     result = np.array(footholds, dtype=float)
     cells_xy, cells_height = terrain.steppable_cells()
+    latched = np.full(4, np.nan) if latched_heights is None else np.asarray(latched_heights)
     for leg in np.flatnonzero(swing):
-        found = nearest_steppable(cells_xy, result[leg, :2], radius)
+        candidates_xy, candidates_height = cells_xy, cells_height
+        if np.isfinite(latched[leg]):
+            same = np.abs(cells_height + foot_radius - latched[leg]) < height_tolerance
+            candidates_xy, candidates_height = cells_xy[same], cells_height[same]
+        found = nearest_steppable(candidates_xy, result[leg, :2], radius)
         if found is not None:
-            result[leg] = [*cells_xy[found], cells_height[found] + foot_radius]
+            result[leg] = [*candidates_xy[found], candidates_height[found] + foot_radius]
+            continue
+        height = (latched[leg] - foot_radius if np.isfinite(latched[leg])
+                  else highest_near(terrain, result[leg, :2],
+                                    foot_radius + terrain.params.resolution))
+        if np.isfinite(height):
+            result[leg, 2] = height + foot_radius
     return result
 
 
@@ -157,6 +195,24 @@ def path_clearance(terrain, start, end, clearance, samples: int = 12, foot_radiu
     highest = np.max(np.where(np.isfinite(heights), heights, -np.inf), axis=1)
     ends = np.maximum(start[:, 2], end[:, 2])
     return np.maximum(highest + foot_radius - ends, 0.0) + clearance
+
+
+def step_near_start(terrain, start, end, *, distance: float, samples: int = 16,
+                    foot_radius=0.0, threshold=0.03):
+    """Per leg: the map rises more than threshold [m] above the lift-off point (foot
+    centres) within `distance` [m] of it on the segment start -> end: a riser just ahead
+    of the foot, which MIT's curve (forward while rising) would clip, so the swing should
+    rise before it moves. (Farther away the curve clears it, and lifting first from there
+    only folds the knee.)"""
+    start = np.asarray(start, dtype=float).reshape(-1, 3)
+    end = np.asarray(end, dtype=float).reshape(-1, 3)
+    length = np.linalg.norm((end - start)[:, :2], axis=1)
+    s = np.linspace(0.0, 1.0, samples)
+    path = start[:, None, :2] + s[None, :, None] * (end - start)[:, None, :2]
+    heights = terrain.height_at(path) + foot_radius
+    near = (s[None, :] * length[:, None]) <= distance
+    rises = np.isfinite(heights) & (heights - start[:, 2:3] > threshold) & near
+    return rises.any(axis=1)
 
 
 class FootstepPlanner(LeafSystem):
@@ -177,6 +233,7 @@ class FootstepPlanner(LeafSystem):
         output_ports:
         - footholds
         - swing_heights
+        - swing_lift_fractions
 
     base_state: [quaternion wxyz, p_WB, w_WB (W), v_WB (W)] (13); footholds: p_WF per leg
     (12, world, FR FL RR RL); a stance leg's foothold is where its foot is.
@@ -184,7 +241,8 @@ class FootstepPlanner(LeafSystem):
     touchdown points (updated every period from contact and foot_positions).
     """
 
-    def __init__(self, *, robot, params: FootstepPlannerParams):
+    def __init__(self, *, robot, params: FootstepPlannerParams, terrain_map: bool = False):
+        """terrain_map: the terrain_map input will be connected (perception)."""
         super().__init__()
         self.set_name("footstep_planner")
         self._params = params
@@ -211,13 +269,16 @@ class FootstepPlanner(LeafSystem):
         self._touchdowns = self.DeclareDiscreteState(np.full(2 * self._history * 3, np.nan))
         self._previous_contact = self.DeclareDiscreteState(np.ones(4))
         self._liftoff_heights = self.DeclareDiscreteState(np.zeros(4))
-        if params.follow_the_leader or params.foothold_height == "liftoff":
+        self._latched_heights = self.DeclareDiscreteState(np.full(4, np.nan))
+        if params.follow_the_leader or params.foothold_height == "liftoff" or terrain_map:
             self.DeclareInitializationDiscreteUpdateEvent(self._calc_record)
             self.DeclarePeriodicDiscreteUpdateEvent(params.period, 0.0, self._calc_record)
         self.footholds_output = self.DeclareVectorOutputPort(
             "footholds", 12, timed("footstep_planner")(self._calc_footholds))
         self.swing_heights_output = self.DeclareVectorOutputPort(
             "swing_heights", 4, self._calc_swing_heights)
+        self.swing_lift_fractions_output = self.DeclareVectorOutputPort(
+            "swing_lift_fractions", 4, self._calc_swing_lift_fractions)
 
     def _calc_record(self, context, state):
         contact = self.contact_input.Eval(context) > 0.5
@@ -236,6 +297,16 @@ class FootstepPlanner(LeafSystem):
         state.get_mutable_vector(self._liftoff_heights).SetFromVector(
             np.where(contact, feet[:, 2], heights))
         state.get_mutable_vector(self._previous_contact).SetFromVector(contact.astype(float))
+        if self._terrain(context) is not None:
+            # Past latch_progress a swing keeps to its tread: the Raibert point still moves,
+            # but the foothold no longer jumps to the next tread and back mid-swing.
+            latched = context.get_discrete_state(self._latched_heights).get_value().copy()
+            late = (~contact) & (self.swing_progress_input.Eval(context)
+                                 >= self._params.latch_progress) & np.isnan(latched)
+            if late.any():
+                latched[late] = self.footholds_output.Eval(context).reshape(4, 3)[late, 2]
+            latched[contact] = np.nan
+            state.get_mutable_vector(self._latched_heights).SetFromVector(latched)
 
     def _calc_footholds(self, context, output: BasicVector):
         base = self.base_state_input.Eval(context)
@@ -258,9 +329,10 @@ class FootstepPlanner(LeafSystem):
             footholds, _ = self._follow(context, footholds, ~stance)
         terrain = self._terrain(context)
         if terrain is not None:
-            footholds = adapt_footholds(terrain, footholds, ~stance,
-                                        radius=self._params.search_radius,
-                                        foot_radius=self._foot_radius)
+            footholds = adapt_footholds(
+                terrain, footholds, ~stance, radius=self._params.search_radius,
+                foot_radius=self._foot_radius,
+                latched_heights=context.get_discrete_state(self._latched_heights).get_value())
         footholds[stance] = feet[stance]
         output.SetFromVector(footholds.reshape(12))
 
@@ -278,6 +350,19 @@ class FootstepPlanner(LeafSystem):
             footholds, {hind: points[front] for hind, front in LEADER_OF.items()},
             swing, snap_radius=self._params.snap_radius)
 
+    def _calc_swing_lift_fractions(self, context, output: BasicVector):
+        fractions = np.full(4, -1.0)
+        terrain = self._terrain(context)
+        if terrain is not None:
+            footholds = self.footholds_output.Eval(context).reshape(4, 3)
+            feet = self.foot_positions_input.Eval(context).reshape(4, 3)
+            swing = self.contact_input.Eval(context) < 0.5
+            stepping = step_near_start(terrain, feet[swing], footholds[swing],
+                                       distance=self._params.step_lift_distance,
+                                       foot_radius=self._foot_radius)
+            fractions[np.flatnonzero(swing)[stepping]] = self._params.step_lift_fraction
+        output.SetFromVector(fractions)
+
     def _calc_swing_heights(self, context, output: BasicVector):
         heights = np.full(4, -1.0)
         terrain = self._terrain(context)
@@ -286,7 +371,7 @@ class FootstepPlanner(LeafSystem):
             feet = self.foot_positions_input.Eval(context).reshape(4, 3)
             swing = self.contact_input.Eval(context) < 0.5
             heights[swing] = path_clearance(terrain, feet[swing], footholds[swing],
-                                            self._params.known_foothold_clearance,
+                                            self._params.map_clearance,
                                             foot_radius=self._foot_radius)
             output.SetFromVector(heights)
             return

@@ -2,9 +2,13 @@
 sampled at rate_hz, with a noise and dropout model.
 
 Mounting (the paper's conclusion: its camera does not look under the legs): at the front
-of the trunk, pitched down by pitch_down_deg, so that its vertical field of view covers
-the ground from under the front hips to about 0.9 m ahead at the nominal height: the next
-two footholds of a 0.3 m/s trot (0.15 m apart) and the stairs beyond. Noise: depth sigma =
+of the trunk, pitched down by pitch_down_deg (60), so that its vertical field of view (25
+to 95 deg below the trunk's x) covers the ground from under the front hips to about 1 m
+ahead of the trunk at the nominal height: the next two footholds of a 0.3 m/s trot (0.15
+m apart) and the stairs beyond. Why so steep: climbing, the trunk pitches up by the
+stairs' slope (0.46 rad on 15 cm / 30 cm steps); at 45 deg the camera then no longer saw
+the tread the front feet were stepping onto (its lowest ray 57 deg below the horizon), and
+the map of the next treads came only from far away. Noise: depth sigma =
 noise_base + noise_quadratic * z^2 (stereo-like), and each pixel drops out (reads as no
 return, +inf) with probability dropout.
 """
@@ -44,7 +48,7 @@ class DepthCameraParams:
     fov_y_deg: float = 70.0
     rate_hz: float = 10.0
     mount_xyz: typing.List[float] = dataclasses.field(default_factory=lambda: [0.27, 0.0, 0.03])
-    pitch_down_deg: float = 45.0
+    pitch_down_deg: float = 60.0
     min_depth: float = 0.1
     max_depth: float = 3.0
     noise_base: float = 0.002

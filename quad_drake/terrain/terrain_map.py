@@ -32,15 +32,19 @@ import numpy as np
 class TerrainMapParams:
     """size [m]: window side; resolution [m]: cell side. mahalanobis_threshold [-]: outlier
     gate. motion_variance_rate [m^2/s]: variance growth of known cells per second.
-    normal_z_threshold: steppable when n_z >= this (paper 3.7). edge_margin [m]: steppable
-    cells keep this distance from unsteppable ones. min_variance [m^2]: floor."""
+    normal_z_threshold: steppable when n_z >= this (paper 3.7). normal_radius [m]: the
+    normals are the slopes of the heights averaged over this radius (a plane fit, as in
+    Fankhauser's surface-normal filter): from neighbouring 2 cm cells, 5 mm of depth noise
+    alone tilts a flat tread past 0.98. edge_margin [m]: steppable cells keep this distance
+    from unsteppable ones. min_variance [m^2]: floor."""
 
     size: float = 2.0
     resolution: float = 0.02
     mahalanobis_threshold: float = 3.0
     motion_variance_rate: float = 1e-5
     normal_z_threshold: float = 0.98
-    edge_margin: float = 0.03
+    normal_radius: float = 0.04
+    edge_margin: float = 0.02
     min_variance: float = 1e-8
 
     def validate(self):
@@ -54,8 +58,9 @@ class TerrainMapParams:
             raise ValueError(f"{prefix}mahalanobis_threshold: must be > 0")
         if not 0 < self.normal_z_threshold <= 1:
             raise ValueError(f"{prefix}normal_z_threshold: must be in (0, 1]")
-        if self.motion_variance_rate < 0 or self.edge_margin < 0:
-            raise ValueError(f"{prefix}motion_variance_rate, edge_margin: must be >= 0")
+        if self.motion_variance_rate < 0 or self.edge_margin < 0 or self.normal_radius < 0:
+            raise ValueError(f"{prefix}motion_variance_rate, edge_margin, normal_radius: "
+                             "must be >= 0")
 
     @property
     def cells(self) -> int:
@@ -174,15 +179,23 @@ class ElevationMap:
     # ----- layers --------------------------------------------------------------------------
 
     def normals(self) -> np.ndarray:
-        """Unit surface normals (cells x cells x 3) from central differences; NaN where a
-        cell or a neighbour it needs is unknown."""
-        h = np.where(self.known(), self.height, np.nan)
+        """Unit surface normals (cells x cells x 3): central differences, k cells apart, of
+        the heights averaged over the known cells of a (k + 1)^2 box (k = normal_radius /
+        resolution, at least 1); NaN where the cell is unknown or a side of its difference
+        has no known cell."""
+        known = self.known()
+        h = np.where(known, self.height, np.nan)
         r = self.params.resolution
+        k = max(1, int(round(self.params.normal_radius / r)))
+        if k > 1:
+            # An unknown cell's box mean still serves its neighbours' differences.
+            h = _box_mean(np.where(known, self.height, 0.0), known, k // 2)
         dhdx = np.full_like(h, np.nan)
         dhdy = np.full_like(h, np.nan)
-        dhdx[1:-1, :] = (h[2:, :] - h[:-2, :]) / (2 * r)
-        dhdy[:, 1:-1] = (h[:, 2:] - h[:, :-2]) / (2 * r)
+        dhdx[k:-k, :] = (h[2 * k:, :] - h[:-2 * k, :]) / (2 * k * r)
+        dhdy[:, k:-k] = (h[:, 2 * k:] - h[:, :-2 * k]) / (2 * k * r)
         normal = np.stack([-dhdx, -dhdy, np.ones_like(h)], axis=-1)
+        normal[~known] = np.nan
         return normal / np.linalg.norm(normal, axis=-1, keepdims=True)
 
     def steppable_layer(self) -> np.ndarray:
@@ -224,6 +237,34 @@ class ElevationMap:
         j = np.clip(cells[..., 1], 0, n - 1)
         value = np.where(self.known()[i, j], self.height[i, j], np.nan)
         return np.where(inside, value, np.nan)
+
+
+def highest_near(terrain, xy, radius: float) -> float:
+    """The highest known height within radius of a world point (x, y) (NaN if none): what a
+    foot of that radius set down there stands on (at a step edge, the tread, not the cell's
+    blend of tread and riser)."""
+    r = terrain.params.resolution
+    k = int(math.ceil(radius / r))
+    offsets = r * np.stack(np.meshgrid(np.arange(-k, k + 1), np.arange(-k, k + 1),
+                                       indexing="ij"), axis=-1).reshape(-1, 2)
+    offsets = offsets[np.hypot(offsets[:, 0], offsets[:, 1]) <= radius + 1e-9]
+    heights = terrain.height_at(np.asarray(xy, dtype=float) + offsets)
+    return float(np.max(heights)) if np.isfinite(heights).any() else math.nan
+
+
+def _box_mean(values, weights, half):
+    """Mean of values over the (2 half + 1)^2 window around each cell, counting only cells
+    with weight (NaN where the window holds none); summed-area tables, no Python loop over
+    cells."""
+    def window_sum(a):
+        padded = np.pad(a, half + 1)[:-1, :-1] if half else np.pad(a, ((1, 0), (1, 0)))
+        table = padded.cumsum(0).cumsum(1)
+        w = 2 * half + 1
+        return table[w:, w:] - table[:-w, w:] - table[w:, :-w] + table[:-w, :-w]
+    weights = weights.astype(float)
+    count = window_sum(weights)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(count > 0, window_sum(values * weights) / count, np.nan)
 
 
 def nearest_steppable(candidates_xy, xy, radius: float):

@@ -4,6 +4,11 @@ Each frame's valid pixels are back-projected through the camera model, moved to 
 through the *estimated* base pose (so the map inherits the estimator's drift, as on the
 robot) and fused (terrain_map.ElevationMap.fuse); the window follows the estimated base,
 and known cells' variance grows between frames (the motion update).
+
+Timing: the camera samples (renders) at k / rate_hz and the frame is fused half a period
+later; the pose and feet used are the estimate's at the sample instant, latched then (with
+the pose of the fusion instant, 50 ms later, every point of a frame taken while the body
+pitched moved by that motion: 2-4 cm on the far treads when the A1 climbs).
 """
 
 import numpy as np
@@ -71,13 +76,25 @@ class TerrainMapper(LeafSystem):
         self.foot_positions_input = self.DeclareVectorInputPort("foot_positions", 12)
         self._self_filter_radius = self_filter_radius
         self._map = self.DeclareAbstractState(AbstractValue.Make(ElevationMap(params)))
+        # The estimate at the camera's last sample instant: base state (13), feet (12), and
+        # 1 if the feet were connected.
+        self._frame_pose = self.DeclareDiscreteState(26)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._calc_latch_pose)
         self.DeclarePeriodicUnrestrictedUpdateEvent(
             self._period, 0.5 * self._period, timed("terrain_mapper")(self._calc_update))
         self.terrain_map_output = self.DeclareStateOutputPort("terrain_map", self._map)
 
+    def _calc_latch_pose(self, context, discrete_state):
+        feet = (self.foot_positions_input.Eval(context)
+                if self.foot_positions_input.HasValue(context) else None)
+        discrete_state.get_mutable_vector(self._frame_pose).SetFromVector(np.concatenate([
+            self.base_state_input.Eval(context),
+            np.zeros(12) if feet is None else feet, [0.0 if feet is None else 1.0]]))
+
     def _calc_update(self, context, state):
         old = context.get_abstract_state(self._map).get_value()
-        base = self.base_state_input.Eval(context)
+        frame = context.get_discrete_state(self._frame_pose).get_value()
+        base = frame[0:13]
         R_WB = rotation_from_quaternion(base[0:4])
         p_WB = base[4:7]
         terrain = ElevationMap(self._params)
@@ -90,8 +107,8 @@ class TerrainMapper(LeafSystem):
                                                             self._camera.width)
         points, variances = depth_to_points_W(
             depth, self._rays_C, (R_WB @ self._R_BC, p_WB + R_WB @ self._p_BC), self._camera)
-        if self.foot_positions_input.HasValue(context) and len(points):
-            feet = self.foot_positions_input.Eval(context).reshape(4, 3)
+        if frame[25] > 0.5 and len(points):
+            feet = frame[13:25].reshape(4, 3)
             near = np.min(np.linalg.norm(points[:, None, :] - feet[None], axis=2), axis=1)
             keep = near > self._self_filter_radius
             points, variances = points[keep], variances[keep]

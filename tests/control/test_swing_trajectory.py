@@ -117,3 +117,13 @@ class TestReachDown(unittest.TestCase):
         self.assertTrue(np.all(p[:, 2] < P0[:, 2]))
         assert_allclose(v, np.tile([0.0, 0.0, -0.3], (4, 1)), atol=0)
         assert_allclose(a, 0.0, atol=0)
+
+    def test_holds_the_xy_where_the_reach_began(self):
+        """A foot that drifted keeps being pulled back over the point where it began."""
+        from quad_drake.control.swing_trajectory import reach_down
+
+        start_xy = P0[:, :2] + 0.03
+        p, v, _ = reach_down(P0, 0.3, hold_xy=start_xy)
+        assert_allclose(p[:, :2], start_xy, atol=0)
+        self.assertTrue(np.all(p[:, 2] < P0[:, 2]))
+        assert_allclose(v[:, :2], 0.0, atol=0)

@@ -245,7 +245,8 @@ class TestWholeBodyController(unittest.TestCase):
         dut, _ = self.make_dut()
         self.assertEqual(dut.get_name(), "whole_body_controller")
         self.assertEqual({dut.get_input_port(i).get_name(): dut.get_input_port(i).size()
-                          for i in range(dut.num_input_ports())}, INPUT_SIZES)
+                          for i in range(dut.num_input_ports())},
+                         {**INPUT_SIZES, "swing_lift_fractions": 4})  # optional, unfixed here
         self.assertEqual({dut.get_output_port(i).get_name(): dut.get_output_port(i).size()
                           for i in range(dut.num_output_ports())},
                          {"motor_command": 60, "swing_reference": 12, "statistics": 3})

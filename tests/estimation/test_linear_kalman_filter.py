@@ -190,6 +190,8 @@ class TestLinearKalmanFilter(unittest.TestCase):
         cls.robot = Robot(RobotConfig("a1"))
 
     def _make(self, **overrides):
+        # The synthetic feet are points: a planted one does not roll.
+        overrides.setdefault("rolling_feet", False)
         return LinearKalmanFilter(robot=self.robot, params=LinearKalmanFilterParams(**overrides))
 
     def test_ports(self):

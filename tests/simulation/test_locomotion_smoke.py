@@ -27,8 +27,11 @@ class TestLocomotionSmoke(unittest.TestCase):
         report = run_scenario(scenario, "trot_flat", RunOptions(duration=DURATION_S))
         # 0.5 m/s from 1.5 s (acceleration limited): well over 0.4 m by 3 s.
         self.assertGreater(report["final_base_position_W"][0], 0.4)
-        self.assertLess(report["estimator"]["velocity_rms_mps"], 0.1)
+        self.assertLess(report["estimator"]["velocity_rms_mps"], 0.02)
         self.assertLess(report["estimator"]["height_rms_m"], 0.02)
+        # Rolling feet modelled: the position does not drift (feet taken as still: 8 cm rms
+        # over 5 s of this trot, 4 cm/s of velocity error).
+        self.assertLess(report["estimator"]["position_rms_m"], 0.01)
 
     def test_leg_controller_path_still_trots(self):
         """The J^T f leg controller (controller.wbic: false) stays working beside WBIC."""

@@ -62,9 +62,13 @@ class TestSteppableAndSearch(unittest.TestCase):
         terrain = self.step_map()
         steppable = terrain.steppable()
         x = terrain.cell_centers()[..., 0]
-        inner = (slice(2, -2), slice(2, -2))  # the window's border has no neighbours
-        self.assertFalse(steppable[inner][np.abs(x[inner]) < 0.04].any())
-        self.assertTrue(steppable[inner][np.abs(x[inner]) > 0.08].all())
+        params = terrain.params
+        k = int(round(params.normal_radius / params.resolution))
+        inner = (slice(k, -k), slice(k, -k))  # the window's border has no neighbours
+        self.assertFalse(steppable[inner][np.abs(x[inner]) < params.edge_margin].any())
+        # The plane fit widens the edge by normal_radius, the margin by edge_margin.
+        clear = params.normal_radius + params.edge_margin + params.resolution + 1e-9
+        self.assertTrue(steppable[inner][np.abs(x[inner]) > clear].all())
 
     def test_search_returns_the_nearest_steppable_cell_within_the_radius(self):
         terrain = self.step_map()
@@ -85,6 +89,53 @@ class TestSteppableAndSearch(unittest.TestCase):
         # A point already steppable is its own answer.
         npt.assert_allclose(candidates[nearest_steppable(candidates, [0.2, 0.0], 0.1)],
                             [0.2, 0.0], atol=1e-12)
+
+
+class TestMapperTiming(unittest.TestCase):
+    def test_frame_fused_with_the_pose_of_its_sample_instant(self):
+        """The camera samples at t = 0 and the frame is fused at 0.05 s; the base moved up
+        5 cm in between: the map must use the pose at t = 0 (flat ground at 0), not the
+        pose at fusion time (which would put the ground at +5 cm)."""
+        from pydrake.systems.analysis import Simulator
+        from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
+        from pydrake.systems.sensors import ImageDepth32F
+
+        from quad_drake.sensors.depth_camera import DepthCameraParams
+        from quad_drake.terrain.terrain_mapper import TerrainMapper
+
+        camera = DepthCameraParams(dropout=0.0)
+        X_BC = camera.X_BC()
+        p_WB = np.array([0.0, 0.0, 0.30])
+        rays_W = camera.rays_C() @ X_BC.rotation().matrix().T
+        p_WC = p_WB + X_BC.translation()
+        with np.errstate(divide="ignore"):
+            depth = np.where(rays_W[..., 2] < 0, -p_WC[2] / rays_W[..., 2], np.inf)
+        image = ImageDepth32F(camera.width, camera.height)
+        image.mutable_data[:, :, 0] = depth.astype(np.float32)
+
+        class Pose(LeafSystem):
+            def __init__(self):
+                super().__init__()
+                self.DeclareVectorOutputPort("base_state", 13, self._calc)
+
+            def _calc(self, context, output: BasicVector):
+                z = p_WB[2] + (0.05 if context.get_time() > 0.02 else 0.0)
+                output.SetFromVector(np.concatenate([[1.0, 0, 0, 0], p_WB[:2], [z],
+                                                     np.zeros(6)]))
+
+        builder = DiagramBuilder()
+        pose = builder.AddSystem(Pose())
+        mapper = builder.AddSystem(TerrainMapper(camera=camera, params=TerrainMapParams()))
+        builder.Connect(pose.get_output_port(), mapper.base_state_input)
+        diagram = builder.Build()
+        simulator = Simulator(diagram)
+        mapper_context = mapper.GetMyMutableContextFromRoot(simulator.get_mutable_context())
+        mapper.depth_input.FixValue(mapper_context, image)
+        simulator.AdvanceTo(0.06)
+        terrain = mapper.terrain_map_output.Eval(mapper_context)
+        known = terrain.known()
+        self.assertGreater(known.sum(), 200)
+        npt.assert_allclose(terrain.height[known], 0.0, atol=0.01)
 
 
 class TestCameraMapOfStairs(unittest.TestCase):
@@ -138,14 +189,16 @@ class TestCameraMapOfStairs(unittest.TestCase):
         away = np.min(np.abs(u[..., None] - edges), axis=-1) > 1.5 * terrain.params.resolution
         observed = known & away
         self.assertGreater(observed.sum(), 500)
-        self.assertGreater(centers[..., 0][observed].max(), stairs.start_x + 0.25)  # tread 1
+        # Tread 1 (the 60 deg mount sees about 1 m ahead of the trunk standing).
+        self.assertGreater(centers[..., 0][observed].max(), stairs.start_x + 0.18)
         error = terrain.height[observed] - truth[observed]
         self.assertLess(float(np.sqrt(np.mean(error**2))), 0.01)
         steppable = terrain.steppable()
         near_edge = known & (np.min(np.abs(u[..., None] - edges), axis=-1) < 0.01)
         self.assertGreater(near_edge.sum(), 10)
         self.assertFalse(steppable[near_edge].any())
-        mid_tread = known & (np.abs(u - 0.15) < 0.05) & (np.abs(centers[..., 1]) < 0.3)
+        # The tread's middle: farther than normal_radius + edge_margin from its edges.
+        mid_tread = known & (np.abs(u - 0.15) < 0.04) & (np.abs(centers[..., 1]) < 0.3)
         self.assertGreater(mid_tread.sum(), 10)
         self.assertGreater(steppable[mid_tread].mean(), 0.9)
 
@@ -170,6 +223,58 @@ class TestFootholdAdaptation(unittest.TestCase):
         apex = path_clearance(terrain, [[-0.1, 0.0, 0.02]], [[0.1, 0.0, 0.12]], 0.05,
                               foot_radius=0.02)
         npt.assert_allclose(apex, [0.05], atol=1e-9)
+
+
+    def test_latched_tread_and_edge_fallback(self):
+        """A swing latched to the floor stays on the floor although the Raibert point moved
+        to the step; with no steppable cell in reach the foothold takes the highest height
+        under the foot (the step, at its nose), not the edge cell's blend."""
+        from quad_drake.planning.footstep_planner import adapt_footholds
+
+        terrain = _step_map()
+        footholds = np.array([[0.06, 0.0, 0.0]] * 4)
+        swing = np.array([True, False, False, False])
+        latched = np.array([0.02, np.nan, np.nan, np.nan])  # the floor's foot-centre height
+        adapted = adapt_footholds(terrain, footholds, swing, radius=0.2, foot_radius=0.02,
+                                  latched_heights=latched)
+        self.assertLess(adapted[0, 0], 0.0)
+        self.assertAlmostEqual(adapted[0, 2], 0.02)
+        # Nothing on its tread within the radius: the foothold keeps the latched height.
+        short = adapt_footholds(terrain, footholds, swing, radius=0.1, foot_radius=0.02,
+                                latched_heights=latched)
+        self.assertAlmostEqual(short[0, 2], 0.02)
+        free = adapt_footholds(terrain, footholds, swing, radius=0.2, foot_radius=0.02)
+        self.assertGreater(free[0, 0], 0.0)  # the nearest steppable cell, on the step
+        self.assertAlmostEqual(free[0, 2], 0.12)
+        # Nothing steppable within 1 cm of the nose: the height is the step's.
+        edge = adapt_footholds(terrain, np.array([[0.005, 0.0, 0.0]] * 4), swing,
+                               radius=0.01, foot_radius=0.02)
+        self.assertAlmostEqual(edge[0, 2], 0.12)
+
+    def test_swing_lifts_first_only_for_a_riser_just_ahead(self):
+        from quad_drake.planning.footstep_planner import step_near_start
+
+        terrain = _step_map()  # riser at x = 0, 10 cm
+        start = [[-0.05, 0.0, 0.02], [-0.25, 0.0, 0.02], [0.05, 0.0, 0.12]]
+        end = [[0.15, 0.0, 0.12], [0.05, 0.0, 0.12], [0.25, 0.0, 0.12]]
+        npt.assert_array_equal(
+            step_near_start(terrain, start, end, distance=0.10, foot_radius=0.02),
+            [True, False, False])  # 5 cm before it; 25 cm before it; on the step already
+
+
+class TestNormals(unittest.TestCase):
+    def test_noisy_flat_tread_stays_steppable(self):
+        """5 mm height noise on a level map (the camera's at 1.3 m): the averaged normals
+        keep it steppable (from neighbouring cells alone, n_z < 0.98 on many cells)."""
+        terrain = ElevationMap(TerrainMapParams(size=0.6, resolution=0.02))
+        centers = terrain.cell_centers().reshape(-1, 2)
+        z = np.random.default_rng(5).normal(0.0, 0.005, len(centers))
+        terrain.fuse(np.column_stack([centers, z]), 1e-6)
+        inner = (slice(4, -4), slice(4, -4))
+        self.assertGreater(terrain.steppable()[inner].mean(), 0.99)
+        raw = ElevationMap(TerrainMapParams(size=0.6, resolution=0.02, normal_radius=0.0))
+        raw.fuse(np.column_stack([centers, z]), 1e-6)
+        self.assertLess(raw.steppable()[inner].mean(), 0.9)
 
 
 class TestPerceptiveScenario(unittest.TestCase):
