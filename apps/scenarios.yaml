@@ -31,14 +31,18 @@ stairs_blind_15cm:
     pitch_roll_heuristics: true
     global_height_heuristic: false
     # A slower trot (0.25 s swings) with an 18 cm swing: blind, every riser must be cleared
-    # from any lift-off, so the swing rises first and moves at its apex (rise_fraction
-    # 0.35, lift_fraction 0.15). A foot that still hits a riser restarts its swing upwards
-    # (stub). (Higher swings fold the leg past its reach: 20 cm fell on flat ground.)
+    # from any lift-off. A foot that still hits one restarts its swing upwards (stub).
+    # (Measured worse: the swing that rises first and moves at its apex, rise_fraction
+    # 0.35 and lift_fraction 0.15: 0/6 against 6/6 start offsets at 10 cm; higher swings
+    # fold the leg past its reach: 20 cm fell on flat ground.)
     schedule: {cycle_duration: 0.5, early_contact_min_progress: 0.65}
-    whole_body: {swing_height: 0.18, stub_distance: 0.05, lift_fraction: 0.15,
-                 rise_fraction: 0.35}
+    whole_body: {swing_height: 0.18, stub_distance: 0.05}
     footstep: {follow_the_leader: true, foothold_height: liftoff}
     body: {height_offset: 0.03}
+    # This blind controller was tuned with the Cheetah's still-feet estimator, and with it
+    # it climbs 10 cm 10/10 in apps/sweep.py, against 6/10 with the rolling-feet model
+    # (40x more accurate on flat ground): an open item (README, "Stairs").
+    kalman: {rolling_feet: false}
   duration: 15.0
 
 stairs_blind_10cm:

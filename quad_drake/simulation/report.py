@@ -25,6 +25,11 @@ Keys and what they measure:
   whole-body controller's updates, those that fell back to the MPC forces or held the last
   command (QP failure, non-finite input), and those in which a joint torque was clamped to
   its limit (null without WBIC).
+- terrain_map (perception, else null): {known_cells, height_rms_error_m,
+  height_mean_error_m} of the final elevation map against the true terrain, over the known
+  cells where the terrain is locally flat (the same height MAP_EDGE_CLEARANCE_M to either
+  side: a cell at a riser holds its face too). The map lives in the estimate's frame, so
+  this includes the estimator's drift, as the footholds see it.
 - timing: {system: {count, median_ms, p99_ms, total_s}} for every timed callback, plus
   `simulator` (wall time of the whole step loop).
 """
@@ -39,6 +44,7 @@ from quad_drake.common.timing import timing_summary
 from quad_drake.terrain.terrains import Stairs
 
 SUCCESS_MARGIN_M = 0.1
+MAP_EDGE_CLEARANCE_M = 0.03
 TRACKING_DELAY_S = 1.0
 
 
@@ -73,8 +79,25 @@ def _tracking_errors(times, commands, yaw, v_W, w_W):
     return _rms(velocity_error[window]), _rms(yaw_rate_error[window])
 
 
-def build_report(*, name, scenario, sim, logs, fall_record, wall_time_s) -> dict:
-    """The report dict. logs: {name: (times, data with samples as columns)}."""
+def map_errors(terrain_map, terrain) -> dict:
+    """terrain_map's height errors against the true terrain (see module docstring)."""
+    centers = terrain_map.cell_centers()[terrain_map.known()]
+    heights = terrain_map.height[terrain_map.known()]
+    x, y = centers[:, 0], centers[:, 1]
+    truth = terrain.height_at(x, y)
+    flat = np.ones(len(truth), dtype=bool)
+    for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+        flat &= np.abs(terrain.height_at(x + dx * MAP_EDGE_CLEARANCE_M,
+                                         y + dy * MAP_EDGE_CLEARANCE_M) - truth) < 1e-6
+    error = heights[flat] - truth[flat]
+    return {"known_cells": int(len(heights)), "height_rms_error_m": _rms(error),
+            "height_mean_error_m": float(np.mean(error)) if error.size else math.nan}
+
+
+def build_report(*, name, scenario, sim, logs, fall_record, wall_time_s,
+                 terrain_map=None) -> dict:
+    """The report dict. logs: {name: (times, data with samples as columns)};
+    terrain_map: the final ElevationMap (perception) or None."""
     index_maps, robot, plant = sim.index_maps, sim.robot, sim.plant
     times, states = logs["state"]
     q = states[: index_maps.nq]
@@ -176,6 +199,8 @@ def build_report(*, name, scenario, sim, logs, fall_record, wall_time_s) -> dict
         "estimator": estimator,
         "mpc": mpc,
         "wbic": wbic,
+        "terrain_map": None if terrain_map is None else map_errors(terrain_map,
+                                                                   scenario.terrain),
         "timing": timing,
     }
     return _clean(report)

@@ -116,11 +116,15 @@ def run_scenario(scenario: Scenario, name: str, options: RunOptions) -> dict:
     progress.update(context.get_time(), final=True)
     logs = {"state": sim.state_logger.FindLog(context)}
     logs.update({key: logger.FindLog(context) for key, logger in sim.loggers.items()})
+    terrain_map = None
+    if sim.controller.HasOutputPort("terrain_map"):
+        terrain_map = sim.controller.GetOutputPort("terrain_map").Eval(
+            sim.controller.GetMyContextFromRoot(context))
     report = build_report(
         name=name, scenario=scenario, sim=sim,
         logs={key: (log.sample_times(), log.data()) for key, log in logs.items()},
         fall_record=sim.fall_monitor.fall_record_output.Eval(monitor_context),
-        wall_time_s=wall_time)
+        wall_time_s=wall_time, terrain_map=terrain_map)
     if recording:
         sim.visualizer.StopRecording()
         sim.visualizer.PublishRecording()

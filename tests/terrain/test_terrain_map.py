@@ -291,6 +291,11 @@ class TestPerceptiveScenario(unittest.TestCase):
         self.assertFalse(report["fell"], report["fall_reason"])
         # 10 Hz camera: ~25 frames fused.
         self.assertGreaterEqual(report["timing"]["terrain_mapper"]["count"], 20)
+        # The map built while trotting up to the stairs, through the Kalman estimate: within
+        # 1 cm rms of the true terrain where it is flat (each frame fused with the pose of
+        # its own instant; rolling feet in the estimator).
+        self.assertGreater(report["terrain_map"]["known_cells"], 1000)
+        self.assertLess(report["terrain_map"]["height_rms_error_m"], 0.01)
         # The overlay: the map's cells and the footholds are in the scene (and so in the
         # HTML replay, which keeps the last objects).
         self.assertTrue(meshcat.HasPath("/terrain_map/cells"))
