@@ -305,6 +305,9 @@ def make_diagram(scenario: Scenario, *, meshcat: typing.Optional[Meshcat] = None
         overlay = builder.AddSystem(TerrainMapVisualizer(meshcat=meshcat))
         builder.Connect(controller.GetOutputPort("terrain_map"), overlay.terrain_map_input)
         builder.Connect(controller.GetOutputPort("footholds"), overlay.footholds_input)
+        builder.Connect(controller.GetOutputPort("planned_footholds"),
+                        overlay.planned_footholds_input)
+        builder.Connect(controller.GetOutputPort("walking_plane"), overlay.walking_plane_input)
     if meshcat is not None:
         visualizer = MeshcatVisualizer.AddToBuilder(
             builder, scene_graph, meshcat,

@@ -256,6 +256,8 @@ def _make_locomotion(builder, *, robot, config, ground_truth_estimator=None, cam
     builder.ExportOutput(estimator.GetOutputPort("base_state"), "estimated_base_state")
     builder.ExportOutput(mpc.statistics_output, "mpc_statistics")
     builder.ExportOutput(footsteps.footholds_output, "footholds")
+    builder.ExportOutput(footsteps.planned_footholds_output, "planned_footholds")
+    builder.ExportOutput(body.walking_plane_output, "walking_plane")
     builder.ExportOutput(body.reference_trajectory_output, "reference_trajectory")
     if config.wbic:
         builder.ExportOutput(legs.GetOutputPort("statistics"), "wbic_statistics")

@@ -28,6 +28,7 @@ from quad_drake.common.timing import timed
 from quad_drake.planning.global_height import GlobalHeightLine
 from quad_drake.planning.walking_plane import (
     PitchRollHeuristics,
+    fit_walking_plane,
     update_contact_points,
     walking_plane_reference,
 )
@@ -98,10 +99,13 @@ class BodyReference(LeafSystem):
         - mpc_state
         - reference_trajectory
         - desired_state
+        - walking_plane
 
     mpc_state: x0 (12); reference_trajectory: horizon_steps x 12, row-major, for the MPC
     steps k = 1..horizon_steps at spacing mpc_dt; desired_state: the same reference now
-    (12; for the whole-body controller's body tasks).
+    (12; for the whole-body controller's body tasks); walking_plane: [unit normal n (3),
+    offset d] of the plane fitted to each leg's last contact point (n . p = d, world; eq.
+    6), for the overlay.
     """
 
     def __init__(self, *, robot, params: BodyReferenceParams, horizon_steps: int,
@@ -150,6 +154,9 @@ class BodyReference(LeafSystem):
             "desired_state", 12, self._calc_desired_state,
             prerequisites_of_calc={self.discrete_state_ticket(self._desired),
                                    self.time_ticket()})
+        self.walking_plane_output = self.DeclareVectorOutputPort(
+            "walking_plane", 4, self._calc_walking_plane,
+            prerequisites_of_calc={self.discrete_state_ticket(self._desired)})
 
     def _calc_initialize(self, context, state):
         x0 = mpc_state_from_base_state(self.base_state_input.Eval(context), self._p_BC)
@@ -204,6 +211,11 @@ class BodyReference(LeafSystem):
             plane = plane + blend * (target - plane)
         state.get_mutable_vector(self._desired).SetFromVector(np.concatenate([
             xy, [yaw], filtered, desired[6:7], [feet_height], points.reshape(12), plane]))
+
+    def _calc_walking_plane(self, context, output: BasicVector):
+        points = context.get_discrete_state(self._desired).get_value()[_CONTACT_POINTS]
+        fit = fit_walking_plane(points.reshape(4, 3))
+        output.SetFromVector(np.concatenate([fit.normal, [fit.offset]]))
 
     def _calc_mpc_state(self, context, output: BasicVector):
         output.SetFromVector(

@@ -234,9 +234,11 @@ class FootstepPlanner(LeafSystem):
         - footholds
         - swing_heights
         - swing_lift_fractions
+        - planned_footholds
 
     base_state: [quaternion wxyz, p_WB, w_WB (W), v_WB (W)] (13); footholds: p_WF per leg
-    (12, world, FR FL RR RL); a stance leg's foothold is where its foot is.
+    (12, world, FR FL RR RL); a stance leg's foothold is where its foot is;
+    planned_footholds: the same before the map's adaptation (for the overlay).
     With follow_the_leader, the state keeps each front foot's last leader_history
     touchdown points (updated every period from contact and foot_positions).
     """
@@ -279,6 +281,8 @@ class FootstepPlanner(LeafSystem):
             "swing_heights", 4, self._calc_swing_heights)
         self.swing_lift_fractions_output = self.DeclareVectorOutputPort(
             "swing_lift_fractions", 4, self._calc_swing_lift_fractions)
+        self.planned_footholds_output = self.DeclareVectorOutputPort(
+            "planned_footholds", 12, self._calc_planned_footholds)
 
     def _calc_record(self, context, state):
         contact = self.contact_input.Eval(context) > 0.5
@@ -308,7 +312,25 @@ class FootstepPlanner(LeafSystem):
             latched[contact] = np.nan
             state.get_mutable_vector(self._latched_heights).SetFromVector(latched)
 
+    def _calc_planned_footholds(self, context, output: BasicVector):
+        footholds, stance, feet = self._planned(context)
+        footholds[stance] = feet[stance]
+        output.SetFromVector(footholds.reshape(12))
+
     def _calc_footholds(self, context, output: BasicVector):
+        footholds, stance, feet = self._planned(context)
+        terrain = self._terrain(context)
+        if terrain is not None:
+            footholds = adapt_footholds(
+                terrain, footholds, ~stance, radius=self._params.search_radius,
+                foot_radius=self._foot_radius,
+                latched_heights=context.get_discrete_state(self._latched_heights).get_value())
+        footholds[stance] = feet[stance]
+        output.SetFromVector(footholds.reshape(12))
+
+    def _planned(self, context):
+        """(footholds 4x3 before the map's adaptation, stance, feet): Raibert, the blind
+        height policy, follow the leader."""
         base = self.base_state_input.Eval(context)
         yaw = roll_pitch_yaw(base[0:4])[2]
         contact = self.contact_input.Eval(context)
@@ -327,14 +349,7 @@ class FootstepPlanner(LeafSystem):
             footholds[:, 2] = feet[stance, 2].mean() if stance.any() else feet[:, 2].min()
         if self._params.follow_the_leader:
             footholds, _ = self._follow(context, footholds, ~stance)
-        terrain = self._terrain(context)
-        if terrain is not None:
-            footholds = adapt_footholds(
-                terrain, footholds, ~stance, radius=self._params.search_radius,
-                foot_radius=self._foot_radius,
-                latched_heights=context.get_discrete_state(self._latched_heights).get_value())
-        footholds[stance] = feet[stance]
-        output.SetFromVector(footholds.reshape(12))
+        return footholds, stance, feet
 
     def _terrain(self, context):
         """The terrain map, or None (unconnected, or no frame fused yet)."""

@@ -1,11 +1,13 @@
 """Meshcat overlay of the elevation map (F5): known cells as a triangle mesh coloured by
-traversability (green steppable, red not), and the footstep planner's footholds as small
-spheres. Published at `period`; Meshcat keeps the last objects in its HTML replay."""
+traversability (green steppable, red not); the footstep planner's footholds as small
+spheres, blue where the map put them and grey where the Raibert heuristic planned them
+(Fig. 7); and the walking plane (eq. 6) as a thin translucent plate under the feet.
+Published at `period`; Meshcat keeps the last objects in its HTML replay."""
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.geometry import Rgba, Sphere
-from pydrake.math import RigidTransform
+from pydrake.geometry import Box, Rgba, Sphere
+from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import LeafSystem
 
 from quad_drake.terrain.terrain_map import ElevationMap, TerrainMapParams
@@ -33,6 +35,16 @@ def map_mesh(terrain: ElevationMap, lift: float = 0.003):
     return vertices.reshape(-1, 3).T, faces.T, colors.T
 
 
+def plane_pose(normal, offset, points) -> RigidTransform:
+    """Pose of a plate on the plane n . p = offset: z along n, centred where the plane
+    is under the points' mean (x, y)."""
+    normal = np.asarray(normal, dtype=float)
+    center = np.mean(np.asarray(points, dtype=float), axis=0)
+    nz = normal[2] if abs(normal[2]) > 1e-6 else 1e-6
+    center[2] = (offset - normal[0] * center[0] - normal[1] * center[1]) / nz
+    return RigidTransform(RotationMatrix.MakeFromOneVector(normal, 2), center)
+
+
 class TerrainMapVisualizer(LeafSystem):
     """.. pydrake_system::
 
@@ -40,6 +52,11 @@ class TerrainMapVisualizer(LeafSystem):
         input_ports:
         - terrain_map
         - footholds
+        - planned_footholds (optional)
+        - walking_plane (optional)
+
+    footholds, planned_footholds: 12 (world, FR FL RR RL); walking_plane: [unit normal,
+    offset] (4, world).
     """
 
     def __init__(self, *, meshcat, period: float = 0.5):
@@ -49,8 +66,13 @@ class TerrainMapVisualizer(LeafSystem):
         self.terrain_map_input = self.DeclareAbstractInputPort(
             "terrain_map", AbstractValue.Make(ElevationMap(TerrainMapParams())))
         self.footholds_input = self.DeclareVectorInputPort("footholds", 12)
+        self.planned_footholds_input = self.DeclareVectorInputPort("planned_footholds", 12)
+        self.walking_plane_input = self.DeclareVectorInputPort("walking_plane", 4)
         for leg in range(4):
             meshcat.SetObject(f"{PATH}/foothold_{leg}", Sphere(0.015), Rgba(0.1, 0.3, 1.0, 0.9))
+            meshcat.SetObject(f"{PATH}/planned_{leg}", Sphere(0.01), Rgba(0.5, 0.5, 0.5, 0.8))
+        meshcat.SetObject(f"{PATH}/walking_plane", Box(0.45, 0.3, 0.002),
+                          Rgba(0.2, 0.8, 0.8, 0.35))
         self.DeclarePeriodicPublishEvent(period, 0.0, self._publish)
 
     def _publish(self, context):
@@ -61,3 +83,11 @@ class TerrainMapVisualizer(LeafSystem):
         footholds = self.footholds_input.Eval(context).reshape(4, 3)
         for leg, p_WF in enumerate(footholds):
             self._meshcat.SetTransform(f"{PATH}/foothold_{leg}", RigidTransform(p_WF))
+        if self.planned_footholds_input.HasValue(context):
+            planned = self.planned_footholds_input.Eval(context).reshape(4, 3)
+            for leg, p_WF in enumerate(planned):
+                self._meshcat.SetTransform(f"{PATH}/planned_{leg}", RigidTransform(p_WF))
+        if self.walking_plane_input.HasValue(context):
+            plane = self.walking_plane_input.Eval(context)
+            self._meshcat.SetTransform(f"{PATH}/walking_plane",
+                                       plane_pose(plane[0:3], plane[3], footholds))

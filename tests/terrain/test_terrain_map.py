@@ -300,3 +300,46 @@ class TestPerceptiveScenario(unittest.TestCase):
         # HTML replay, which keeps the last objects).
         self.assertTrue(meshcat.HasPath("/terrain_map/cells"))
         self.assertTrue(meshcat.HasPath("/terrain_map/foothold_0"))
+        self.assertTrue(meshcat.HasPath("/terrain_map/planned_0"))  # before adaptation
+        self.assertTrue(meshcat.HasPath("/terrain_map/walking_plane"))
+
+
+class TestOverlayInputs(unittest.TestCase):
+    def test_planner_reports_planned_and_adapted_footholds(self):
+        """dut = FootstepPlanner with a map: a swing foot whose Raibert point is on a step's
+        nose is planned there (planned_footholds) and adapted off it (footholds)."""
+        from quad_drake.planning.footstep_planner import FootstepPlanner, FootstepPlannerParams
+        from quad_drake.robot.model import Robot, RobotConfig
+
+        robot = Robot(RobotConfig("a1"))
+        dut = FootstepPlanner(robot=robot, params=FootstepPlannerParams(), terrain_map=True)
+        context = dut.CreateDefaultContext()
+        terrain = _step_map()
+        # Base at rest with the front-right shoulder over the step's nose (x = 0).
+        p_WB = np.array([-robot.p_BH[0, 0], 0.0, 0.3])
+        feet = (robot.nominal_p_BF + p_WB).reshape(12)
+        dut.base_state_input.FixValue(context, np.concatenate([[1, 0, 0, 0], p_WB, np.zeros(6)]))
+        dut.command_input.FixValue(context, np.zeros(3))
+        dut.contact_input.FixValue(context, [0.0, 1.0, 1.0, 1.0])
+        dut.swing_progress_input.FixValue(context, np.full(4, 0.2))
+        dut.swing_duration_input.FixValue(context, np.full(4, 0.15))
+        dut.stance_duration_input.FixValue(context, np.full(4, 0.15))
+        dut.foot_positions_input.FixValue(context, feet)
+        dut.terrain_map_input.FixValue(context, terrain)
+        planned = dut.planned_footholds_output.Eval(context).reshape(4, 3)
+        adapted = dut.footholds_output.Eval(context).reshape(4, 3)
+        self.assertLess(abs(planned[0, 0]), 0.03)  # on the nose
+        i, j = terrain.cell_of(adapted[0, :2])
+        self.assertTrue(terrain.steppable()[i, j])
+        npt.assert_allclose(planned[1:], adapted[1:])  # stance legs: their feet, both
+        npt.assert_allclose(adapted[1:], feet.reshape(4, 3)[1:])
+
+    def test_plane_plate_lies_on_the_plane(self):
+        from quad_drake.visualization.terrain_map_visualizer import plane_pose
+
+        normal = np.array([-0.3, 0.1, 1.0]) / np.linalg.norm([-0.3, 0.1, 1.0])
+        points = np.array([[0.5, 0.1, 0.0], [0.9, -0.1, 0.3]])
+        X = plane_pose(normal, 0.2, points)
+        npt.assert_allclose(X.rotation().matrix()[:, 2], normal, atol=1e-12)
+        self.assertAlmostEqual(float(normal @ X.translation()), 0.2)
+        npt.assert_allclose(X.translation()[:2], points[:, :2].mean(axis=0))
