@@ -365,29 +365,34 @@ class FootstepPlanner(LeafSystem):
             footholds, {hind: points[front] for hind, front in LEADER_OF.items()},
             swing, snap_radius=self._params.snap_radius)
 
+    def _swing_paths(self, context):
+        """(terrain, swing legs, their feet, their footholds), or None without a map."""
+        terrain = self._terrain(context)
+        if terrain is None:
+            return None
+        swing = self.contact_input.Eval(context) < 0.5
+        footholds = self.footholds_output.Eval(context).reshape(4, 3)
+        feet = self.foot_positions_input.Eval(context).reshape(4, 3)
+        return terrain, np.flatnonzero(swing), feet[swing], footholds[swing]
+
     def _calc_swing_lift_fractions(self, context, output: BasicVector):
         fractions = np.full(4, -1.0)
-        terrain = self._terrain(context)
-        if terrain is not None:
-            footholds = self.footholds_output.Eval(context).reshape(4, 3)
-            feet = self.foot_positions_input.Eval(context).reshape(4, 3)
-            swing = self.contact_input.Eval(context) < 0.5
-            stepping = step_near_start(terrain, feet[swing], footholds[swing],
+        paths = self._swing_paths(context)
+        if paths is not None:
+            terrain, legs, start, end = paths
+            stepping = step_near_start(terrain, start, end,
                                        distance=self._params.step_lift_distance,
                                        foot_radius=self._foot_radius)
-            fractions[np.flatnonzero(swing)[stepping]] = self._params.step_lift_fraction
+            fractions[legs[stepping]] = self._params.step_lift_fraction
         output.SetFromVector(fractions)
 
     def _calc_swing_heights(self, context, output: BasicVector):
         heights = np.full(4, -1.0)
-        terrain = self._terrain(context)
-        if terrain is not None:
-            footholds = self.footholds_output.Eval(context).reshape(4, 3)
-            feet = self.foot_positions_input.Eval(context).reshape(4, 3)
-            swing = self.contact_input.Eval(context) < 0.5
-            heights[swing] = path_clearance(terrain, feet[swing], footholds[swing],
-                                            self._params.map_clearance,
-                                            foot_radius=self._foot_radius)
+        paths = self._swing_paths(context)
+        if paths is not None:
+            terrain, legs, start, end = paths
+            heights[legs] = path_clearance(terrain, start, end, self._params.map_clearance,
+                                           foot_radius=self._foot_radius)
             output.SetFromVector(heights)
             return
         if self._params.follow_the_leader:
