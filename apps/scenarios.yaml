@@ -81,7 +81,7 @@ balance_step:
 stairs_perceptive_15cm:
   # F5: the 15 cm flight with the head depth camera's elevation map: footholds moved off the
   # step edges to the nearest steppable cell (Fig. 7), swing apex 5 cm over the mapped
-  # steps, and a swing that crosses a step rises before it moves (step_lift_fraction).
+  # steps, and a swing with a riser just ahead of its lift-off rises before it moves.
   robot: {name: a1}
   terrain: !Stairs {step_height: 0.15, step_depth: 0.30, num_steps: 5, width: 1.6, start_x: 0.8}
   command: !ConstantVelocity {vx: 0.3, vy: 0.0, wz: 0.0, start_time: 1.0}

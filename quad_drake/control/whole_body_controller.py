@@ -426,6 +426,7 @@ class WholeBodyController(LeafSystem):
         swing_heights = np.where(np.asarray(heights) > 0, heights, self._params.swing_height)
         fractions = (self.swing_lift_fractions_input.Eval(context)
                      if self.swing_lift_fractions_input.HasValue(context) else np.full(4, -1.0))
+        # (Bounded below 0.5: the horizontal motion needs some of the swing.)
         lift_fractions = np.where(np.asarray(fractions) >= 0,
                                   np.minimum(fractions, 0.45), self._params.lift_fraction)
         liftoff = context.get_discrete_state(self._liftoff).get_value()

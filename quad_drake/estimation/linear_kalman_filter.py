@@ -18,12 +18,16 @@ and 28 measurements per tick:
     p_WF,i z      = its height at touchdown                                  (4, stance legs)
 
 The second is the base velocity implied by a planted foot; the third holds a stance foot's
-height. A planted foot is a sphere (radius r, from the model) that rolls as its calf turns:
-its centre moves at v_roll = w_calf,W x (r z_W) (the Cheetah takes it as still, rolling_feet
+height.
+
+A planted foot is a sphere (radius r, from the model) that rolls as its calf turns: its
+centre moves at v_roll = w_calf,W x (r z_W) (the Cheetah takes it as still: rolling_feet
 false). Ignoring it, the A1's estimate fell 4 cm behind the true base within 1.5 s of
 trotting (the centre moves r times the calf's swing angle, about 1 cm, every stance), which
-an elevation map fused through the estimate smears across treads. The Cheetah measures that height as 0 (flat ground); on stairs the
-ground is not flat, so when a foot's contact flag rises its height is latched from the
+an elevation map fused through the estimate smears across treads.
+
+The Cheetah measures a stance foot's height as 0 (flat ground); on stairs the ground is not
+flat, so when a foot's contact flag rises its height is latched from the
 kinematics and the predicted base height (p_WB z + (R_WB p_BF) z), re-latched while the
 foot settles (stance progress below trust_window, while its trust is still ramping up) and
 then held for the stance. (Latching only at the flag's rise made the height drift by the

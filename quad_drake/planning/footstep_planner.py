@@ -59,8 +59,8 @@ class FootstepPlannerParams:
     step_lift_fraction, the lift fraction (control/swing_trajectory.py) of a swing with a
     mapped riser (3 cm or more above its lift-off) within step_lift_distance [m] of its
     lift-off (it rises before it moves: with MIT's curve such a foot hit the riser);
-    latch_progress, the swing
-    progress from which a foothold keeps to the height (tread) it had then."""
+    latch_progress, the swing progress from which a foothold keeps to the height (tread)
+    it had then."""
 
     velocity_gain: float = 0.03
     max_step_fraction: float = 0.35
@@ -91,6 +91,8 @@ class FootstepPlannerParams:
             raise ValueError("controller.footstep.map_clearance: must be > 0 m")
         if not 0 <= self.step_lift_fraction < 0.5:
             raise ValueError("controller.footstep.step_lift_fraction: must be in [0, 0.5)")
+        if not self.step_lift_distance >= 0:
+            raise ValueError("controller.footstep.step_lift_distance: must be >= 0 m")
         if not 0 <= self.latch_progress <= 1:
             raise ValueError("controller.footstep.latch_progress: must be in [0, 1]")
         if not self.snap_radius > 0:
@@ -184,14 +186,20 @@ def adapt_footholds(terrain, footholds, swing, *, radius, foot_radius=0.0,
     return result
 
 
-def path_clearance(terrain, start, end, clearance, samples: int = 12, foot_radius=0.0):
-    """Per leg, the swing apex above the higher end point (foot centres) that keeps the
-    foot `clearance` above the highest known map cell on the segment start -> end."""
+def _heights_along(terrain, start, end, samples: int):
+    """(start, end as N x 3, s (samples), map heights (N x samples, NaN unknown)) on the
+    straight segments start -> end."""
     start = np.asarray(start, dtype=float).reshape(-1, 3)
     end = np.asarray(end, dtype=float).reshape(-1, 3)
     s = np.linspace(0.0, 1.0, samples)
     path = start[:, None, :2] + s[None, :, None] * (end - start)[:, None, :2]
-    heights = terrain.height_at(path)
+    return start, end, s, terrain.height_at(path)
+
+
+def path_clearance(terrain, start, end, clearance, samples: int = 12, foot_radius=0.0):
+    """Per leg, the swing apex above the higher end point (foot centres) that keeps the
+    foot `clearance` above the highest known map cell on the segment start -> end."""
+    start, end, _, heights = _heights_along(terrain, start, end, samples)
     highest = np.max(np.where(np.isfinite(heights), heights, -np.inf), axis=1)
     ends = np.maximum(start[:, 2], end[:, 2])
     return np.maximum(highest + foot_radius - ends, 0.0) + clearance
@@ -204,12 +212,9 @@ def step_near_start(terrain, start, end, *, distance: float, samples: int = 16,
     of the foot, which MIT's curve (forward while rising) would clip, so the swing should
     rise before it moves. (Farther away the curve clears it, and lifting first from there
     only folds the knee.)"""
-    start = np.asarray(start, dtype=float).reshape(-1, 3)
-    end = np.asarray(end, dtype=float).reshape(-1, 3)
+    start, end, s, heights = _heights_along(terrain, start, end, samples)
+    heights = heights + foot_radius
     length = np.linalg.norm((end - start)[:, :2], axis=1)
-    s = np.linspace(0.0, 1.0, samples)
-    path = start[:, None, :2] + s[None, :, None] * (end - start)[:, None, :2]
-    heights = terrain.height_at(path) + foot_radius
     near = (s[None, :] * length[:, None]) <= distance
     rises = np.isfinite(heights) & (heights - start[:, 2:3] > threshold) & near
     return rises.any(axis=1)

@@ -180,9 +180,9 @@ class ElevationMap:
 
     def normals(self) -> np.ndarray:
         """Unit surface normals (cells x cells x 3): central differences, k cells apart, of
-        the heights averaged over the known cells of a (k + 1)^2 box (k = normal_radius /
-        resolution, at least 1); NaN where the cell is unknown or a side of its difference
-        has no known cell."""
+        the heights averaged over the known cells of a box 2 floor(k / 2) + 1 cells wide
+        (k = normal_radius / resolution, at least 1; no averaging for k = 1); NaN where the
+        cell is unknown or a side of its difference has no known cell."""
         known = self.known()
         h = np.where(known, self.height, np.nan)
         r = self.params.resolution
@@ -257,7 +257,7 @@ def _box_mean(values, weights, half):
     with weight (NaN where the window holds none); summed-area tables, no Python loop over
     cells."""
     def window_sum(a):
-        padded = np.pad(a, half + 1)[:-1, :-1] if half else np.pad(a, ((1, 0), (1, 0)))
+        padded = np.pad(a, half + 1)[:-1, :-1]  # half + 1 zeros before, half after
         table = padded.cumsum(0).cumsum(1)
         w = 2 * half + 1
         return table[w:, w:] - table[:-w, w:] - table[w:, :-w] + table[:-w, :-w]

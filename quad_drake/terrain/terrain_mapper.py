@@ -8,7 +8,7 @@ and known cells' variance grows between frames (the motion update).
 Timing: the camera samples (renders) at k / rate_hz and the frame is fused half a period
 later; the pose and feet used are the estimate's at the sample instant, latched then (with
 the pose of the fusion instant, 50 ms later, every point of a frame taken while the body
-pitched moved by that motion: 2-4 cm on the far treads when the A1 climbs).
+pitched moved by that motion: 2-9 cm rms on the far treads when the A1 climbed).
 """
 
 import numpy as np
