@@ -76,6 +76,11 @@ balance_step:
     early_contact: true
     walking_plane: true
     pitch_roll_heuristics: true
+    # The right front foot's swings meet the block's face (its 8 cm swing is below the
+    # 10 cm block); one that ends short of its foothold makes the next swing rise first,
+    # 15 cm (README, "Stairs": stood from 4 start positions and with either identified
+    # heuristics, against falling in 2 of 2 without).
+    footstep: {blocked_distance: 0.05}
   duration: 8.0
 
 stairs_perceptive_15cm:
@@ -91,9 +96,14 @@ stairs_perceptive_15cm:
     walking_plane: true
     pitch_roll_heuristics: true
     perception: true
-    schedule: {cycle_duration: 0.5, early_contact_min_progress: 0.65}
+    # A contact while a swing still rises (a foot meeting a riser after a stumble restart)
+    # is no touchdown; a foot lifting off against a mapped riser rises over its nose
+    # before it moves (lift fraction 0.35 there, 0.2 at 10 cm). Measured over 11 start
+    # offsets: 7/11 climbs against 4/11 without (README, "Perception").
+    schedule: {cycle_duration: 0.5, early_contact_min_progress: 0.65,
+               touchdown_only_descending: true}
     whole_body: {swing_height: 0.18, stub_distance: 0.05}
-    footstep: {foothold_height: liftoff}
+    footstep: {foothold_height: liftoff, step_lift_fraction_at_riser: 0.35}
     body: {height_offset: 0.03}
   duration: 15.0
 

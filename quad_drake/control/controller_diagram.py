@@ -41,13 +41,16 @@ class GaitTiming:
     early_contact_min_progress: with early contact, a touchdown is believed from this swing
     progress on (earlier, a loaded sensor is the foot leaving the ground);
     late_contact_min_progress: with early contact, a stance leg that senses no contact from
-    this stance progress on reaches down for the ground (paper 3.5, the opposite case)."""
+    this stance progress on reaches down for the ground (paper 3.5, the opposite case);
+    touchdown_only_descending: with early contact, a contact counts as a touchdown only
+    while the leg's swing reference is not rising (ours: rising, the foot has met a riser)."""
 
     cycle_duration: float = 0.3
     start_time: float = 1.0
     period: float = 0.002
     early_contact_min_progress: float = 0.5
     late_contact_min_progress: float = 0.2
+    touchdown_only_descending: bool = False
 ESTIMATORS = ("kalman", "ground_truth")
 
 # The controller Diagram's ports (sensor signals and the operator command in).
@@ -128,15 +131,16 @@ class ControllerConfig:
 
     def resolved(self) -> "ControllerConfig":
         """The configuration that runs: itself, or with `baseline` every modification off
-        (the paper's four, and ours: follow-the-leader footholds at lift-off height, the
-        stumble reflex, the stairs swing profile)."""
+        (the paper's four, and ours: follow-the-leader footholds at lift-off height, blocked
+        swings, the stumble reflex, the stairs swing profile, the slip gate)."""
         if not self.baseline:
             return self
         return dataclasses.replace(
             self, early_contact=False, walking_plane=False, pitch_roll_heuristics=False,
             global_height_heuristic=False,
             footstep=dataclasses.replace(self.footstep, follow_the_leader=False,
-                                         foothold_height="stance_mean"),
+                                         foothold_height="stance_mean", blocked_distance=0.0),
+            kalman=dataclasses.replace(self.kalman, slip_speed=0.0),
             whole_body=dataclasses.replace(self.whole_body, stub_distance=0.0,
                                            lift_fraction=0.0, rise_fraction=0.5))
 
@@ -231,6 +235,9 @@ def _make_locomotion(builder, *, robot, config, ground_truth_estimator=None, cam
     connect(gait.swing_duration_output, legs.GetInputPort("swing_duration"))
     connect(footsteps.footholds_output, legs.GetInputPort("footholds"))
     connect(mpc.foot_forces_output, legs.GetInputPort("foot_forces"))
+    if config.early_contact and config.schedule.touchdown_only_descending:
+        # (A state output: the scheduler sees the last tick's reference, no loop.)
+        connect(legs.GetOutputPort("swing_reference"), gait.swing_reference_input)
 
     export("joint_positions", legs.GetInputPort("joint_positions"),
            *([estimator.GetInputPort("joint_positions")] if ground_truth_estimator is None

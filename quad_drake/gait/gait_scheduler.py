@@ -38,7 +38,9 @@ so its stance starts now and still ends at its scheduled lift-off sigma + phi; a
 lift-off the gait's values are restored (a gait switch also replaces them). Everything else
 follows from the state: contact 1 and swing_progress 0 from that tick, stance_progress over
 the lengthened segment, and the contact table predicts the leg in stance until the scheduled
-lift-off; the table cannot foresee later early touchdowns.
+lift-off; the table cannot foresee later early touchdowns. With the optional
+swing_reference input connected (controller.schedule.touchdown_only_descending, ours), a
+contact counts only while the leg's swing reference is not rising.
 
 The opposite case (paper 3.5: planned in stance, no contact) when built with
 late_contact=True: a leg planned in stance whose detected_contact is 0 at a tick at which
@@ -137,7 +139,8 @@ _HOLD_START = slice(17, 21)   # phase at which the hold started
 _HOLD_LENGTH = slice(21, 25)  # length of the hold, fraction of the cycle, in (0, 1]
 _EARLY = slice(25, 29)        # 1: leg touched down early, offset/fraction modified (eq. 9)
 _REACHING = slice(29, 33)     # 1: planned in stance, no contact sensed: reaching down
-_STATE_SIZE = 33
+_REFERENCE_Z = slice(33, 37)  # each foot's swing reference height at the last tick [m]
+_STATE_SIZE = 37
 
 _STAND_INDEX = -1
 
@@ -151,6 +154,7 @@ class GaitScheduler(LeafSystem):
         input_ports:
         - gait_command (optional)
         - detected_contact (optional)
+        - swing_reference (optional)
         output_ports:
         - contact
         - swing_progress
@@ -167,6 +171,11 @@ class GaitScheduler(LeafSystem):
     detected_contact (4): 1 = the foot sensor (contact detector) says contact. Read only
       when built with early_contact=True, and only by the update (no direct feedthrough):
       it ends a swing early (eq. 9, module docstring). Unconnected: time-based only.
+    swing_reference (12): p_WF reference of each foot from the leg controller (its state
+      output, so the last tick's). Connected, a contact while a leg's reference height
+      rises is not a touchdown: the foot has met a riser on its way up (after a stumble
+      restart, controller.whole_body.stub_distance, the reference climbs again late in
+      the swing), and a stance on the riser's face would slide down it.
     contact (4): planned stance 1, swing 0.
     swing_progress (4): 0 at lift-off to ~1 at touchdown through the current swing, 0 in
       stance.
@@ -227,6 +236,8 @@ class GaitScheduler(LeafSystem):
 
         self.gait_command_input = self.DeclareVectorInputPort("gait_command", 1)
         self.detected_contact_input = self.DeclareVectorInputPort("detected_contact", NUM_LEGS)
+        self.swing_reference_input = self.DeclareVectorInputPort(
+            "swing_reference", 3 * NUM_LEGS)
         self.DeclareInitializationDiscreteUpdateEvent(self._calc_initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(
             params.period, 0.0, timed("gait_scheduler")(self._calc_update))
@@ -301,7 +312,14 @@ class GaitScheduler(LeafSystem):
                 and self.detected_contact_input.HasValue(context)):
             detected = np.asarray(self.detected_contact_input.Eval(context)) > 0.5
             if self._early_contact:
-                self._touch_down_early(x_next, detected)
+                touching = detected
+                if self.swing_reference_input.HasValue(context):
+                    # A contact while the swing reference still rises is the foot meeting
+                    # an obstacle (a riser) on its way up, not a touchdown.
+                    reference_z = np.asarray(self.swing_reference_input.Eval(context))[2::3]
+                    touching = detected & ~(reference_z > x[_REFERENCE_Z] + 1e-6)
+                    x_next[_REFERENCE_Z] = reference_z
+                self._touch_down_early(x_next, touching)
             if self._late_contact:
                 self._reach_for_late_contact(x_next, detected)
         state.get_mutable_vector(self._state_index).SetFromVector(x_next)

@@ -18,6 +18,11 @@ stance feet (one foot a step higher) gets wrong by half a riser. And since such 
 foothold's height is known, its swing needs only `known_foothold_clearance` above the
 higher end (output swing_heights; -1 = the leg controller's own, blind, swing height).
 
+Blocked swings (`blocked_distance`, ours): a swing that touches down farther than that
+from its foothold met something it could not see (a block's face); that leg's next swing
+rises first (`blocked_lift_fraction`) to `blocked_swing_height`, so a blind foot stepping
+onto an unseen block does not hit its face again and again.
+
 Foothold adaptation (perception, F5, paper Fig. 7), when the optional terrain_map input is
 connected: a swing leg's Raibert point moves to the nearest steppable map cell within
 search_radius (terrain_map.nearest_steppable: off step edges, onto flat cells), its height
@@ -59,6 +64,11 @@ class FootstepPlannerParams:
     step_lift_fraction, the lift fraction (control/swing_trajectory.py) of a swing with a
     mapped riser (3 cm or more above its lift-off) within step_lift_distance [m] of its
     lift-off (it rises before it moves: with MIT's curve such a foot hit the riser);
+    step_lift_fraction_at_riser, the lift fraction for a foot lifting off against the
+    riser, interpolated linearly to step_lift_fraction at step_lift_distance (a foot 2 cm
+    from a 15 cm riser is only at the nose's height when it reaches the riser at 0.2);
+    blocked_distance [m] (0 = off), blocked_lift_fraction, blocked_swing_height [m]: see
+    the module docstring;
     latch_progress, the swing progress from which a foothold keeps to the height (tread)
     it had then."""
 
@@ -72,6 +82,10 @@ class FootstepPlannerParams:
     map_clearance: float = 0.05
     step_lift_fraction: float = 0.2
     step_lift_distance: float = 0.10
+    step_lift_fraction_at_riser: float = 0.2
+    blocked_distance: float = 0.0
+    blocked_lift_fraction: float = 0.35
+    blocked_swing_height: float = 0.15
     latch_progress: float = 0.5
     search_radius: float = 0.15
     leader_history: int = 4
@@ -91,6 +105,15 @@ class FootstepPlannerParams:
             raise ValueError("controller.footstep.map_clearance: must be > 0 m")
         if not 0 <= self.step_lift_fraction < 0.5:
             raise ValueError("controller.footstep.step_lift_fraction: must be in [0, 0.5)")
+        if not 0 <= self.step_lift_fraction_at_riser < 0.5:
+            raise ValueError("controller.footstep.step_lift_fraction_at_riser: must be in "
+                             "[0, 0.5)")
+        if not self.blocked_distance >= 0:
+            raise ValueError("controller.footstep.blocked_distance: must be >= 0 m")
+        if not 0 <= self.blocked_lift_fraction < 0.5:
+            raise ValueError("controller.footstep.blocked_lift_fraction: must be in [0, 0.5)")
+        if not self.blocked_swing_height > 0:
+            raise ValueError("controller.footstep.blocked_swing_height: must be > 0 m")
         if not self.step_lift_distance >= 0:
             raise ValueError("controller.footstep.step_lift_distance: must be >= 0 m")
         if not 0 <= self.latch_progress <= 1:
@@ -205,6 +228,19 @@ def path_clearance(terrain, start, end, clearance, samples: int = 12, foot_radiu
     return np.maximum(highest + foot_radius - ends, 0.0) + clearance
 
 
+def riser_distance(terrain, start, end, *, samples: int = 16, foot_radius=0.0,
+                   threshold=0.03):
+    """Per leg, the horizontal distance [m] from the lift-off point (foot centres) to the
+    first point of the segment start -> end where the map rises more than threshold [m]
+    above it (inf where it does not)."""
+    start, end, s, heights = _heights_along(terrain, start, end, samples)
+    heights = heights + foot_radius
+    length = np.linalg.norm((end - start)[:, :2], axis=1)
+    rises = np.isfinite(heights) & (heights - start[:, 2:3] > threshold)
+    along = np.where(rises, s[None, :] * length[:, None], np.inf)
+    return along.min(axis=1)
+
+
 def step_near_start(terrain, start, end, *, distance: float, samples: int = 16,
                     foot_radius=0.0, threshold=0.03):
     """Per leg: the map rises more than threshold [m] above the lift-off point (foot
@@ -212,12 +248,8 @@ def step_near_start(terrain, start, end, *, distance: float, samples: int = 16,
     of the foot, which MIT's curve (forward while rising) would clip, so the swing should
     rise before it moves. (Farther away the curve clears it, and lifting first from there
     only folds the knee.)"""
-    start, end, s, heights = _heights_along(terrain, start, end, samples)
-    heights = heights + foot_radius
-    length = np.linalg.norm((end - start)[:, :2], axis=1)
-    near = (s[None, :] * length[:, None]) <= distance
-    rises = np.isfinite(heights) & (heights - start[:, 2:3] > threshold) & near
-    return rises.any(axis=1)
+    return riser_distance(terrain, start, end, samples=samples, foot_radius=foot_radius,
+                          threshold=threshold) <= distance
 
 
 class FootstepPlanner(LeafSystem):
@@ -277,7 +309,12 @@ class FootstepPlanner(LeafSystem):
         self._previous_contact = self.DeclareDiscreteState(np.ones(4))
         self._liftoff_heights = self.DeclareDiscreteState(np.zeros(4))
         self._latched_heights = self.DeclareDiscreteState(np.full(4, np.nan))
-        if params.follow_the_leader or params.foothold_height == "liftoff" or terrain_map:
+        # Each swing's foothold at the last update, and whether the leg's last swing ended
+        # short of it (blocked).
+        self._swing_targets = self.DeclareDiscreteState(np.full(12, np.nan))
+        self._blocked = self.DeclareDiscreteState(np.zeros(4))
+        if (params.follow_the_leader or params.foothold_height == "liftoff" or terrain_map
+                or params.blocked_distance > 0):
             self.DeclareInitializationDiscreteUpdateEvent(self._calc_record)
             self.DeclarePeriodicDiscreteUpdateEvent(params.period, 0.0, self._calc_record)
         self.footholds_output = self.DeclareVectorOutputPort(
@@ -306,6 +343,18 @@ class FootstepPlanner(LeafSystem):
         state.get_mutable_vector(self._liftoff_heights).SetFromVector(
             np.where(contact, feet[:, 2], heights))
         state.get_mutable_vector(self._previous_contact).SetFromVector(contact.astype(float))
+        if self._params.blocked_distance > 0:
+            # A swing that touched down short of its foothold met something it could not
+            # see (a riser, a block): the leg's next swing rises first, and higher.
+            targets = context.get_discrete_state(self._swing_targets).get_value().reshape(4, 3)
+            touchdown = contact & ~before & np.isfinite(targets[:, 0])
+            short = np.hypot(*(feet[:, :2] - targets[:, :2]).T) > self._params.blocked_distance
+            blocked = context.get_discrete_state(self._blocked).get_value() > 0.5
+            blocked = np.where(touchdown, short, blocked)
+            state.get_mutable_vector(self._blocked).SetFromVector(blocked.astype(float))
+            footholds = self.footholds_output.Eval(context).reshape(4, 3)
+            state.get_mutable_vector(self._swing_targets).SetFromVector(
+                np.where(contact[:, None], np.nan, footholds).reshape(-1))
         if self._terrain(context) is not None:
             # Past latch_progress a swing keeps to its tread: the Raibert point still moves,
             # but the foothold no longer jumps to the next tread and back mid-swing.
@@ -380,15 +429,27 @@ class FootstepPlanner(LeafSystem):
         feet = self.foot_positions_input.Eval(context).reshape(4, 3)
         return terrain, np.flatnonzero(swing), feet[swing], footholds[swing]
 
+    def _blocked_swings(self, context):
+        """Per leg: in swing after a swing that ended short of its foothold."""
+        if not self._params.blocked_distance > 0:
+            return np.zeros(4, dtype=bool)
+        return ((context.get_discrete_state(self._blocked).get_value() > 0.5)
+                & (self.contact_input.Eval(context) < 0.5))
+
     def _calc_swing_lift_fractions(self, context, output: BasicVector):
         fractions = np.full(4, -1.0)
+        fractions[self._blocked_swings(context)] = self._params.blocked_lift_fraction
         paths = self._swing_paths(context)
         if paths is not None:
             terrain, legs, start, end = paths
-            stepping = step_near_start(terrain, start, end,
-                                       distance=self._params.step_lift_distance,
-                                       foot_radius=self._foot_radius)
-            fractions[legs[stepping]] = self._params.step_lift_fraction
+            distance = riser_distance(terrain, start, end, foot_radius=self._foot_radius)
+            near = self._params.step_lift_distance
+            stepping = distance <= near
+            # From step_lift_fraction at step_lift_distance to step_lift_fraction_at_riser
+            # for a foot against the riser (which must be over the nose before it moves).
+            closeness = 1.0 - distance[stepping] / max(near, 1e-9)
+            fractions[legs[stepping]] = self._params.step_lift_fraction + closeness * (
+                self._params.step_lift_fraction_at_riser - self._params.step_lift_fraction)
         output.SetFromVector(fractions)
 
     def _calc_swing_heights(self, context, output: BasicVector):
@@ -405,4 +466,5 @@ class FootstepPlanner(LeafSystem):
             swing = self.contact_input.Eval(context) < 0.5
             _, snapped = self._follow(context, footholds, swing)
             heights[snapped] = self._params.known_foothold_clearance
+        heights[self._blocked_swings(context)] = self._params.blocked_swing_height
         output.SetFromVector(heights)

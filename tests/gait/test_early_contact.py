@@ -62,9 +62,10 @@ def _scheduler(*, early_contact=True, gait="trot", cycle_duration=CYCLE, start_t
         gaits=gaits, early_contact=early_contact, late_contact=late_contact)
 
 
-def _simulate(dut, ticks, sensor=None, commands=None):
+def _simulate(dut, ticks, sensor=None, commands=None, reference=None):
     """Runs ticks 0 .. ticks - 1. sensor(n) -> 4 values (or None: detected_contact left
-    unconnected) fixed for tick n; commands: {tick: gait index} fixed from that tick on."""
+    unconnected) fixed for tick n; commands: {tick: gait index} fixed from that tick on;
+    reference(n) -> 12 values fixed on swing_reference for tick n (None: unconnected)."""
     commands = dict(commands or {})
     simulator = Simulator(dut)
     context = simulator.get_mutable_context()
@@ -75,6 +76,8 @@ def _simulate(dut, ticks, sensor=None, commands=None):
     for n in range(ticks):
         if sensor is not None:
             dut.detected_contact_input.FixValue(context, np.asarray(sensor(n), dtype=float))
+        if reference is not None:
+            dut.swing_reference_input.FixValue(context, np.asarray(reference(n), dtype=float))
         if n in commands:
             dut.gait_command_input.FixValue(context, [commands[n]])
         simulator.AdvanceTo((n + 1) * PERIOD)
@@ -215,6 +218,26 @@ class TestEarlyContact(unittest.TestCase):
         # The durations stay the gait's throughout.
         npt.assert_array_equal(record.swing_duration, base.swing_duration)
         npt.assert_array_equal(record.stance_duration, base.stance_duration)
+
+    def test_contact_while_reference_rises_is_no_touchdown(self):
+        # FR meets a riser at 70 % of its swing while its swing reference still rises (a
+        # stumble restart): no touchdown; it touches down when the reference descends.
+        def reference(rising_until):
+            def heights(n):
+                values = np.zeros(12)
+                values[3 * FR + 2] = 0.001 * n if n < rising_until else -0.001 * n
+                return values
+            return heights
+        sensor = _pulse(FR, EARLY, LIFTOFF)
+        rising = _simulate(_scheduler(), 300, sensor, reference=reference(EARLY + 10))
+        npt.assert_array_equal(rising.contact[EARLY:EARLY + 10, FR], 0.0)
+        npt.assert_array_equal(rising.early[EARLY:EARLY + 10, FR], False)
+        npt.assert_array_equal(rising.contact[EARLY + 10:LIFTOFF - 50, FR], 1.0)
+        self.assertTrue(rising.early[EARLY + 10, FR])
+        # Descending all along: eq. 9 at the contact tick, as without the input.
+        descending = _simulate(_scheduler(), 300, sensor, reference=reference(0))
+        plain = _simulate(_scheduler(), 300, sensor)
+        _assert_records_equal(self, descending, plain)
 
     def test_early_in_swing_is_ignored(self):
         # The foot still on the ground after lift-off (and until 49 % of the swing).

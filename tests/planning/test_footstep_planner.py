@@ -77,3 +77,53 @@ class TestFollowTheLeader(unittest.TestCase):
         footholds, snapped = follow_the_leader(raibert, leaders, stance_rr, snap_radius=0.08)
         assert_allclose(footholds[2], raibert[2], atol=0)
         self.assertFalse(snapped.any())
+
+
+class TestBlockedSwing(unittest.TestCase):
+    """A swing that touches down short of its foothold (it met a block it could not see)
+    makes that leg's next swing rise first and higher (footstep.blocked_distance)."""
+
+    def _run(self, touchdown_x):
+        from pydrake.systems.analysis import Simulator
+
+        from quad_drake.planning.footstep_planner import FootstepPlanner
+
+        robot = Robot(RobotConfig("a1"))
+        params = FootstepPlannerParams(blocked_distance=0.05, blocked_lift_fraction=0.35,
+                                       blocked_swing_height=0.15)
+        dut = FootstepPlanner(robot=robot, params=params)
+        simulator = Simulator(dut)
+        context = simulator.get_mutable_context()
+        p_WB = np.array([0.0, 0.0, 0.3])
+        feet = robot.nominal_p_BF + p_WB
+        dut.base_state_input.FixValue(context, np.concatenate([[1, 0, 0, 0], p_WB, np.zeros(6)]))
+        dut.command_input.FixValue(context, [0.3, 0.0, 0.0])
+        dut.swing_progress_input.FixValue(context, np.full(4, 0.5))
+        dut.swing_duration_input.FixValue(context, np.full(4, 0.25))
+        dut.stance_duration_input.FixValue(context, np.full(4, 0.25))
+        dut.foot_positions_input.FixValue(context, feet.reshape(12))
+        # FR swings (its foothold is ahead of the shoulder) ...
+        dut.contact_input.FixValue(context, [0.0, 1.0, 1.0, 1.0])
+        simulator.Initialize()
+        simulator.AdvanceTo(0.01)
+        foothold = dut.footholds_output.Eval(context).reshape(4, 3)[0].copy()
+        # ... and touches down at touchdown_x, stands, then swings again.
+        landed = feet.copy()
+        landed[0, 0] = touchdown_x(foothold[0])
+        dut.foot_positions_input.FixValue(context, landed.reshape(12))
+        dut.contact_input.FixValue(context, np.ones(4))
+        simulator.AdvanceTo(0.02)
+        dut.contact_input.FixValue(context, [0.0, 1.0, 1.0, 1.0])
+        simulator.AdvanceTo(0.03)
+        return (dut.swing_lift_fractions_output.Eval(context),
+                dut.swing_heights_output.Eval(context))
+
+    def test_short_touchdown_lifts_the_next_swing(self):
+        fractions, heights = self._run(lambda x: x - 0.10)  # 10 cm short: blocked
+        assert_allclose(fractions, [0.35, -1, -1, -1])
+        assert_allclose(heights, [0.15, -1, -1, -1])
+
+    def test_touchdown_at_the_foothold_does_not(self):
+        fractions, heights = self._run(lambda x: x - 0.01)
+        assert_allclose(fractions, -1.0)
+        assert_allclose(heights, -1.0)

@@ -45,6 +45,12 @@ class TestBaselineSwitch(unittest.TestCase):
         self.assertEqual(resolved.footstep.foothold_height, "stance_mean")
         self.assertEqual(resolved.whole_body.stub_distance, 0.0)
         self.assertEqual(resolved.whole_body.rise_fraction, 0.5)
+        self.assertEqual(resolved.kalman.slip_speed, 0.0)
+        balance = load_scenario(scenario_name="balance_step",
+                                scenario_text="controller: {baseline: true}")
+        self.assertGreater(load_scenario(scenario_name="balance_step")
+                           .controller.footstep.blocked_distance, 0.0)
+        self.assertEqual(balance.controller.resolved().footstep.blocked_distance, 0.0)
         # Timing, gains and the swing height are the scenario's, not the modification's.
         self.assertEqual(resolved.schedule, modified.schedule)
         self.assertEqual(resolved.whole_body.swing_height, modified.whole_body.swing_height)
