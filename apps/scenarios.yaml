@@ -76,11 +76,12 @@ balance_step:
     early_contact: true
     walking_plane: true
     pitch_roll_heuristics: true
-    # The right front foot's swings meet the block's face (its 8 cm swing is below the
-    # 10 cm block); one that ends short of its foothold makes the next swing rise first,
-    # 15 cm (README, "Stairs": stood from 4 start positions and with either identified
-    # heuristics, against falling in 2 of 2 without).
-    footstep: {blocked_distance: 0.05}
+    # Ours: footholds at each foot's own lift-off height (as on the stairs), not MIT's mean
+    # of the stance feet: with the right front foot on the block that mean is 3-4 cm above
+    # the floor, every other touchdown came late and the Kalman height sank 4 cm. And a
+    # swing that ends short of its foothold (the right front foot's against the block's
+    # face) makes that leg's next swing rise first, 15 cm (README, "Stairs").
+    footstep: {foothold_height: liftoff, blocked_distance: 0.05}
   duration: 8.0
 
 stairs_perceptive_15cm:
