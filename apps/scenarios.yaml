@@ -60,7 +60,24 @@ stairs_down_15cm:
   terrain: !Stairs {step_height: 0.15, step_depth: 0.30, num_steps: 5, width: 1.6, start_x: 0.8,
                     descending: true}
   command: !ConstantVelocity {vx: 0.3, vy: 0.0, wz: 0.0, start_time: 1.0}
-  controller: *stairs_controller
+  controller:
+    # The climbing controller, with the swing a descent needs: an 8 cm apex (there is no
+    # riser to clear going down) whose reference ends 5 cm below the foothold (the foot
+    # keeps going down into the lower tread instead of stopping in the air), and the
+    # walking plane's pitch bounded at 0.35 rad (the front feet a tread lower pitched the
+    # trunk nose-down past the flight's slope). 4/11 start offsets reach the bottom against
+    # 0/11 (README, "Stairs").
+    gait: trot
+    wbic: true
+    early_contact: true
+    walking_plane: true
+    pitch_roll_heuristics: true
+    global_height_heuristic: false
+    schedule: {cycle_duration: 0.5, early_contact_min_progress: 0.65}
+    whole_body: {swing_height: 0.08, stub_distance: 0.05, touchdown_depth: 0.05}
+    footstep: {follow_the_leader: true, foothold_height: liftoff}
+    body: {height_offset: 0.03, plane_max_pitch: 0.35}
+    kalman: {rolling_feet: false}
   duration: 15.0
 
 balance_step:
