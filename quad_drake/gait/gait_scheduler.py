@@ -317,7 +317,7 @@ class GaitScheduler(LeafSystem):
                     # A contact while the swing reference still rises is the foot meeting
                     # an obstacle (a riser) on its way up, not a touchdown.
                     reference_z = np.asarray(self.swing_reference_input.Eval(context))[2::3]
-                    touching = detected & ~(reference_z > x[_REFERENCE_Z] + 1e-6)
+                    touching = detected & (reference_z <= x[_REFERENCE_Z] + 1e-6)
                     x_next[_REFERENCE_Z] = reference_z
                 self._touch_down_early(x_next, touching)
             if self._late_contact:

@@ -232,24 +232,15 @@ def riser_distance(terrain, start, end, *, samples: int = 16, foot_radius=0.0,
                    threshold=0.03):
     """Per leg, the horizontal distance [m] from the lift-off point (foot centres) to the
     first point of the segment start -> end where the map rises more than threshold [m]
-    above it (inf where it does not)."""
+    above it (inf where it does not): a riser that close ahead, MIT's curve (forward while
+    rising) would clip, so the swing should rise before it moves. (Farther away the curve
+    clears it, and lifting first from there only folds the knee.)"""
     start, end, s, heights = _heights_along(terrain, start, end, samples)
     heights = heights + foot_radius
     length = np.linalg.norm((end - start)[:, :2], axis=1)
     rises = np.isfinite(heights) & (heights - start[:, 2:3] > threshold)
     along = np.where(rises, s[None, :] * length[:, None], np.inf)
     return along.min(axis=1)
-
-
-def step_near_start(terrain, start, end, *, distance: float, samples: int = 16,
-                    foot_radius=0.0, threshold=0.03):
-    """Per leg: the map rises more than threshold [m] above the lift-off point (foot
-    centres) within `distance` [m] of it on the segment start -> end: a riser just ahead
-    of the foot, which MIT's curve (forward while rising) would clip, so the swing should
-    rise before it moves. (Farther away the curve clears it, and lifting first from there
-    only folds the knee.)"""
-    return riser_distance(terrain, start, end, samples=samples, foot_radius=foot_radius,
-                          threshold=threshold) <= distance
 
 
 class FootstepPlanner(LeafSystem):
@@ -430,7 +421,8 @@ class FootstepPlanner(LeafSystem):
         return terrain, np.flatnonzero(swing), feet[swing], footholds[swing]
 
     def _blocked_swings(self, context):
-        """Per leg: in swing after a swing that ended short of its foothold."""
+        """Per leg: in swing after a swing that ended short of its foothold (blind only:
+        with a map the swing's lift and apex come from the mapped heights)."""
         if not self._params.blocked_distance > 0:
             return np.zeros(4, dtype=bool)
         return ((context.get_discrete_state(self._blocked).get_value() > 0.5)
@@ -438,9 +430,10 @@ class FootstepPlanner(LeafSystem):
 
     def _calc_swing_lift_fractions(self, context, output: BasicVector):
         fractions = np.full(4, -1.0)
-        fractions[self._blocked_swings(context)] = self._params.blocked_lift_fraction
         paths = self._swing_paths(context)
-        if paths is not None:
+        if paths is None:
+            fractions[self._blocked_swings(context)] = self._params.blocked_lift_fraction
+        else:
             terrain, legs, start, end = paths
             distance = riser_distance(terrain, start, end, foot_radius=self._foot_radius)
             near = self._params.step_lift_distance

@@ -252,13 +252,13 @@ class TestFootholdAdaptation(unittest.TestCase):
         self.assertAlmostEqual(edge[0, 2], 0.12)
 
     def test_swing_lifts_first_only_for_a_riser_just_ahead(self):
-        from quad_drake.planning.footstep_planner import step_near_start
+        from quad_drake.planning.footstep_planner import riser_distance
 
         terrain = _step_map()  # riser at x = 0, 10 cm
         start = [[-0.05, 0.0, 0.02], [-0.25, 0.0, 0.02], [0.05, 0.0, 0.12]]
         end = [[0.15, 0.0, 0.12], [0.05, 0.0, 0.12], [0.25, 0.0, 0.12]]
         npt.assert_array_equal(
-            step_near_start(terrain, start, end, distance=0.10, foot_radius=0.02),
+            riser_distance(terrain, start, end, foot_radius=0.02) <= 0.10,
             [True, False, False])  # 5 cm before it; 25 cm before it; on the step already
 
 
