@@ -118,11 +118,14 @@ stairs_perceptive_15cm:
     # is no touchdown; a foot lifting off against a mapped riser rises over its nose
     # before it moves (lift fraction 0.35 there, 0.2 at 10 cm). Measured over 11 start
     # offsets: 7/11 climbs against 4/11 without (README, "Perception").
+    # The height reference comes down until no stance foot is farther than 85 % of the
+    # leg's reach from its shoulder: at the walking plane's height a hind foot still on the
+    # lower tread had its leg straight at the knee's limit, unable to lift off (README).
     schedule: {cycle_duration: 0.5, early_contact_min_progress: 0.65,
                touchdown_only_descending: true}
     whole_body: {swing_height: 0.18, stub_distance: 0.05}
     footstep: {foothold_height: liftoff, step_lift_fraction_at_riser: 0.35}
-    body: {height_offset: 0.03}
+    body: {height_offset: 0.03, max_leg_extension: 0.85}
   duration: 15.0
 
 stairs_perceptive_18cm:

@@ -23,7 +23,12 @@ import math
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from quad_drake.common.rotations import cross, roll_pitch_yaw, rotation_from_quaternion
+from quad_drake.common.rotations import (
+    cross,
+    roll_pitch_yaw,
+    rotation_from_quaternion,
+    rotation_from_roll_pitch_yaw,
+)
 from quad_drake.common.timing import timed
 from quad_drake.planning.global_height import GlobalHeightLine
 from quad_drake.planning.walking_plane import (
@@ -45,7 +50,14 @@ class BodyReferenceParams:
     plane_max_pitch, plane_max_roll [rad] bound its angles. Why a roll bound: in a trot on
     stairs the diagonal pairs stand on different treads, so the four last contacts of a
     level staircase fit a plane rolled by up to atan(rise / stance width) (0.5 rad for the
-    A1 on 15 cm steps); a side slope steeper than the bound is not representable blind."""
+    A1 on 15 cm steps); a side slope steeper than the bound is not representable blind.
+    max_leg_extension (0 = off): the walking plane's height reference is lowered until no
+    stance foot is farther from its shoulder than this fraction of the leg's reach (thigh
+    + calf). Why: on stairs a hind foot still on the lower tread is below the plane fitted
+    to all four, and at the plane's height its leg is straight at the knee's joint limit,
+    where it can neither push nor lift off. lowest_base_above_feet [m]: that limit never
+    takes the base origin lower than this above the highest stance foot's sole (the trunk
+    must stay clear of the tread the front feet stand on)."""
 
     max_acceleration: float = 1.5
     max_yaw_acceleration: float = 4.0
@@ -56,6 +68,8 @@ class BodyReferenceParams:
     plane_time_constant: float = 0.1
     plane_max_pitch: float = 0.6
     plane_max_roll: float = 0.1
+    max_leg_extension: float = 0.0
+    lowest_base_above_feet: float = 0.15
     period: float = 0.002
 
     def validate(self):
@@ -69,6 +83,11 @@ class BodyReferenceParams:
             raise ValueError("controller.body.max_acceleration: must be > 0")
         if self.rise_duration <= 0:
             raise ValueError("controller.body.rise_duration: must be > 0")
+        if not 0 <= self.max_leg_extension <= 1:
+            raise ValueError("controller.body.max_leg_extension: must be in [0, 1] "
+                             "(a fraction of the leg's reach; 0 = off)")
+        if not self.lowest_base_above_feet >= 0:
+            raise ValueError("controller.body.lowest_base_above_feet: must be >= 0 m")
 
 
 def mpc_state_from_base_state(base_state, p_BC) -> np.ndarray:
@@ -77,6 +96,19 @@ def mpc_state_from_base_state(base_state, p_BC) -> np.ndarray:
     w_W = base_state[7:10]
     return np.concatenate([roll_pitch_yaw(base_state[0:4]), base_state[4:7] + offset_W, w_W,
                            base_state[10:13] + cross(w_W, offset_W)])
+
+
+def reach_limited_height(*, p_WB, rpy, p_BS, p_WF, max_length) -> float:
+    """The highest base height <= p_WB[2] at which every foot p_WF (N x 3, world) is within
+    max_length of its shoulder p_BS (N x 3, body frame), the base at p_WB (3) with attitude
+    rpy (roll, pitch, yaw), lowered vertically. A foot farther than max_length horizontally
+    gets the height that puts its shoulder level with it."""
+    R_WB = rotation_from_roll_pitch_yaw(*rpy)
+    p_WS = np.asarray(p_WB, dtype=float) + np.asarray(p_BS, dtype=float) @ R_WB.T
+    offset = p_WS - np.asarray(p_WF, dtype=float).reshape(-1, 3)
+    horizontal = np.minimum(np.hypot(offset[:, 0], offset[:, 1]), max_length)
+    excess = offset[:, 2] - np.sqrt(max_length**2 - horizontal**2)
+    return float(p_WB[2] - max(0.0, excess.max(initial=0.0)))
 
 
 _CONTACT_POINTS = slice(8, 20)
@@ -125,6 +157,10 @@ class BodyReference(LeafSystem):
         self._walking_plane = walking_plane
         self._global_height = global_height
         hips_x = robot.p_BH[:, 0]
+        shoulders = robot.p_BH.copy()
+        shoulders[:, 1] += [leg.thigh_offset_y for leg in robot.legs]
+        self._p_BS = shoulders
+        self._max_leg_length = params.max_leg_extension * robot.max_leg_reach
         self._body_length = float(hips_x.max() - hips_x.min())
         self._foot_radius = robot.foot_radius
         self._heuristics = heuristics
@@ -201,6 +237,16 @@ class BodyReference(LeafSystem):
                     reference.height + self._p_BC[2],
                     np.clip(reference.pitch, -params.plane_max_pitch, params.plane_max_pitch),
                     np.clip(reference.roll, -params.plane_max_roll, params.plane_max_roll)])
+                if self._max_leg_length > 0 and stance.any():
+                    rpy = (target[2], target[1], yaw)
+                    p_BC_W = rotation_from_roll_pitch_yaw(*rpy) @ self._p_BC
+                    p_WB = np.array([*xy, target[0]]) - p_BC_W
+                    lowest = (feet[stance, 2].max() - self._foot_radius
+                              + params.lowest_base_above_feet)
+                    height = reach_limited_height(
+                        p_WB=p_WB, rpy=rpy, p_BS=self._p_BS[stance], p_WF=feet[stance],
+                        max_length=self._max_leg_length)
+                    target[0] = min(p_WB[2], max(height, lowest)) + p_BC_W[2]
             if self._global_height is not None:
                 # The line is the ground; the plane runs through the foot centres.
                 z, pitch = self._global_height.reference(

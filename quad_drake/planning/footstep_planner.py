@@ -293,12 +293,12 @@ class FootstepPlanner(LeafSystem):
             "terrain_map", AbstractValue.Make(ElevationMap(TerrainMapParams())))
 
         # State: the front feet's touchdown points, K per front leg (FR then FL), the
-        # contact at the last update (to see touchdowns) and each foot's last stance height;
+        # contact at the last update (to see touchdowns) and each foot's last stance position;
         # updated only when a parameter needs them.
         self._history = params.leader_history
         self._touchdowns = self.DeclareDiscreteState(np.full(2 * self._history * 3, np.nan))
         self._previous_contact = self.DeclareDiscreteState(np.ones(4))
-        self._liftoff_heights = self.DeclareDiscreteState(np.zeros(4))
+        self._liftoff_points = self.DeclareDiscreteState(np.zeros(12))
         self._latched_heights = self.DeclareDiscreteState(np.full(4, np.nan))
         # Each swing's foothold at the last update, and whether the leg's last swing ended
         # short of it (blocked).
@@ -330,9 +330,9 @@ class FootstepPlanner(LeafSystem):
                 points[leg] = np.roll(points[leg], 1, axis=0)
                 points[leg, 0] = feet[leg]
         state.get_mutable_vector(self._touchdowns).SetFromVector(points.reshape(-1))
-        heights = context.get_discrete_state(self._liftoff_heights).get_value()
-        state.get_mutable_vector(self._liftoff_heights).SetFromVector(
-            np.where(contact, feet[:, 2], heights))
+        liftoff = context.get_discrete_state(self._liftoff_points).get_value().reshape(4, 3)
+        state.get_mutable_vector(self._liftoff_points).SetFromVector(
+            np.where(contact[:, None], feet, liftoff).reshape(12))
         state.get_mutable_vector(self._previous_contact).SetFromVector(contact.astype(float))
         if self._params.blocked_distance > 0:
             # A swing that touched down short of its foothold met something it could not
@@ -389,7 +389,8 @@ class FootstepPlanner(LeafSystem):
             params=self._params, max_step=self._max_step)
         stance = contact > 0.5
         if self._params.foothold_height == "liftoff":
-            footholds[:, 2] = context.get_discrete_state(self._liftoff_heights).get_value()
+            footholds[:, 2] = context.get_discrete_state(
+                self._liftoff_points).get_value().reshape(4, 3)[:, 2]
         else:
             footholds[:, 2] = feet[stance, 2].mean() if stance.any() else feet[:, 2].min()
         if self._params.follow_the_leader:
@@ -411,14 +412,18 @@ class FootstepPlanner(LeafSystem):
             swing, snap_radius=self._params.snap_radius)
 
     def _swing_paths(self, context):
-        """(terrain, swing legs, their feet, their footholds), or None without a map."""
+        """(terrain, swing legs, their lift-off points, their footholds), or None without a
+        map. From the lift-off point, as the whole-body controller's swing curve: from the
+        foot's current position, a foot that had risen near a riser's nose no longer saw
+        the riser, and its lift fraction dropped to 0 mid-swing (the horizontal reference
+        jumped forward at the nose's height)."""
         terrain = self._terrain(context)
         if terrain is None:
             return None
         swing = self.contact_input.Eval(context) < 0.5
         footholds = self.footholds_output.Eval(context).reshape(4, 3)
-        feet = self.foot_positions_input.Eval(context).reshape(4, 3)
-        return terrain, np.flatnonzero(swing), feet[swing], footholds[swing]
+        liftoff = context.get_discrete_state(self._liftoff_points).get_value().reshape(4, 3)
+        return terrain, np.flatnonzero(swing), liftoff[swing], footholds[swing]
 
     def _blocked_swings(self, context):
         """Per leg: in swing after a swing that ended short of its foothold (blind only:

@@ -334,6 +334,47 @@ class TestOverlayInputs(unittest.TestCase):
         npt.assert_allclose(planned[1:], adapted[1:])  # stance legs: their feet, both
         npt.assert_allclose(adapted[1:], feet.reshape(4, 3)[1:])
 
+    def test_lift_fraction_from_the_liftoff_point_all_swing(self):
+        """A foot lifting off 4 cm before a riser rises first (swing_lift_fractions); the
+        fraction is the lift-off point's for the whole swing, also once the foot is above
+        the nose (from the foot's current position it would see no riser and drop to -1,
+        the controller's default, jumping the horizontal reference forward mid-swing)."""
+        from pydrake.systems.analysis import Simulator
+
+        from quad_drake.planning.footstep_planner import FootstepPlanner, FootstepPlannerParams
+        from quad_drake.robot.model import Robot, RobotConfig
+
+        robot = Robot(RobotConfig("a1"))
+        params = FootstepPlannerParams(foothold_height="liftoff",
+                                       step_lift_fraction_at_riser=0.35)
+        dut = FootstepPlanner(robot=robot, params=params, terrain_map=True)
+        simulator = Simulator(dut)
+        context = simulator.get_mutable_context()
+        p_WB = np.array([-0.04 - robot.nominal_p_BF[0, 0], 0.0, 0.3])
+        feet = robot.nominal_p_BF + p_WB
+        feet[:, 2] = 0.02  # foot centres on the floor
+        dut.base_state_input.FixValue(context, np.concatenate([[1, 0, 0, 0], p_WB, np.zeros(6)]))
+        dut.command_input.FixValue(context, [0.3, 0.0, 0.0])
+        dut.contact_input.FixValue(context, np.ones(4))
+        dut.swing_progress_input.FixValue(context, np.zeros(4))
+        dut.swing_duration_input.FixValue(context, np.full(4, 0.25))
+        dut.stance_duration_input.FixValue(context, np.full(4, 0.25))
+        dut.foot_positions_input.FixValue(context, feet.reshape(12))
+        dut.terrain_map_input.FixValue(context, _step_map())
+        simulator.AdvanceTo(0.01)
+        dut.contact_input.FixValue(context, [0.0, 1.0, 1.0, 1.0])  # FR lifts off
+        dut.swing_progress_input.FixValue(context, [0.05, 0.0, 0.0, 0.0])
+        simulator.AdvanceTo(0.02)
+        at_liftoff = dut.swing_lift_fractions_output.Eval(context).copy()
+        self.assertGreater(at_liftoff[0], params.step_lift_fraction)
+        npt.assert_allclose(at_liftoff[1:], -1.0)
+        risen = feet.copy()
+        risen[0] += [0.01, 0.0, 0.12]  # above the 10 cm nose, still behind it
+        dut.foot_positions_input.FixValue(context, risen.reshape(12))
+        simulator.AdvanceTo(0.03)
+        npt.assert_allclose(dut.footholds_output.Eval(context)[:3], [0.1, -0.14, 0.12])
+        npt.assert_allclose(dut.swing_lift_fractions_output.Eval(context), at_liftoff)
+
     def test_plane_plate_lies_on_the_plane(self):
         from quad_drake.visualization.terrain_map_visualizer import plane_pose
 
