@@ -27,7 +27,7 @@ Foothold adaptation (perception, F5, paper Fig. 7), when the optional terrain_ma
 connected: a swing leg's Raibert point moves to the nearest steppable map cell within
 search_radius (terrain_map.nearest_steppable: off step edges, onto flat cells), its height
 is the map's, and its swing apex clears the highest known cell on the straight line from
-the foot to the foothold by known_foothold_clearance.
+the foot's lift-off point to the foothold by map_clearance.
 """
 
 import dataclasses
