@@ -157,9 +157,7 @@ class BodyReference(LeafSystem):
         self._walking_plane = walking_plane
         self._global_height = global_height
         hips_x = robot.p_BH[:, 0]
-        shoulders = robot.p_BH.copy()
-        shoulders[:, 1] += [leg.thigh_offset_y for leg in robot.legs]
-        self._p_BS = shoulders
+        self._p_BS = robot.p_BS
         self._max_leg_length = params.max_leg_extension * robot.max_leg_reach
         self._body_length = float(hips_x.max() - hips_x.min())
         self._foot_radius = robot.foot_radius

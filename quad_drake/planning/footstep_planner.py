@@ -276,9 +276,7 @@ class FootstepPlanner(LeafSystem):
         super().__init__()
         self.set_name("footstep_planner")
         self._params = params
-        shoulders = robot.p_BH.copy()
-        shoulders[:, 1] += [leg.thigh_offset_y for leg in robot.legs]
-        self._p_BH_shoulders = shoulders
+        self._p_BH_shoulders = robot.p_BS
         self._max_step = params.max_step_fraction * robot.max_leg_reach
         self._height = robot.nominal_base_height
         self._foot_radius = robot.foot_radius

@@ -156,6 +156,14 @@ class Robot:
         return np.array([leg.p_BH for leg in self.legs])
 
     @property
+    def p_BS(self) -> np.ndarray:
+        """Shoulders in B: the hip joint origins moved by each leg's lateral thigh offset,
+        where the leg's sagittal plane starts (the Raibert hips), 4x3 (FR, FL, RR, RL)."""
+        shoulders = self.p_BH
+        shoulders[:, 1] += [leg.thigh_offset_y for leg in self.legs]
+        return shoulders
+
+    @property
     def nominal_p_BF(self) -> np.ndarray:
         """Foot centres in B at the nominal stance, 4x3 (FR, FL, RR, RL)."""
         from quad_drake.robot.leg_kinematics import foot_positions_in_base

@@ -64,9 +64,7 @@ class TestBodyReferenceReach(unittest.TestCase):
         desired = dut.desired_state_output.Eval(context)
         rpy, p_WC = desired[0:3], desired[3:6]
         p_WB = p_WC - rotation_from_roll_pitch_yaw(*rpy) @ robot.p_BCom_nominal
-        shoulders = robot.p_BH.copy()
-        shoulders[:, 1] += [leg.thigh_offset_y for leg in robot.legs]
-        p_WS = p_WB + shoulders @ rotation_from_roll_pitch_yaw(*rpy).T
+        p_WS = p_WB + robot.p_BS @ rotation_from_roll_pitch_yaw(*rpy).T
         return p_WB[2], np.linalg.norm(p_WS - feet, axis=1), robot.max_leg_reach
 
     def test_plane_height_out_of_reach_without_the_limit(self):

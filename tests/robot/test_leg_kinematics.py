@@ -151,6 +151,18 @@ class _LegKinematicsCases:
         np.testing.assert_allclose(foot_bottoms, np.zeros(4), rtol=0, atol=1e-12)
 
 
+    def test_shoulders_are_the_thigh_joints_at_zero_hip_angle(self):
+        """Robot.p_BS (the Raibert hips, the reach limit's shoulders) against Pinocchio's
+        thigh joint origins with every joint at zero."""
+        robot = self.robot
+        model = robot.pinocchio_model
+        data = model.createData()
+        pin.forwardKinematics(model, data, robot.pinocchio_q(np.zeros(12)))
+        thighs = np.array([data.oMi[model.getJointId(f"{leg}_thigh_joint")].translation
+                           for leg in robot.leg_names])
+        np.testing.assert_allclose(robot.p_BS, thighs, rtol=0, atol=1e-12)
+
+
 class TestLegKinematicsA1(_LegKinematicsCases, unittest.TestCase):
     robot_name = "a1"
     seed = 11
