@@ -121,8 +121,11 @@ stairs_perceptive_15cm:
     # The height reference comes down until no stance foot is farther than 85 % of the
     # leg's reach from its shoulder: at the walking plane's height a hind foot still on the
     # lower tread had its leg straight at the knee's limit, unable to lift off (README).
+    # And a contact where the map puts the ground more than 5 cm below the sole (a foot
+    # caught on a step's nose) is no touchdown either: 23/40 randomised climbs against
+    # 19/40 (README, "Perception").
     schedule: {cycle_duration: 0.5, early_contact_min_progress: 0.65,
-               touchdown_only_descending: true}
+               touchdown_only_descending: true, touchdown_on_mapped_ground: true}
     whole_body: {swing_height: 0.18, stub_distance: 0.05}
     footstep: {foothold_height: liftoff, step_lift_fraction_at_riser: 0.35}
     body: {height_offset: 0.03, max_leg_extension: 0.85}

@@ -43,7 +43,10 @@ class GaitTiming:
     late_contact_min_progress: with early contact, a stance leg that senses no contact from
     this stance progress on reaches down for the ground (paper 3.5, the opposite case);
     touchdown_only_descending: with early contact, a contact counts as a touchdown only
-    while the leg's swing reference is not rising (ours: rising, the foot has met a riser)."""
+    while the leg's swing reference is not rising (ours: rising, the foot has met a riser);
+    touchdown_on_mapped_ground: with early contact and perception, only where the terrain
+    map's ground is under the foot (ours: footstep.touchdown_tolerance; a foot caught on a
+    step's nose is no touchdown)."""
 
     cycle_duration: float = 0.3
     start_time: float = 1.0
@@ -51,6 +54,7 @@ class GaitTiming:
     early_contact_min_progress: float = 0.5
     late_contact_min_progress: float = 0.2
     touchdown_only_descending: bool = False
+    touchdown_on_mapped_ground: bool = False
 ESTIMATORS = ("kalman", "ground_truth")
 
 # The controller Diagram's ports (sensor signals and the operator command in).
@@ -211,6 +215,8 @@ def _make_locomotion(builder, *, robot, config, ground_truth_estimator=None, cam
         connect(estimator.GetOutputPort("base_state"), mapper.base_state_input)
         connect(estimator.GetOutputPort("foot_positions"), mapper.foot_positions_input)
         connect(mapper.terrain_map_output, footsteps.terrain_map_input)
+        if config.early_contact and config.schedule.touchdown_on_mapped_ground:
+            connect(footsteps.touchdown_gate_output, gait.touchdown_gate_input)
     # 5. The ground reaction forces over the horizon (convex MPC, eq. 1-4).
     mpc = builder.AddSystem(ConvexMpc(robot=robot, params=config.mpc))
     connect(body.mpc_state_output, mpc.base_state_input)

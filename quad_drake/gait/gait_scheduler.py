@@ -40,7 +40,9 @@ follows from the state: contact 1 and swing_progress 0 from that tick, stance_pr
 the lengthened segment, and the contact table predicts the leg in stance until the scheduled
 lift-off; the table cannot foresee later early touchdowns. With the optional
 swing_reference input connected (controller.schedule.touchdown_only_descending, ours), a
-contact counts only while the leg's swing reference is not rising.
+contact counts only while the leg's swing reference is not rising; with the optional
+touchdown_gate input connected (controller.schedule.touchdown_on_mapped_ground, ours; the
+footstep planner's check against the terrain map), only where the gate is 1.
 
 The opposite case (paper 3.5: planned in stance, no contact) when built with
 late_contact=True: a leg planned in stance whose detected_contact is 0 at a tick at which
@@ -155,6 +157,7 @@ class GaitScheduler(LeafSystem):
         - gait_command (optional)
         - detected_contact (optional)
         - swing_reference (optional)
+        - touchdown_gate (optional)
         output_ports:
         - contact
         - swing_progress
@@ -176,6 +179,8 @@ class GaitScheduler(LeafSystem):
       rises is not a touchdown: the foot has met a riser on its way up (after a stumble
       restart, controller.whole_body.stub_distance, the reference climbs again late in
       the swing), and a stance on the riser's face would slide down it.
+    touchdown_gate (4): connected, a contact counts as a touchdown only where it is 1 (the
+      footstep planner's: 0 where the terrain map puts the ground well below the foot).
     contact (4): planned stance 1, swing 0.
     swing_progress (4): 0 at lift-off to ~1 at touchdown through the current swing, 0 in
       stance.
@@ -238,6 +243,7 @@ class GaitScheduler(LeafSystem):
         self.detected_contact_input = self.DeclareVectorInputPort("detected_contact", NUM_LEGS)
         self.swing_reference_input = self.DeclareVectorInputPort(
             "swing_reference", 3 * NUM_LEGS)
+        self.touchdown_gate_input = self.DeclareVectorInputPort("touchdown_gate", NUM_LEGS)
         self.DeclareInitializationDiscreteUpdateEvent(self._calc_initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(
             params.period, 0.0, timed("gait_scheduler")(self._calc_update))
@@ -319,6 +325,11 @@ class GaitScheduler(LeafSystem):
                     reference_z = np.asarray(self.swing_reference_input.Eval(context))[2::3]
                     touching = detected & (reference_z <= x[_REFERENCE_Z] + 1e-6)
                     x_next[_REFERENCE_Z] = reference_z
+                if self.touchdown_gate_input.HasValue(context):
+                    # Where the map says the foot is not on the ground (a step's nose, a
+                    # riser's face), its contact is no touchdown.
+                    touching = touching & (
+                        np.asarray(self.touchdown_gate_input.Eval(context)) > 0.5)
                 self._touch_down_early(x_next, touching)
             if self._late_contact:
                 self._reach_for_late_contact(x_next, detected)

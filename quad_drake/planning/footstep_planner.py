@@ -70,7 +70,8 @@ class FootstepPlannerParams:
     blocked_distance [m] (0 = off), blocked_lift_fraction, blocked_swing_height [m]: see
     the module docstring;
     latch_progress, the swing progress from which a foothold keeps to the height (tread)
-    it had then."""
+    it had then; touchdown_tolerance [m]: the touchdown_gate output's (a sole higher than
+    this above the mapped ground under the foot's centre is not on the ground)."""
 
     velocity_gain: float = 0.03
     max_step_fraction: float = 0.35
@@ -87,6 +88,7 @@ class FootstepPlannerParams:
     blocked_lift_fraction: float = 0.35
     blocked_swing_height: float = 0.15
     latch_progress: float = 0.5
+    touchdown_tolerance: float = 0.05
     search_radius: float = 0.15
     leader_history: int = 4
     period: float = 0.002
@@ -116,6 +118,8 @@ class FootstepPlannerParams:
             raise ValueError("controller.footstep.blocked_swing_height: must be > 0 m")
         if not self.step_lift_distance >= 0:
             raise ValueError("controller.footstep.step_lift_distance: must be >= 0 m")
+        if not self.touchdown_tolerance > 0:
+            raise ValueError("controller.footstep.touchdown_tolerance: must be > 0 m")
         if not 0 <= self.latch_progress <= 1:
             raise ValueError("controller.footstep.latch_progress: must be in [0, 1]")
         if not self.snap_radius > 0:
@@ -263,10 +267,14 @@ class FootstepPlanner(LeafSystem):
         - swing_heights
         - swing_lift_fractions
         - planned_footholds
+        - touchdown_gate
 
     base_state: [quaternion wxyz, p_WB, w_WB (W), v_WB (W)] (13); footholds: p_WF per leg
     (12, world, FR FL RR RL); a stance leg's foothold is where its foot is;
     planned_footholds: the same before the map's adaptation (for the overlay).
+    touchdown_gate (4): 0 for a swing foot whose sole is more than touchdown_tolerance above
+    the map's ground under its centre (on a step's nose, against a riser: its contact is no
+    touchdown; gait_scheduler), else 1 (also without a map).
     With follow_the_leader, the state keeps each front foot's last leader_history
     touchdown points (updated every period from contact and foot_positions).
     """
@@ -314,6 +322,8 @@ class FootstepPlanner(LeafSystem):
             "swing_lift_fractions", 4, self._calc_swing_lift_fractions)
         self.planned_footholds_output = self.DeclareVectorOutputPort(
             "planned_footholds", 12, self._calc_planned_footholds)
+        self.touchdown_gate_output = self.DeclareVectorOutputPort(
+            "touchdown_gate", 4, self._calc_touchdown_gate)
 
     def _calc_record(self, context, state):
         contact = self.contact_input.Eval(context) > 0.5
@@ -354,6 +364,18 @@ class FootstepPlanner(LeafSystem):
                 latched[late] = self.footholds_output.Eval(context).reshape(4, 3)[late, 2]
             latched[contact] = np.nan
             state.get_mutable_vector(self._latched_heights).SetFromVector(latched)
+
+    def _calc_touchdown_gate(self, context, output: BasicVector):
+        gate = np.ones(4)
+        terrain = self._terrain(context)
+        if terrain is not None:
+            feet = self.foot_positions_input.Eval(context).reshape(4, 3)
+            ground = terrain.height_at(feet[:, :2])
+            above = feet[:, 2] - self._foot_radius - ground
+            swing = self.contact_input.Eval(context) < 0.5
+            gate[swing & np.isfinite(above)
+                 & (above > self._params.touchdown_tolerance)] = 0.0
+        output.SetFromVector(gate)
 
     def _calc_planned_footholds(self, context, output: BasicVector):
         footholds, stance, feet = self._planned(context)

@@ -62,10 +62,11 @@ def _scheduler(*, early_contact=True, gait="trot", cycle_duration=CYCLE, start_t
         gaits=gaits, early_contact=early_contact, late_contact=late_contact)
 
 
-def _simulate(dut, ticks, sensor=None, commands=None, reference=None):
+def _simulate(dut, ticks, sensor=None, commands=None, reference=None, gate=None):
     """Runs ticks 0 .. ticks - 1. sensor(n) -> 4 values (or None: detected_contact left
     unconnected) fixed for tick n; commands: {tick: gait index} fixed from that tick on;
-    reference(n) -> 12 values fixed on swing_reference for tick n (None: unconnected)."""
+    reference(n) -> 12 values fixed on swing_reference for tick n (None: unconnected);
+    gate(n) -> 4 values fixed on touchdown_gate for tick n (None: unconnected)."""
     commands = dict(commands or {})
     simulator = Simulator(dut)
     context = simulator.get_mutable_context()
@@ -78,6 +79,8 @@ def _simulate(dut, ticks, sensor=None, commands=None, reference=None):
             dut.detected_contact_input.FixValue(context, np.asarray(sensor(n), dtype=float))
         if reference is not None:
             dut.swing_reference_input.FixValue(context, np.asarray(reference(n), dtype=float))
+        if gate is not None:
+            dut.touchdown_gate_input.FixValue(context, np.asarray(gate(n), dtype=float))
         if n in commands:
             dut.gait_command_input.FixValue(context, [commands[n]])
         simulator.AdvanceTo((n + 1) * PERIOD)
@@ -238,6 +241,22 @@ class TestEarlyContact(unittest.TestCase):
         descending = _simulate(_scheduler(), 300, sensor, reference=reference(0))
         plain = _simulate(_scheduler(), 300, sensor)
         _assert_records_equal(self, descending, plain)
+
+    def test_contact_the_gate_refuses_is_no_touchdown(self):
+        # FR's foot is caught on a step's nose at 70 % of its swing (the footstep planner's
+        # touchdown_gate 0 for 10 ticks: the map's ground is far below it); it touches down
+        # when the gate opens (the foot has found the tread), eq. 9 from that tick.
+        def gate(n):
+            return [0.0 if EARLY <= n < EARLY + 10 else 1.0, 1.0, 1.0, 1.0]
+        sensor = _pulse(FR, EARLY, LIFTOFF)
+        gated = _simulate(_scheduler(), 300, sensor, gate=gate)
+        npt.assert_array_equal(gated.contact[EARLY:EARLY + 10, FR], 0.0)
+        npt.assert_array_equal(gated.early[EARLY:EARLY + 10, FR], False)
+        self.assertTrue(gated.early[EARLY + 10, FR])
+        npt.assert_array_equal(gated.contact[EARLY + 10:LIFTOFF - 50, FR], 1.0)
+        # Open all along: as without the input.
+        _assert_records_equal(self, _simulate(_scheduler(), 300, sensor, gate=lambda n: [1] * 4),
+                              _simulate(_scheduler(), 300, sensor))
 
     def test_early_in_swing_is_ignored(self):
         # The foot still on the ground after lift-off (and until 49 % of the swing).

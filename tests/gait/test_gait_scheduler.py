@@ -187,7 +187,8 @@ class TestGaitScheduler(unittest.TestCase):
                           for i in range(dut.num_output_ports())}, sizes)
         self.assertEqual({dut.get_input_port(i).get_name(): dut.get_input_port(i).size()
                           for i in range(dut.num_input_ports())},
-                         {"gait_command": 1, "detected_contact": 4, "swing_reference": 12})
+                         {"gait_command": 1, "detected_contact": 4, "swing_reference": 12,
+                          "touchdown_gate": 4})
         self.assertEqual(dut.gait_command_input.get_name(), "gait_command")
         self.assertEqual(dut.detected_contact_input.get_name(), "detected_contact")
 

@@ -304,6 +304,17 @@ class TestPerceptiveScenario(unittest.TestCase):
         self.assertTrue(meshcat.HasPath("/terrain_map/walking_plane"))
 
 
+def _fix_planner_inputs(dut, context, p_WB, *, progress, duration):
+    """A FootstepPlanner's inputs for a base at rest at p_WB, FR in swing at `progress`,
+    every swing and stance `duration` long (the feet and the map are the caller's)."""
+    dut.base_state_input.FixValue(context, np.concatenate([[1, 0, 0, 0], p_WB, np.zeros(6)]))
+    dut.command_input.FixValue(context, np.zeros(3))
+    dut.contact_input.FixValue(context, [0.0, 1.0, 1.0, 1.0])
+    dut.swing_progress_input.FixValue(context, np.full(4, progress))
+    dut.swing_duration_input.FixValue(context, np.full(4, duration))
+    dut.stance_duration_input.FixValue(context, np.full(4, duration))
+
+
 class TestOverlayInputs(unittest.TestCase):
     def test_planner_reports_planned_and_adapted_footholds(self):
         """dut = FootstepPlanner with a map: a swing foot whose Raibert point is on a step's
@@ -318,12 +329,7 @@ class TestOverlayInputs(unittest.TestCase):
         # Base at rest with the front-right shoulder over the step's nose (x = 0).
         p_WB = np.array([-robot.p_BH[0, 0], 0.0, 0.3])
         feet = (robot.nominal_p_BF + p_WB).reshape(12)
-        dut.base_state_input.FixValue(context, np.concatenate([[1, 0, 0, 0], p_WB, np.zeros(6)]))
-        dut.command_input.FixValue(context, np.zeros(3))
-        dut.contact_input.FixValue(context, [0.0, 1.0, 1.0, 1.0])
-        dut.swing_progress_input.FixValue(context, np.full(4, 0.2))
-        dut.swing_duration_input.FixValue(context, np.full(4, 0.15))
-        dut.stance_duration_input.FixValue(context, np.full(4, 0.15))
+        _fix_planner_inputs(dut, context, p_WB, progress=0.2, duration=0.15)
         dut.foot_positions_input.FixValue(context, feet)
         dut.terrain_map_input.FixValue(context, terrain)
         planned = dut.planned_footholds_output.Eval(context).reshape(4, 3)
@@ -333,6 +339,31 @@ class TestOverlayInputs(unittest.TestCase):
         self.assertTrue(terrain.steppable()[i, j])
         npt.assert_allclose(planned[1:], adapted[1:])  # stance legs: their feet, both
         npt.assert_allclose(adapted[1:], feet.reshape(4, 3)[1:])
+
+    def test_touchdown_gate_refuses_a_foot_above_the_mapped_ground(self):
+        """touchdown_gate: 0 for a swing foot caught on the 10 cm step's nose (its centre
+        still over the floor, its sole 10 cm above it), 1 once it is over the tread, and 1
+        for the stance legs and without a map."""
+        from quad_drake.planning.footstep_planner import FootstepPlanner, FootstepPlannerParams
+        from quad_drake.robot.model import Robot, RobotConfig
+
+        robot = Robot(RobotConfig("a1"))
+        dut = FootstepPlanner(robot=robot, params=FootstepPlannerParams(), terrain_map=True)
+        context = dut.CreateDefaultContext()
+        p_WB = np.array([-0.2, 0.0, 0.3])
+        feet = robot.nominal_p_BF + p_WB
+        feet[:, 2] = robot.foot_radius
+        _fix_planner_inputs(dut, context, p_WB, progress=0.8, duration=0.25)
+        npt.assert_array_equal(dut.touchdown_gate_output.Eval(context), np.ones(4))  # no map
+        dut.terrain_map_input.FixValue(context, _step_map())
+        on_nose = feet.copy()
+        on_nose[0] = [-0.012, 0.0, 0.10 + robot.foot_radius]
+        dut.foot_positions_input.FixValue(context, on_nose.reshape(12))
+        npt.assert_array_equal(dut.touchdown_gate_output.Eval(context), [0.0, 1.0, 1.0, 1.0])
+        on_tread = on_nose.copy()
+        on_tread[0, 0] = 0.03
+        dut.foot_positions_input.FixValue(context, on_tread.reshape(12))
+        npt.assert_array_equal(dut.touchdown_gate_output.Eval(context), np.ones(4))
 
     def test_lift_fraction_from_the_liftoff_point_all_swing(self):
         """A foot lifting off 4 cm before a riser rises first (swing_lift_fractions); the
