@@ -284,7 +284,7 @@ class FootstepPlanner(LeafSystem):
         super().__init__()
         self.set_name("footstep_planner")
         self._params = params
-        self._p_BH_shoulders = robot.p_BS
+        self._p_BS = robot.p_BS
         self._max_step = params.max_step_fraction * robot.max_leg_reach
         self._height = robot.nominal_base_height
         self._foot_radius = robot.foot_radius
@@ -403,7 +403,7 @@ class FootstepPlanner(LeafSystem):
             * self.swing_duration_input.Eval(context)
         feet = self.foot_positions_input.Eval(context).reshape(4, 3)
         footholds = raibert_footholds(
-            p_BH_shoulders=self._p_BH_shoulders, p_WB=base[4:7], yaw=yaw, v_WB=base[10:13],
+            p_BH_shoulders=self._p_BS, p_WB=base[4:7], yaw=yaw, v_WB=base[10:13],
             command=self.command_input.Eval(context), swing_remaining=remaining,
             stance_duration=self.stance_duration_input.Eval(context), height=self._height,
             params=self._params, max_step=self._max_step)
