@@ -34,14 +34,18 @@ Duration per trial: --duration, else the scenario's when it already is a locomot
 !ConstantVelocity scenario, else 15 s (stairs at 0.2-0.4 m/s need about that).
 
 Writes in DIR:
-    results.json  {config: {step_height: {success_rate, trials, falls, successes, errors,
-                  mean_steps_climbed}}} (step heights as strings, e.g. "0.10")
+    results.json  {config: {step_height: {success_rate, success_rate_ci95, trials, falls,
+                  successes, errors, mean_steps_climbed}}} (step heights as strings, e.g.
+                  "0.10"; success_rate_ci95: the 95 % Wilson score interval [low, high] of
+                  the rate, which at 20 trials is about +-20 points around one half)
     trials.csv    one row per trial: the plan (every draw, mass_factor included) and the
                   outcome (success, fell, fall_reason, steps_climbed, sim_time, wall_time)
     table.md      the Markdown table (also printed)
     success_rate.png  success rate vs step height, one line per configuration
 and next to each, <stem>.scenario.yaml: the resolved base scenario (before the per-trial
-changes; loadable with --scenario-file).
+changes; loadable with --scenario-file), and in DIR/trials/ each trial's own resolved
+scenario, <config>_h<height>_t<trial>.scenario.yaml under the name `trial`: replay one with
+    python apps/simulate.py --scenario trial --scenario-file DIR/trials/modified_h0.15_t07.scenario.yaml
 Trials run in a 'spawn' process pool (standard library; --workers, default one per core),
 one trial per task; the scenario travels as YAML text (Drake objects do not pickle).
 """
@@ -50,6 +54,7 @@ import argparse
 import csv
 import dataclasses
 import json
+import math
 import multiprocessing
 import os
 import shlex
@@ -203,16 +208,29 @@ def height_key(height: float) -> str:
     return text if abs(float(text) - height) < 1e-9 else f"{height:g}"
 
 
+def wilson_interval(successes: int, trials: int, z: float = 1.96) -> list:
+    """[low, high]: the Wilson score interval of a binomial rate (95 % for z = 1.96). It
+    stays inside [0, 1] and is not empty at 0/n or n/n, unlike the normal approximation."""
+    if trials <= 0:
+        return [0.0, 1.0]
+    rate = successes / trials
+    scale = 1.0 + z * z / trials
+    centre = (rate + z * z / (2 * trials)) / scale
+    half = z * math.sqrt(rate * (1.0 - rate) / trials + z * z / (4 * trials * trials)) / scale
+    return [max(0.0, centre - half), min(1.0, centre + half)]
+
+
 def summarize(rows) -> dict:
-    """{config: {height_key: {success_rate, trials, falls, successes, errors,
-    mean_steps_climbed}}}, in the order the rows come. success_rate = successes / trials
-    (errored trials count as trials without success; see errors); None for no trials."""
+    """{config: {height_key: {success_rate, success_rate_ci95, trials, falls, successes,
+    errors, mean_steps_climbed}}}, in the order the rows come. success_rate = successes /
+    trials (errored trials count as trials without success; see errors); None for no
+    trials; success_rate_ci95 = wilson_interval."""
     summary = {}
     for row in rows:
         cell = summary.setdefault(row["config"], {}).setdefault(
             height_key(row["step_height"]),
-            {"success_rate": None, "trials": 0, "falls": 0, "successes": 0, "errors": 0,
-             "mean_steps_climbed": None, "_steps": 0})
+            {"success_rate": None, "success_rate_ci95": None, "trials": 0, "falls": 0,
+             "successes": 0, "errors": 0, "mean_steps_climbed": None, "_steps": 0})
         cell["trials"] += 1
         cell["successes"] += bool(row.get("success"))
         cell["falls"] += bool(row.get("fell"))
@@ -223,6 +241,7 @@ def summarize(rows) -> dict:
             steps = cell.pop("_steps")
             if cell["trials"]:
                 cell["success_rate"] = cell["successes"] / cell["trials"]
+                cell["success_rate_ci95"] = wilson_interval(cell["successes"], cell["trials"])
                 cell["mean_steps_climbed"] = steps / cell["trials"]
     return summary
 
@@ -231,7 +250,7 @@ def markdown_table(summary: dict) -> str:
     configs = list(summary)
     heights = sorted({h for cells in summary.values() for h in cells}, key=float)
     header = "| step height [m] | " + " | ".join(
-        f"{c} success (falls)" for c in configs) + " |"
+        f"{c} success [95 % interval] (falls)" for c in configs) + " |"
     lines = [header, "|" + "---|" * (len(configs) + 1)]
     for height in heights:
         cells = []
@@ -240,8 +259,9 @@ def markdown_table(summary: dict) -> str:
             if cell is None:
                 cells.append("-")
                 continue
+            low, high = cell["success_rate_ci95"]
             text = (f"{cell['successes']}/{cell['trials']} = {100 * cell['success_rate']:.0f} % "
-                    f"({cell['falls']} falls")
+                    f"[{100 * low:.0f}-{100 * high:.0f} %] ({cell['falls']} falls")
             text += f", {cell['errors']} errors)" if cell["errors"] else ")"
             cells.append(text)
         lines.append(f"| {height} | " + " | ".join(cells) + " |")
@@ -252,6 +272,22 @@ def write_scenario_next_to(path: Path, base, name: str):
     from quad_drake.scenario import dump_scenario
 
     path.with_name(path.stem + ".scenario.yaml").write_text(dump_scenario(base, name))
+
+
+def trial_file_name(row: dict) -> str:
+    """The file name of one trial's resolved scenario in DIR/trials/."""
+    return (f"{row['config']}_h{height_key(float(row['step_height']))}_t{int(row['trial']):02d}"
+            ".scenario.yaml")
+
+
+def write_trial_scenarios(out: Path, tasks) -> Path:
+    """Writes each task's scenario (under the name `trial`) to out/trials/; returns it."""
+    folder = out / "trials"
+    folder.mkdir(parents=True, exist_ok=True)
+    for task in tasks:
+        (folder / trial_file_name(task["row"])).write_text(
+            "trial:\n" + "".join(f"  {line}\n" for line in task["scenario_yaml"].splitlines()))
+    return folder
 
 
 def write_outputs(out: Path, rows, summary, *, base, name, header_lines) -> dict:
@@ -285,15 +321,20 @@ def write_plot(path: Path, summary: dict, *, title: str):
         heights = sorted(cells, key=float)
         line, marker, size = styles[index % len(styles)]
         # Distinct styles so equal curves stay visible on top of each other.
-        axes.plot([float(h) for h in heights], [cells[h]["success_rate"] for h in heights],
-                  linestyle=line, marker=marker, markersize=size, label=f"{config}")
+        rates = np.array([cells[h]["success_rate"] for h in heights], dtype=float)
+        intervals = np.array([cells[h]["success_rate_ci95"] for h in heights], dtype=float)
+        # The bars are the 95 % Wilson intervals: how far the rate may be from the measured.
+        axes.errorbar([float(h) for h in heights], rates,
+                      yerr=[rates - intervals[:, 0], intervals[:, 1] - rates], capsize=3,
+                      linestyle=line, marker=marker, markersize=size, label=f"{config}")
     trials = sorted({cell["trials"] for cells in summary.values() for cell in cells.values()})
     axes.set_xlabel("step height [m]")
     axes.set_ylabel("success rate")
     axes.set_ylim(-0.05, 1.05)
     axes.grid(True, alpha=0.3)
     axes.legend()
-    axes.set_title(f"{title}: {'/'.join(map(str, trials))} trials per point", fontsize=9)
+    axes.set_title(f"{title}: {'/'.join(map(str, trials))} trials per point, 95 % intervals",
+                   fontsize=9)
     figure.tight_layout()
     figure.savefig(path, dpi=120)
     plt.close(figure)
@@ -377,6 +418,7 @@ def run(*, scenario_name, scenario_file=None, scenario_text="", step_heights, tr
         tasks.append({"row": row, "scenario_yaml": text,
                       "name": f"{scenario_name}/{row['config']}/h{row['step_height']:g}"
                               f"/t{row['trial']}"})
+    write_trial_scenarios(Path(out), tasks)
     workers = min(workers or os.cpu_count() or 1, len(tasks))
     skipped = sorted({key for config in configs for key in CONFIGS[config]
                       if key not in controller_keys(config, base.controller)})

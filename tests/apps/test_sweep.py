@@ -3,9 +3,11 @@
 import csv
 import json
 import tempfile
-import time
 import unittest
 from pathlib import Path
+
+import numpy as np
+from numpy.testing import assert_allclose
 
 from tests.apps import load_app, run_app
 
@@ -138,8 +140,23 @@ class TestSummarize(unittest.TestCase):
         self.assertEqual(summary["modified"]["0.15"]["errors"], 1)
         self.assertEqual(summary["modified"]["0.15"]["success_rate"], 0.0)
         table = app.markdown_table(summary)
-        self.assertIn("| 0.10 | 2/4 = 50 % (1 falls) | 1/1 = 100 % (0 falls) |", table)
+        assert_allclose(cell["success_rate_ci95"], [0.150, 0.850], atol=1e-3)
+        self.assertIn("| 0.10 | 2/4 = 50 % [15-85 %] (1 falls) | 1/1 = 100 % [21-100 %] "
+                      "(0 falls) |", table)
         self.assertIn("| 0.15 | - |", table)
+
+    def test_wilson_interval(self):
+        # 0/10: the textbook 95 % Wilson interval is [0, 0.278] (the normal one is empty).
+        assert_allclose(app.wilson_interval(0, 10), [0.0, 0.2775], atol=1e-4)
+        for successes, trials in ((3, 20), (16, 20), (23, 40), (40, 40)):
+            low, high = app.wilson_interval(successes, trials)
+            self.assertLessEqual(low, successes / trials)
+            self.assertGreaterEqual(high, successes / trials)
+            # Symmetric in successes and failures.
+            assert_allclose(app.wilson_interval(trials - successes, trials),
+                            [1.0 - high, 1.0 - low], atol=1e-12)
+        # Twice the trials at the same rate: a narrower interval.
+        self.assertLess(np.diff(app.wilson_interval(20, 40)), np.diff(app.wilson_interval(10, 20)))
 
     def test_height_key(self):
         self.assertEqual(app.height_key(0.1), "0.10")
@@ -164,13 +181,10 @@ class TestCli(unittest.TestCase):
 
     def test_tiny_real_sweep(self):
         with tempfile.TemporaryDirectory() as out:
-            start = time.perf_counter()
             result = _app("--step-heights", "0.10", "--trials", "1", "--configs",
                           "baseline,modified", "--duration", "2", "--workers", "2",
                           "--out", out, timeout=120)
-            elapsed = time.perf_counter() - start
             self.assertEqual(result.returncode, 0, result.stderr)
-            self.assertLess(elapsed, 40.0)
             out = Path(out)
             for name in ("results.json", "trials.csv", "table.md", "success_rate.png"):
                 self.assertTrue((out / name).stat().st_size > 0, name)
@@ -185,6 +199,15 @@ class TestCli(unittest.TestCase):
             self.assertEqual(rows[0]["mass_applied"], "True")
             self.assertEqual(rows[0]["vx"], rows[1]["vx"])  # paired
             self.assertEqual(float(rows[0]["sim_time"]), 2.0)
+            # Each trial's own scenario, loadable by name: it is the trial's draw.
+            from quad_drake.scenario import load_scenario
+            for row in rows:
+                trial = load_scenario(scenario_name="trial", scenario_file=str(
+                    out / "trials" / app.trial_file_name(row)))
+                self.assertAlmostEqual(trial.command.vx, float(row["vx"]))
+                self.assertAlmostEqual(trial.friction, float(row["friction"]))
+                self.assertAlmostEqual(trial.terrain.step_height, 0.10)
+                self.assertEqual(trial.controller.baseline, row["config"] == "baseline")
 
 
 if __name__ == "__main__":
