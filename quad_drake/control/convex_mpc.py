@@ -20,7 +20,8 @@ exponential is I + M dt + M^2 dt^2 / 2 in closed form). The condensed QP over th
 the N steps, U (12 N), is
 
     min_U  sum_k ||x_k - x_ref,k||^2_Q + alpha ||u_k||^2     X = A_qp x0 + B_qp U
-    s.t.   |f_x| <= mu f_z, |f_y| <= mu f_z                 (friction pyramid, world axes)
+    s.t.   |f_x| <= mu f_z, |f_y| <= mu f_z                 (friction pyramid, world axes;
+                                                             or the octagon inside the cone)
            f_z in [fz_min, fz_max] for stance legs, f = 0 for swing legs.
 
 `ConvexMpcProblem` is that QP alone (numpy + MathematicalProgram, built once and updated in
@@ -43,6 +44,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from quad_drake.common.rotations import rotation_from_roll_pitch_yaw
 from quad_drake.common.timing import timed
+from quad_drake.control.friction_cone import FRICTION_CONES, clip_into_cone, friction_rows
 
 GRAVITY = 9.81
 """Gravitational acceleration [m/s^2]; the value of the 13th (gravity) state."""
@@ -79,7 +81,9 @@ class ConvexMpcParams:
     state_weights: diagonal of Q, 12 values for roll, pitch, yaw, x, y, z, wx, wy, wz, vx,
         vy, vz (SI units, world frame; the gravity state is not weighted).
     force_weight: alpha, the weight of ||u||^2 [1/N^2].
-    friction_coefficient: mu of the friction pyramid |fx|, |fy| <= mu fz (world axes).
+    friction_coefficient: mu of the friction cone |f_t| <= mu fz (world axes).
+    friction_cone: its linear approximation (control/friction_cone.py): "pyramid" (MIT's
+        |fx|, |fy| <= mu fz, 41 % past the cone at its corners) or "octagon" (inside it).
     fz_min, fz_max [N]: bounds on a stance foot's vertical force.
     solver: "clarabel" or "osqp" (Drake's ClarabelSolver / OsqpSolver on the program built
         once), or "clarabel_direct" (the clarabel package on the stance-force QP, without
@@ -104,6 +108,7 @@ class ConvexMpcParams:
         default_factory=lambda: list(DEFAULT_STATE_WEIGHTS))
     force_weight: float = 1e-5
     friction_coefficient: float = 0.6
+    friction_cone: str = "pyramid"
     fz_min: float = 0.0
     fz_max: float = 150.0
     solver: str = "clarabel"
@@ -131,6 +136,9 @@ class ConvexMpcParams:
         if not (math.isfinite(self.friction_coefficient) and self.friction_coefficient > 0):
             raise ValueError(f"{prefix}friction_coefficient: must be > 0, "
                              f"got {self.friction_coefficient!r}")
+        if self.friction_cone not in FRICTION_CONES:
+            raise ValueError(f"{prefix}friction_cone: must be one of "
+                             f"{', '.join(FRICTION_CONES)}, got {self.friction_cone!r}")
         if not (math.isfinite(self.fz_min) and self.fz_min >= 0):
             raise ValueError(f"{prefix}fz_min: must be >= 0 N, got {self.fz_min!r}")
         if not (math.isfinite(self.fz_max) and self.fz_max > self.fz_min):
@@ -184,7 +192,7 @@ class ConvexMpcProblem:
 
     Decision variables: U = [u_0, ..., u_{N-1}], u_k = forces of the 4 legs at step k.
     The MathematicalProgram (`self.prog`) holds one QuadraticCost, one LinearConstraint (the
-    friction pyramid of every leg and step: constant matrix; a swing leg's rows get an
+    friction cone approximation of every leg and step: constant matrix; a swing leg's rows get an
     infinite bound) and one BoundingBoxConstraint (fz bounds, or zero for swing legs);
     `solve` only calls UpdateCoefficients and set_bounds on them.
     """
@@ -204,11 +212,11 @@ class ConvexMpcProblem:
         self._alpha = params.force_weight
         mu = params.friction_coefficient
 
-        # Friction pyramid, per leg: [+-1, 0, -mu] f <= 0 and [0, +-1, -mu] f <= 0.
-        pyramid_leg = np.array([[1.0, 0.0, -mu], [-1.0, 0.0, -mu],
-                                [0.0, 1.0, -mu], [0.0, -1.0, -mu]])
-        self._pyramid = scipy.sparse.kron(
-            scipy.sparse.identity(NUM_LEGS * n), pyramid_leg, format="csc")
+        # Friction cone approximation, per leg: rows a with a f <= 0.
+        cone_leg = friction_rows(mu, params.friction_cone)
+        self._cone_rows = cone_leg.shape[0]
+        self._cone = scipy.sparse.kron(
+            scipy.sparse.identity(NUM_LEGS * n), cone_leg, format="csc")
 
         self.prog = MathematicalProgram()
         self.forces_variables = self.prog.NewContinuousVariables(self.num_variables, "f")
@@ -216,9 +224,9 @@ class ConvexMpcProblem:
             np.eye(self.num_variables), np.zeros(self.num_variables), self.forces_variables,
             is_convex=True)
         self._friction = self.prog.AddLinearConstraint(
-            self._pyramid, np.full(self._pyramid.shape[0], -np.inf),
-            np.zeros(self._pyramid.shape[0]), self.forces_variables)
-        self._friction_lower = np.full(self._pyramid.shape[0], -np.inf)
+            self._cone, np.full(self._cone.shape[0], -np.inf),
+            np.zeros(self._cone.shape[0]), self.forces_variables)
+        self._friction_lower = np.full(self._cone.shape[0], -np.inf)
         self._bounds = self.prog.AddBoundingBoxConstraint(
             np.zeros(self.num_variables), np.zeros(self.num_variables), self.forces_variables)
         for binding, name in ((self._cost, "tracking_cost"), (self._friction, "friction"),
@@ -450,7 +458,7 @@ class ConvexMpcProblem:
             # Pyramid rows of swing legs (f = 0 already) are dropped by an infinite bound,
             # which keeps them out of the solver's KKT system.
             self._friction.evaluator().set_bounds(
-                self._friction_lower, np.where(np.repeat(stance.reshape(-1), 4), 0.0, np.inf))
+                self._friction_lower, np.where(np.repeat(stance.reshape(-1), self._cone_rows), 0.0, np.inf))
             try:
                 result = self._solver.Solve(self.prog, None, self._solver_options)
             except RuntimeError as error:  # e.g. the solver rejecting numerical data
@@ -475,12 +483,12 @@ class ConvexMpcProblem:
     def _project_onto_constraints(self, forces, stance_variables):
         """Removes the solvers' residual constraint violation (OSQP: ~1e-5 N; interior
         point: ~1e-10) so the plan satisfies the constraints exactly: swing legs exactly
-        zero, fz in [fz_min, fz_max], |fx|, |fy| <= mu fz."""
+        zero, fz in [fz_min, fz_max], the tangential force in the friction cone's
+        approximation."""
         f = np.where(stance_variables, forces, 0.0).reshape(-1, 3)
         stance = stance_variables[2::3]
         f[stance, 2] = np.clip(f[stance, 2], self.params.fz_min, self.params.fz_max)
-        limit = self.params.friction_coefficient * f[:, 2:3]
-        f[:, :2] = np.clip(f[:, :2], -limit, limit)
+        f = clip_into_cone(f, self.params.friction_coefficient, self.params.friction_cone)
         return f.reshape(-1)
 
     def _solve_clarabel_direct(self, hessian, gradient, stance_variables):
@@ -508,12 +516,11 @@ class ConvexMpcProblem:
     def _clarabel_structure(self, num_stance: int):
         """Constraint data and the P sparsity pattern for `num_stance` stance leg-steps."""
         if num_stance not in self._clarabel_cache:
-            mu = self.params.friction_coefficient
-            # Per stance leg-step: 4 pyramid rows, fz <= fz_max and -fz <= -fz_min.
-            leg_rows = np.array([[1.0, 0.0, -mu], [-1.0, 0.0, -mu], [0.0, 1.0, -mu],
-                                 [0.0, -1.0, -mu], [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]])
+            cone = friction_rows(self.params.friction_coefficient, self.params.friction_cone)
+            # Per stance leg-step: the cone's rows, fz <= fz_max and -fz <= -fz_min.
+            leg_rows = np.vstack([cone, [[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]])
             A = scipy.sparse.kron(scipy.sparse.identity(num_stance), leg_rows, format="csc")
-            b = np.tile([0.0, 0.0, 0.0, 0.0, self.params.fz_max, -self.params.fz_min],
+            b = np.tile([*np.zeros(len(cone)), self.params.fz_max, -self.params.fz_min],
                         num_stance)
             size = 3 * num_stance
             columns, rows = np.tril_indices(size)   # column-major upper triangle

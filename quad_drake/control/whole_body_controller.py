@@ -26,7 +26,7 @@ the body reference. Each tick:
        min delta_a^T Q1 delta_a + delta_f^T Q2 delta_f
        s.t. S_f (M (qddot_cmd + [delta_a; 0]) + h) = S_f J_c^T (f_MPC + delta_f)
             |f_x| <= mu f_z, |f_y| <= mu f_z, fz_min <= f_z <= fz_max   (f = f_MPC + delta_f,
-            world axes, the MPC's pyramid).
+            world axes, the MPC's pyramid or octagon: controller.*.friction_cone).
    The equality gives delta_a = b + A delta_f (M_ff is 6x6 and positive definite), which
    leaves a small QP in delta_f; its unconstrained minimum (one linear solve) is the answer
    whenever it satisfies the inequalities, else the QP is solved (clarabel). Any failure or
@@ -56,6 +56,12 @@ from quad_drake.common.rotations import (
 )
 from quad_drake.common.timing import timed
 from quad_drake.control import motor_command
+from quad_drake.control.friction_cone import (
+    FRICTION_CONES,
+    clip_into_cone,
+    friction_rows,
+    friction_violation,
+)
 from quad_drake.control.swing_trajectory import latch_liftoff, reach_down, swing_reference
 
 SOLVERS = ("closed_form_then_clarabel", "clarabel", "osqp")
@@ -102,7 +108,8 @@ class WholeBodyControllerParams:
         acceleration instead, which on the A1 (legs 56 % of the mass, the MPC's lumped
         model) left the swing feet 1 cm off their reference at touchdown and tracked pitch
         7x worse in the trot_flat scenario.
-    friction_coefficient: mu of the pyramid |fx|, |fy| <= mu fz (world axes).
+    friction_coefficient: mu of the friction cone |f_t| <= mu fz (world axes);
+    friction_cone: its linear approximation, "pyramid" or "octagon" (as ConvexMpcParams).
     fz_min, fz_max [N]: bounds on a stance foot's vertical force.
     kp_joint_swing [N m/rad], kd_joint_swing [N m s/rad]: motor PD of swing legs around the
         task hierarchy's joint targets; kp_joint_stance, kd_joint_stance: the same in stance.
@@ -144,6 +151,7 @@ class WholeBodyControllerParams:
     weight_delta_a: list[float] = dataclasses.field(default_factory=lambda: [10.0] * 6)
     weight_delta_f: list[float] = dataclasses.field(default_factory=lambda: [0.01] * 3)
     friction_coefficient: float = 0.6
+    friction_cone: str = "pyramid"
     fz_min: float = 0.0
     fz_max: float = 150.0
     kp_joint_swing: float = 20.0
@@ -193,6 +201,9 @@ class WholeBodyControllerParams:
         if finite("friction_coefficient") <= 0:
             raise ValueError(f"{prefix}friction_coefficient: must be > 0, "
                              f"got {self.friction_coefficient!r}")
+        if self.friction_cone not in FRICTION_CONES:
+            raise ValueError(f"{prefix}friction_cone: must be one of "
+                             f"{', '.join(FRICTION_CONES)}, got {self.friction_cone!r}")
         if finite("fz_min") < 0:
             raise ValueError(f"{prefix}fz_min: must be >= 0 N, got {self.fz_min!r}")
         if finite("fz_max") <= self.fz_min:
@@ -770,27 +781,26 @@ class WholeBodyController(LeafSystem):
         f = forces.reshape(-1, 3)
         fz = f[:, 2]
         params = self._params
-        tangential = np.abs(f[:, 0:2]).max(axis=1) - self._mu * fz
+        tangential = friction_violation(f, self._mu, params.friction_cone)
         return bool(fz.min() >= params.fz_min - tolerance
                     and fz.max() <= params.fz_max + tolerance
                     and tangential.max() <= tolerance)
 
     def _project(self, forces) -> np.ndarray:
-        """Clips fz into its bounds, then fx, fy into the pyramid (removes residuals)."""
+        """Clips fz into its bounds, then fx, fy into the cone's approximation (removes
+        residuals)."""
         f = forces.reshape(-1, 3).copy()
         f[:, 2] = np.clip(f[:, 2], self._params.fz_min, self._params.fz_max)
-        limit = self._mu * f[:, 2:3]
-        f[:, 0:2] = np.clip(f[:, 0:2], -limit, limit)
-        return f.reshape(-1)
+        return clip_into_cone(f, self._mu, self._params.friction_cone).reshape(-1)
 
     def _constraint_rows(self, n):
-        """G, g0 with G f <= g0 for n / 3 stance feet: per foot the four pyramid rows,
+        """G, g0 with G f <= g0 for n / 3 stance feet: per foot the friction cone's rows,
         fz <= fz_max and -fz <= -fz_min."""
-        mu = self._mu
-        foot = np.array([[1.0, 0.0, -mu], [-1.0, 0.0, -mu], [0.0, 1.0, -mu],
-                         [0.0, -1.0, -mu], [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]])
+        cone = friction_rows(self._mu, self._params.friction_cone)
+        foot = np.vstack([cone, [[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]])
         G = scipy.sparse.kron(scipy.sparse.identity(n // 3), foot, format="csc")
-        g0 = np.tile([0.0, 0.0, 0.0, 0.0, self._params.fz_max, -self._params.fz_min], n // 3)
+        g0 = np.tile([*np.zeros(len(cone)), self._params.fz_max, -self._params.fz_min],
+                     n // 3)
         return G, g0
 
     def _solve_clarabel(self, hessian, gradient, f_mpc):
