@@ -282,11 +282,13 @@ def trial_file_name(row: dict) -> str:
 
 def write_trial_scenarios(out: Path, tasks) -> Path:
     """Writes each task's scenario (under the name `trial`) to out/trials/; returns it."""
+    from quad_drake.scenario import named_scenario_yaml
+
     folder = out / "trials"
     folder.mkdir(parents=True, exist_ok=True)
     for task in tasks:
         (folder / trial_file_name(task["row"])).write_text(
-            "trial:\n" + "".join(f"  {line}\n" for line in task["scenario_yaml"].splitlines()))
+            named_scenario_yaml("trial", task["scenario_yaml"]))
     return folder
 
 

@@ -26,9 +26,12 @@ from pathlib import Path
 
 from quad_drake.cli import fail
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from sweep import TRIAL_FIELDS  # noqa: E402 - the sibling app's CSV columns
+
 # The per-trial draws that must agree for two rows to be the same trial.
-PLAN_FIELDS = ("trial_seed", "start_dx", "start_dy", "yaw_offset_deg", "vx", "friction",
-               "mass_factor")
+PLAN_FIELDS = tuple(field for field in TRIAL_FIELDS
+                    if field not in ("config", "step_height", "trial", "mass_applied"))
 
 
 def mcnemar_exact(only_a: int, only_b: int) -> float:

@@ -148,10 +148,14 @@ def load_scenario(*, scenario_name: str, scenario_file=None, scenario_text: str 
     return scenario
 
 
+def named_scenario_yaml(name: str, body: str) -> str:
+    """A scenario's YAML body (dump_typed) under `name`, as a scenario file holds it."""
+    return f"{name}:\n" + "".join(f"  {line}\n" for line in body.splitlines())
+
+
 def dump_scenario(scenario: Scenario, name: str) -> str:
     """The resolved scenario as YAML, under its name (loadable with --scenario-file)."""
-    body = dump_typed(scenario)
-    return f"{name}:\n" + "".join(f"  {line}\n" for line in body.splitlines())
+    return named_scenario_yaml(name, dump_typed(scenario))
 
 
 @dataclasses.dataclass

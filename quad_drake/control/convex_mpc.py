@@ -44,7 +44,12 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from quad_drake.common.rotations import rotation_from_roll_pitch_yaw
 from quad_drake.common.timing import timed
-from quad_drake.control.friction_cone import FRICTION_CONES, clip_into_cone, friction_rows
+from quad_drake.control.friction_cone import (
+    FRICTION_CONES,
+    clip_into_cone,
+    foot_constraint_rows,
+    friction_rows,
+)
 
 GRAVITY = 9.81
 """Gravitational acceleration [m/s^2]; the value of the 13th (gravity) state."""
@@ -213,10 +218,9 @@ class ConvexMpcProblem:
         mu = params.friction_coefficient
 
         # Friction cone approximation, per leg: rows a with a f <= 0.
-        cone_leg = friction_rows(mu, params.friction_cone)
-        self._cone_rows = cone_leg.shape[0]
+        self._cone_leg = friction_rows(mu, params.friction_cone)
         self._cone = scipy.sparse.kron(
-            scipy.sparse.identity(NUM_LEGS * n), cone_leg, format="csc")
+            scipy.sparse.identity(NUM_LEGS * n), self._cone_leg, format="csc")
 
         self.prog = MathematicalProgram()
         self.forces_variables = self.prog.NewContinuousVariables(self.num_variables, "f")
@@ -455,10 +459,11 @@ class ConvexMpcProblem:
                 gradient[swing] = 0.0
             self._cost.evaluator().UpdateCoefficients(hessian, gradient, 0.0, is_convex=True)
             self._bounds.evaluator().set_bounds(lower, upper)
-            # Pyramid rows of swing legs (f = 0 already) are dropped by an infinite bound,
+            # Cone rows of swing legs (f = 0 already) are dropped by an infinite bound,
             # which keeps them out of the solver's KKT system.
             self._friction.evaluator().set_bounds(
-                self._friction_lower, np.where(np.repeat(stance.reshape(-1), self._cone_rows), 0.0, np.inf))
+                self._friction_lower,
+                np.where(np.repeat(stance.reshape(-1), len(self._cone_leg)), 0.0, np.inf))
             try:
                 result = self._solver.Solve(self.prog, None, self._solver_options)
             except RuntimeError as error:  # e.g. the solver rejecting numerical data
@@ -488,7 +493,7 @@ class ConvexMpcProblem:
         f = np.where(stance_variables, forces, 0.0).reshape(-1, 3)
         stance = stance_variables[2::3]
         f[stance, 2] = np.clip(f[stance, 2], self.params.fz_min, self.params.fz_max)
-        f = clip_into_cone(f, self.params.friction_coefficient, self.params.friction_cone)
+        f = clip_into_cone(f, self._cone_leg)
         return f.reshape(-1)
 
     def _solve_clarabel_direct(self, hessian, gradient, stance_variables):
@@ -516,12 +521,11 @@ class ConvexMpcProblem:
     def _clarabel_structure(self, num_stance: int):
         """Constraint data and the P sparsity pattern for `num_stance` stance leg-steps."""
         if num_stance not in self._clarabel_cache:
-            cone = friction_rows(self.params.friction_coefficient, self.params.friction_cone)
             # Per stance leg-step: the cone's rows, fz <= fz_max and -fz <= -fz_min.
-            leg_rows = np.vstack([cone, [[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]])
+            leg_rows, leg_bounds = foot_constraint_rows(
+                self._cone_leg, self.params.fz_min, self.params.fz_max)
             A = scipy.sparse.kron(scipy.sparse.identity(num_stance), leg_rows, format="csc")
-            b = np.tile([*np.zeros(len(cone)), self.params.fz_max, -self.params.fz_min],
-                        num_stance)
+            b = np.tile(leg_bounds, num_stance)
             size = 3 * num_stance
             columns, rows = np.tril_indices(size)   # column-major upper triangle
             column_starts = np.concatenate([[0], np.cumsum(np.arange(1, size + 1))])

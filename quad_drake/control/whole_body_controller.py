@@ -59,6 +59,7 @@ from quad_drake.control import motor_command
 from quad_drake.control.friction_cone import (
     FRICTION_CONES,
     clip_into_cone,
+    foot_constraint_rows,
     friction_rows,
     friction_violation,
 )
@@ -377,7 +378,8 @@ class WholeBodyController(LeafSystem):
         self._q2 = params.q2()
         self._q2_tiled = np.tile(self._q2, 4)
         self._damping = params.pseudo_inverse_damping
-        self._mu = params.friction_coefficient
+        # Constant rows a f <= 0 of the friction cone's approximation, per stance foot.
+        self._cone_rows = friction_rows(params.friction_coefficient, params.friction_cone)
         self._qp_cache = {}  # per stance count: solver objects (scratch, data overwritten)
         self._index_cache = {}  # per contact pattern: index arrays (constant)
         self._bits = np.array([1, 2, 4, 8])
@@ -781,7 +783,7 @@ class WholeBodyController(LeafSystem):
         f = forces.reshape(-1, 3)
         fz = f[:, 2]
         params = self._params
-        tangential = friction_violation(f, self._mu, params.friction_cone)
+        tangential = friction_violation(f, self._cone_rows)
         return bool(fz.min() >= params.fz_min - tolerance
                     and fz.max() <= params.fz_max + tolerance
                     and tangential.max() <= tolerance)
@@ -791,16 +793,15 @@ class WholeBodyController(LeafSystem):
         residuals)."""
         f = forces.reshape(-1, 3).copy()
         f[:, 2] = np.clip(f[:, 2], self._params.fz_min, self._params.fz_max)
-        return clip_into_cone(f, self._mu, self._params.friction_cone).reshape(-1)
+        return clip_into_cone(f, self._cone_rows).reshape(-1)
 
     def _constraint_rows(self, n):
         """G, g0 with G f <= g0 for n / 3 stance feet: per foot the friction cone's rows,
         fz <= fz_max and -fz <= -fz_min."""
-        cone = friction_rows(self._mu, self._params.friction_cone)
-        foot = np.vstack([cone, [[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]])
+        foot, bounds = foot_constraint_rows(self._cone_rows, self._params.fz_min,
+                                            self._params.fz_max)
         G = scipy.sparse.kron(scipy.sparse.identity(n // 3), foot, format="csc")
-        g0 = np.tile([*np.zeros(len(cone)), self._params.fz_max, -self._params.fz_min],
-                     n // 3)
+        g0 = np.tile(bounds, n // 3)
         return G, g0
 
     def _solve_clarabel(self, hessian, gradient, f_mpc):
