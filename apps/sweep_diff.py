@@ -93,6 +93,11 @@ def compare(rows_a: dict, rows_b: dict) -> list:
     return result
 
 
+def _format_p(p_value: float) -> str:
+    # Two decimals hide the small p-values that matter ("0.00"); those get two digits.
+    return f"{p_value:.2f}" if p_value >= 0.01 else f"{p_value:.1e}"
+
+
 def markdown(result: list, name_a: str, name_b: str) -> str:
     lines = [f"A = {name_a}", f"B = {name_b}", "",
              "| step height [m] | trials | A climbs | B climbs | A only | B only | "
@@ -100,7 +105,7 @@ def markdown(result: list, name_a: str, name_b: str) -> str:
     for row in result:
         lines.append(f"| {row['step_height']:g} | {row['trials']} | {row['successes_a']} | "
                      f"{row['successes_b']} | {row['only_a']} | {row['only_b']} | "
-                     f"{row['p_value']:.2f} | {row['mean_steps_difference']:+.2f} |")
+                     f"{_format_p(row['p_value'])} | {row['mean_steps_difference']:+.2f} |")
     return "\n".join(lines) + "\n"
 
 

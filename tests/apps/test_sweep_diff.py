@@ -39,6 +39,15 @@ class TestMcNemar(unittest.TestCase):
         # More lopsided, smaller p.
         self.assertLess(app.mcnemar_exact(12, 1), app.mcnemar_exact(8, 1))
 
+    def test_table_keeps_small_p_values(self):
+        # 27 : 5 (the 0.35 s perceptive trot against the 0.5 s one) is p = 1.1e-4, which
+        # two decimals would print as 0.00.
+        row = {"step_height": 0.15, "trials": 80, "successes_a": 45, "successes_b": 67,
+               "only_a": 5, "only_b": 27, "p_value": app.mcnemar_exact(5, 27),
+               "mean_steps_difference": 0.96}
+        self.assertIn("| 1.1e-04 |", app.markdown([row], "a", "b"))
+        self.assertIn("| 0.80 |", app.markdown([{**row, "p_value": 0.8036}], "a", "b"))
+
 
 class TestCompare(unittest.TestCase):
     def test_counts_the_discordant_trials(self):
