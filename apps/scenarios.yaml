@@ -127,7 +127,8 @@ stairs_perceptive_15cm:
     # A 0.35 s trot, not the blind one's 0.5 s: seeing the risers, the swing need not be
     # long enough to clear one from any lift-off, and the shorter diagonal support rolls
     # the trunk less (it rolled 0.3 rad against a 0.05 rad reference on the third tread).
-    # 67/80 randomised climbs against 45/80, 27 : 5 paired (README, "Perception").
+    # 67/80 randomised climbs against 45/80 (27 : 5 paired), and 67/80 against 35/80 on 80
+    # fresh trials (README, "Perception").
     schedule: {cycle_duration: 0.35, early_contact_min_progress: 0.65,
                touchdown_only_descending: true, touchdown_on_mapped_ground: true}
     whole_body: {swing_height: 0.18, stub_distance: 0.05}
