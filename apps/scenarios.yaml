@@ -126,7 +126,7 @@ stairs_perceptive_15cm:
     # 19/40 (README, "Perception").
     # A 0.35 s trot, not the blind one's 0.5 s: seeing the risers, the swing need not be
     # long enough to clear one from any lift-off, and the shorter diagonal support rolls
-    # the trunk less (it rolled 0.3 rad against a 0.05 rad reference on the third tread).
+    # the trunk less (it rolled 0.3 rad against a reference under 0.1 rad on the third tread).
     # 67/80 randomised climbs against 45/80 (27 : 5 paired), and 67/80 against 35/80 on 80
     # fresh trials (README, "Perception").
     schedule: {cycle_duration: 0.35, early_contact_min_progress: 0.65,

@@ -45,7 +45,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from quad_drake.common.rotations import rotation_from_roll_pitch_yaw
 from quad_drake.common.timing import timed
 from quad_drake.control.friction_cone import (
-    FRICTION_CONES,
+    check_friction_cone,
     clip_into_cone,
     foot_constraint_rows,
     friction_rows,
@@ -141,9 +141,7 @@ class ConvexMpcParams:
         if not (math.isfinite(self.friction_coefficient) and self.friction_coefficient > 0):
             raise ValueError(f"{prefix}friction_coefficient: must be > 0, "
                              f"got {self.friction_coefficient!r}")
-        if self.friction_cone not in FRICTION_CONES:
-            raise ValueError(f"{prefix}friction_cone: must be one of "
-                             f"{', '.join(FRICTION_CONES)}, got {self.friction_cone!r}")
+        check_friction_cone(self.friction_cone, prefix)
         if not (math.isfinite(self.fz_min) and self.fz_min >= 0):
             raise ValueError(f"{prefix}fz_min: must be >= 0 N, got {self.fz_min!r}")
         if not (math.isfinite(self.fz_max) and self.fz_max > self.fz_min):

@@ -15,6 +15,14 @@ import numpy as np
 FRICTION_CONES = ("pyramid", "octagon")
 
 
+def check_friction_cone(cone: str, prefix: str):
+    """Raises ValueError naming `prefix`friction_cone unless `cone` is one of FRICTION_CONES
+    (the parameter dataclasses' validation)."""
+    if cone not in FRICTION_CONES:
+        raise ValueError(f"{prefix}friction_cone: must be one of {', '.join(FRICTION_CONES)}, "
+                         f"got {cone!r}")
+
+
 def _normals(cone: str) -> tuple:
     """(unit normals K x 2 of the faces, the face distance as a fraction of mu)."""
     if cone == "pyramid":

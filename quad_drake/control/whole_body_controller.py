@@ -57,7 +57,7 @@ from quad_drake.common.rotations import (
 from quad_drake.common.timing import timed
 from quad_drake.control import motor_command
 from quad_drake.control.friction_cone import (
-    FRICTION_CONES,
+    check_friction_cone,
     clip_into_cone,
     foot_constraint_rows,
     friction_rows,
@@ -202,9 +202,7 @@ class WholeBodyControllerParams:
         if finite("friction_coefficient") <= 0:
             raise ValueError(f"{prefix}friction_coefficient: must be > 0, "
                              f"got {self.friction_coefficient!r}")
-        if self.friction_cone not in FRICTION_CONES:
-            raise ValueError(f"{prefix}friction_cone: must be one of "
-                             f"{', '.join(FRICTION_CONES)}, got {self.friction_cone!r}")
+        check_friction_cone(self.friction_cone, prefix)
         if finite("fz_min") < 0:
             raise ValueError(f"{prefix}fz_min: must be >= 0 N, got {self.fz_min!r}")
         if finite("fz_max") <= self.fz_min:
