@@ -508,8 +508,15 @@ class WholeBodyController(LeafSystem):
         # Contact and swing references (lift-off points latched as in LegController).
         stance = contact > 0.5
         _, swing_legs, stance_rows, swing_rows = self._contact_indices(stance)
-        restart = stance | was_stance
-        liftoff = latch_liftoff(liftoff_previous[:12].reshape(4, 3), p_WF, stance, was_stance)
+        # A swing also starts afresh after a reach: a foot that unloads a tick before its
+        # scheduled lift-off reaches down for that tick, and its next swing must not keep
+        # the reach's start (REACHING put the reference at the swing's end, the foothold
+        # on the ground, from the first tick: the foot dragged along the tread until the
+        # stumble reflex restarted the swing from where it was).
+        was_reaching = (liftoff_previous[12:16] >= REACHING) & (progress < 1.0)
+        restart = stance | was_stance | was_reaching
+        liftoff = latch_liftoff(liftoff_previous[:12].reshape(4, 3), p_WF, stance,
+                                was_stance | was_reaching)
         swing_start = np.where(restart, 0.0, liftoff_previous[12:16])
         # The lift-off height survives a stub restart: the apex stays above it.
         liftoff_z = np.where(restart, p_WF[:, 2], liftoff_previous[16:20])

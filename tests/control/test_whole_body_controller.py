@@ -11,7 +11,7 @@ import dataclasses
 import unittest
 
 import numpy as np
-from numpy.testing import assert_allclose, assert_array_equal
+from numpy.testing import assert_allclose, assert_array_equal, assert_array_less
 from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
@@ -467,6 +467,35 @@ class TestWholeBodyController(unittest.TestCase):
         solution = dut.calc_solution(context)
         assert_allclose(solution.liftoff[[1, 2]], p_WF0[[1, 2]], atol=1e-12)
         assert_allclose(solution.liftoff[[0, 3]], p_WF0[[0, 3]] + [0.05, 0, 0], atol=1e-12)
+
+    def test_swing_after_a_reach_starts_from_the_foot(self):
+        """A foot that unloads a tick before its lift-off reaches down for that tick
+        (planned stance, no contact: swing progress 1); the swing that follows starts from
+        where the foot is and rises, as any swing does, instead of keeping the reach's
+        latched start (which held its reference on the foothold)."""
+        params = WholeBodyControllerParams()
+        inputs = self.standing_inputs()
+        inputs.contact = np.array([1.0, 0.0, 0.0, 1.0])
+        inputs.foot_forces = self.static_forces(inputs)
+        inputs.swing_progress = np.array([0.0, 1.0, 1.0, 0.0])
+        p_WF0 = self.foot_positions_W(inputs)
+        footholds = p_WF0.copy()
+        footholds[[1, 2], 0] += 0.06
+        inputs.footholds = footholds.reshape(12)
+        dut, context = self.make_dut()
+        self.fix(dut, context, inputs)
+        self.update(dut, context)
+        reach = dut.swing_reference_output.Eval(context).reshape(4, 3)
+        assert_array_less(reach[[1, 2], 2], p_WF0[[1, 2], 2])  # reaching down
+        inputs.swing_progress = np.array([0.0, 0.2, 0.2, 0.0])
+        self.fix(dut, context, inputs)
+        self.update(dut, context)
+        p_ref, _, _ = swing_reference(p_WF0, footholds - [0.0, 0.0, params.touchdown_depth],
+                                      params.swing_height,
+                                      inputs.swing_progress, inputs.swing_duration)
+        swing = dut.swing_reference_output.Eval(context).reshape(4, 3)
+        assert_allclose(swing[[1, 2]], p_ref[[1, 2]], atol=1e-9)
+        assert_array_less(p_WF0[[1, 2], 2] + 0.01, swing[[1, 2], 2])
 
     def test_octagon_keeps_the_forces_inside_the_cone(self):
         """With friction_cone octagon every solved stance force lies inside the cone
