@@ -66,7 +66,9 @@ stairs_down_15cm:
     # keeps going down into the lower tread instead of stopping in the air), and the
     # walking plane's pitch bounded at 0.35 rad (the front feet a tread lower pitched the
     # trunk nose-down past the flight's slope). 4/11 start offsets reach the bottom against
-    # 0/11 (README, "Stairs").
+    # 0/11 (README, "Stairs"). The rolling-feet estimator (the climbing controller keeps
+    # the still-feet one it was tuned with): with still feet the estimate drifted 7 cm rms
+    # on the way down, against 1.4 cm; 12/40 randomised descents against 9/40.
     gait: trot
     wbic: true
     early_contact: true
@@ -77,7 +79,6 @@ stairs_down_15cm:
     whole_body: {swing_height: 0.08, stub_distance: 0.05, touchdown_depth: 0.05}
     footstep: {follow_the_leader: true, foothold_height: liftoff}
     body: {height_offset: 0.03, plane_max_pitch: 0.35}
-    kalman: {rolling_feet: false}
   duration: 15.0
 
 balance_step:

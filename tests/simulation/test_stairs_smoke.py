@@ -19,6 +19,16 @@ class TestPaperScenarios(unittest.TestCase):
         self.assertEqual(report["mpc"]["failures"], 0)
         self.assertEqual(report["wbic"]["fallbacks"], 0)
 
+    def test_stairs_down_15cm_walks_to_the_first_drop(self):
+        # The descent's own controller (8 cm swings, rolling-feet estimator) on the top
+        # landing: it trots to the edge without falling, the estimate close to the truth.
+        scenario = load_scenario(scenario_name="stairs_down_15cm")
+        report = run_scenario(scenario, "stairs_down_15cm", RunOptions(duration=3.5))
+        self.assertFalse(report["fell"], report["fall_reason"])
+        self.assertGreater(report["final_base_position_W"][0], 0.3)
+        self.assertLess(report["estimator"]["position_rms_m"], 0.02)
+        self.assertEqual(report["mpc"]["failures"], 0)
+
     def test_balance_step_puts_the_right_front_paw_on_the_block(self):
         scenario = load_scenario(scenario_name="balance_step")
         report = run_scenario(scenario, "balance_step", RunOptions(duration=4.0))
