@@ -174,6 +174,19 @@ class TestWholeBodyController(unittest.TestCase):
         nominal.foot_forces = self.static_forces(nominal)
         return nominal
 
+    def diagonal_swing_inputs(self, *, progress: float):
+        """Standing inputs with FL and RR in swing at `progress`, their footholds 6 cm
+        ahead of the feet: (inputs, feet p_WF0 4x3, footholds 4x3)."""
+        inputs = self.standing_inputs()
+        inputs.contact = np.array([1.0, 0.0, 0.0, 1.0])
+        inputs.foot_forces = self.static_forces(inputs)
+        inputs.swing_progress = np.array([0.0, progress, progress, 0.0])
+        p_WF0 = self.foot_positions_W(inputs)
+        footholds = p_WF0.copy()
+        footholds[[1, 2], 0] += 0.06
+        inputs.footholds = footholds.reshape(12)
+        return inputs, p_WF0, footholds
+
     def random_inputs(self, rng, *, min_stance=2) -> Inputs:
         """Random attitude (within 0.3 rad), joints near nominal, random velocities, a random
         contact pattern with >= min_stance stance legs, swing phases and footholds, a body
@@ -433,14 +446,7 @@ class TestWholeBodyController(unittest.TestCase):
         """A swing leg's joint targets put its foot on the reference (to first order), the
         swing gains are used and the lift-off point is latched in the state."""
         params = WholeBodyControllerParams()
-        inputs = self.standing_inputs()
-        inputs.contact = np.array([1.0, 0.0, 0.0, 1.0])
-        inputs.foot_forces = self.static_forces(inputs)
-        inputs.swing_progress = np.array([0.0, 0.1, 0.1, 0.0])
-        p_WF0 = self.foot_positions_W(inputs)
-        footholds = p_WF0.copy()
-        footholds[[1, 2], 0] += 0.06
-        inputs.footholds = footholds.reshape(12)
+        inputs, p_WF0, footholds = self.diagonal_swing_inputs(progress=0.1)
         dut, context = self.make_dut()
         self.fix(dut, context, inputs)
         command = self.update(dut, context)
@@ -474,14 +480,7 @@ class TestWholeBodyController(unittest.TestCase):
         where the foot is and rises, as any swing does, instead of keeping the reach's
         latched start (which held its reference on the foothold)."""
         params = WholeBodyControllerParams()
-        inputs = self.standing_inputs()
-        inputs.contact = np.array([1.0, 0.0, 0.0, 1.0])
-        inputs.foot_forces = self.static_forces(inputs)
-        inputs.swing_progress = np.array([0.0, 1.0, 1.0, 0.0])
-        p_WF0 = self.foot_positions_W(inputs)
-        footholds = p_WF0.copy()
-        footholds[[1, 2], 0] += 0.06
-        inputs.footholds = footholds.reshape(12)
+        inputs, p_WF0, footholds = self.diagonal_swing_inputs(progress=1.0)
         dut, context = self.make_dut()
         self.fix(dut, context, inputs)
         self.update(dut, context)
