@@ -68,7 +68,8 @@ stairs_down_15cm:
     # trunk nose-down past the flight's slope). 4/11 start offsets reach the bottom against
     # 0/11 (README, "Stairs"). The rolling-feet estimator (the climbing controller keeps
     # the still-feet one it was tuned with): with still feet the estimate drifted 7 cm rms
-    # on the way down, against 1.4 cm; 19/80 randomised descents against 14/80.
+    # on the way down, against 1.4 cm; 19/80 randomised descents against 14/80 (both with
+    # the plant's former `lagged` contact; 30/80 with `similar`, README "Stairs").
     gait: trot
     wbic: true
     early_contact: true

@@ -65,7 +65,7 @@ class TestNamedScenarios(unittest.TestCase):
         self.assertTrue(dut.controller.early_contact and dut.controller.walking_plane)
         # Unset keys keep the dataclass defaults.
         self.assertEqual(_comparable(dut.plant_config), _comparable(Scenario().plant_config))
-        self.assertEqual(dut.plant_config.discrete_contact_approximation, "lagged")
+        self.assertEqual(dut.plant_config.discrete_contact_approximation, "similar")
 
 
 class TestScenarioText(unittest.TestCase):

@@ -10,13 +10,14 @@ import unittest
 
 import numpy as np
 import pinocchio as pin
-from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.multibody.plant import AddMultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import DiagramBuilder
 
 from quad_drake.robot.drake_plant import add_robot_to_plant
 from quad_drake.robot.index_maps import IndexMaps
 from quad_drake.robot.model import Robot, RobotConfig
+from quad_drake.scenario import Scenario
 
 NUM_SAMPLES = 5
 TOLERANCE = 1e-9
@@ -39,8 +40,7 @@ class _DynamicsAgreementCases:
     @classmethod
     def setUpClass(cls):
         cls.robot = Robot(RobotConfig(cls.robot_name))
-        config = MultibodyPlantConfig(time_step=0.001, contact_model="point",
-                                      discrete_contact_approximation="lagged")
+        config = Scenario().plant_config
         cls.plant, scene_graph = AddMultibodyPlant(config, DiagramBuilder())
         cls.instance = add_robot_to_plant(cls.plant, scene_graph, cls.robot, friction=0.8)
         cls.plant.Finalize()

@@ -6,9 +6,10 @@ import unittest
 
 import numpy as np
 from numpy.testing import assert_allclose
-from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.multibody.plant import AddMultibodyPlant
 from pydrake.systems.framework import DiagramBuilder
 
+from quad_drake.scenario import Scenario
 from quad_drake.terrain.terrains import (
     GROUND_HALF_EXTENT, Flat, Slope, Stairs, Step, TerrainError)
 
@@ -22,9 +23,7 @@ _EDGE_CLEARANCE = 0.01
 def _query_object(terrain):
     """The SceneGraph QueryObject of a plant holding only `terrain`."""
     builder = DiagramBuilder()
-    config = MultibodyPlantConfig(time_step=0.001, contact_model="point",
-                                  discrete_contact_approximation="lagged")
-    plant, scene_graph = AddMultibodyPlant(config, builder)
+    plant, scene_graph = AddMultibodyPlant(Scenario().plant_config, builder)
     terrain.add_to_plant(plant, 0.8)
     plant.Finalize()
     diagram = builder.Build()
