@@ -58,9 +58,9 @@ class VisualizationConfig:
 
 def _default_plant_config():
     # 1 kHz, point contact, SAP's "similar" approximation (Drake 1.58 has no TAMSI). Not
-    # "lagged": it bounds friction by the previous step's normal force, so a foot being
-    # loaded gets too little friction and one being unloaded too much (a tread foot slid
-    # at zero friction under 37 N; tests/simulation/test_contact_friction.py).
+    # "lagged": it bounds friction by a normal force from the previous step's state, so a
+    # foot being loaded gets too little friction and one being unloaded too much (a tread
+    # foot slid at zero friction under 37 N; tests/simulation/test_contact_friction.py).
     return MultibodyPlantConfig(time_step=0.001, contact_model="point",
                                 discrete_contact_approximation="similar")
 

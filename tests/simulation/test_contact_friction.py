@@ -5,8 +5,9 @@ terrain, pushed sideways at half its weight while a lift unloads it in 20 ms: it
 until mu f_n falls below the push and then slide at the bound, never with more friction
 than mu f_n. And dropped onto the terrain while pushed past the cone, it slides at the
 bound from its first contact, never with less. Drake's "lagged" approximation fails both (its
-friction bound is the previous step's normal force: 1.89 f_n while unloading, down to zero
-at a touchdown), which on the stairs let a loaded foot slide off a tread at zero friction.
+friction bound is a normal force from the previous step's state: 1.51 f_n while
+unloading, up to 0.68 f_n short of it at a touchdown), which on the stairs let a loaded foot slide off a tread
+at zero friction.
 """
 
 import unittest
