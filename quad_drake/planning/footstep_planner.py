@@ -71,7 +71,12 @@ class FootstepPlannerParams:
     the module docstring;
     latch_progress, the swing progress from which a foothold keeps to the height (tread)
     it had then; touchdown_tolerance [m]: the touchdown_gate output's (a sole higher than
-    this above the mapped ground under the foot's centre is not on the ground)."""
+    this above the mapped ground under the foot's centre is not on the ground).
+    longitudinal_inset [m] (0 = MIT's): each front foothold this far behind its shoulder
+    and each hind one this far ahead, along the body. Why: on stairs whose tread is
+    shorter than the shoulders' spacing (the A1's 0.366 m on 18 cm / 25 cm steps) the
+    feet of one side stand two risers apart much of the time, and a front leg folds onto
+    a nose while its hind leg is at its reach; a shorter stance spans fewer treads."""
 
     velocity_gain: float = 0.03
     max_step_fraction: float = 0.35
@@ -92,6 +97,7 @@ class FootstepPlannerParams:
     search_radius: float = 0.15
     leader_history: int = 4
     period: float = 0.002
+    longitudinal_inset: float = 0.0
 
     def validate(self):
         if not 0 < self.max_step_fraction <= 1:
@@ -128,6 +134,8 @@ class FootstepPlannerParams:
             raise ValueError("controller.footstep.leader_history: must be an integer >= 1")
         if not self.period > 0:
             raise ValueError("controller.footstep.period: must be > 0 s")
+        if not 0 <= self.longitudinal_inset < 0.15:
+            raise ValueError("controller.footstep.longitudinal_inset: must be in [0, 0.15) m")
 
 
 def raibert_footholds(*, p_BH_shoulders, p_WB, yaw, v_WB, command, swing_remaining,
@@ -144,6 +152,10 @@ def raibert_footholds(*, p_BH_shoulders, p_WB, yaw, v_WB, command, swing_remaini
     # Hips at touchdown: moved by the commanded velocity, turned by the yaw rate.
     yaw_touchdown = yaw + command[2] * remaining
     ct, st = np.cos(yaw_touchdown), np.sin(yaw_touchdown)
+    inset = params.longitudinal_inset
+    if inset > 0:
+        p_BH_shoulders = np.array(p_BH_shoulders, dtype=float)
+        p_BH_shoulders[:, 0] -= np.sign(p_BH_shoulders[:, 0]) * inset
     hip_x = ct * p_BH_shoulders[:, 0] - st * p_BH_shoulders[:, 1]
     hip_y = st * p_BH_shoulders[:, 0] + ct * p_BH_shoulders[:, 1]
     p_hip = p_WB[:2] + np.outer(remaining, v_desired) + np.stack([hip_x, hip_y], axis=1)
