@@ -13,7 +13,7 @@ import numpy as np
 from numpy.testing import assert_allclose
 from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
-from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.multibody.plant import AddMultibodyPlant
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
@@ -30,6 +30,7 @@ from quad_drake.robot.leg_kinematics import (
     leg_jacobians_in_base,
 )
 from quad_drake.robot.model import Robot, RobotConfig
+from quad_drake.scenario import Scenario
 
 GRAVITY_W = np.array([0.0, 0.0, -9.81])
 PERIOD = 0.002
@@ -427,9 +428,7 @@ class TestGroundTruthEstimator(unittest.TestCase):
     def test_matches_plant(self):
         """Ground-truth outputs equal the plant's frame queries at a random state."""
         robot = Robot(RobotConfig("a1"))
-        config = MultibodyPlantConfig(time_step=0.001, contact_model="point",
-                                      discrete_contact_approximation="lagged")
-        plant, scene_graph = AddMultibodyPlant(config, DiagramBuilder())
+        plant, scene_graph = AddMultibodyPlant(Scenario().plant_config, DiagramBuilder())
         instance = add_robot_to_plant(plant, scene_graph, robot, friction=0.8)
         plant.Finalize()
         estimator = GroundTruthEstimator(plant=plant, model_instance=instance, robot=robot)

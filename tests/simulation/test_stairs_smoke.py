@@ -8,12 +8,17 @@ from quad_drake.scenario import load_scenario
 from quad_drake.simulation.runner import RunOptions, run_scenario
 
 
+def _run(name, duration):
+    """The named scenario's report after `duration` simulated seconds."""
+    return run_scenario(load_scenario(scenario_name=name), name,
+                        RunOptions(duration=duration))
+
+
 class TestPaperScenarios(unittest.TestCase):
     def test_stairs_blind_15cm_walks_to_the_stairs(self):
         # 3.5 s: the rise, the start of the slow trot and the first strides towards the
         # first riser (0.8 m ahead), every modification on.
-        scenario = load_scenario(scenario_name="stairs_blind_15cm")
-        report = run_scenario(scenario, "stairs_blind_15cm", RunOptions(duration=3.5))
+        report = _run("stairs_blind_15cm", 3.5)
         self.assertFalse(report["fell"], report["fall_reason"])
         self.assertGreater(report["final_base_position_W"][0], 0.3)
         self.assertEqual(report["mpc"]["failures"], 0)
@@ -22,16 +27,14 @@ class TestPaperScenarios(unittest.TestCase):
     def test_stairs_down_15cm_walks_to_the_first_drop(self):
         # The descent's own controller (8 cm swings, rolling-feet estimator) on the top
         # landing: it trots to the edge without falling, the estimate close to the truth.
-        scenario = load_scenario(scenario_name="stairs_down_15cm")
-        report = run_scenario(scenario, "stairs_down_15cm", RunOptions(duration=3.5))
+        report = _run("stairs_down_15cm", 3.5)
         self.assertFalse(report["fell"], report["fall_reason"])
         self.assertGreater(report["final_base_position_W"][0], 0.3)
         self.assertLess(report["estimator"]["position_rms_m"], 0.02)
         self.assertEqual(report["mpc"]["failures"], 0)
 
     def test_balance_step_puts_the_right_front_paw_on_the_block(self):
-        scenario = load_scenario(scenario_name="balance_step")
-        report = run_scenario(scenario, "balance_step", RunOptions(duration=4.0))
+        report = _run("balance_step", 4.0)
         self.assertFalse(report["fell"], report["fall_reason"])
         # Stopped (the command ends at 2.5 s) with the body level within a few degrees.
         self.assertLess(report["pitch_rms_error_rad"], 0.1)
