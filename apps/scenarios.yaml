@@ -30,14 +30,21 @@ stairs_blind_15cm:
     walking_plane: true
     pitch_roll_heuristics: true
     global_height_heuristic: false
-    # A slower trot (0.25 s swings) with an 18 cm swing: blind, every riser must be cleared
+    # A slower trot (0.25 s swings) with a 20 cm swing: blind, every riser must be cleared
     # from any lift-off. A foot that still hits one restarts its swing upwards (stub).
-    # (Measured worse: the swing that rises first and moves at its apex, rise_fraction
-    # 0.35 and lift_fraction 0.15: 0/6 against 6/6 start offsets at 10 cm; higher swings
-    # fold the leg past its reach: 20 cm fell on flat ground.)
+    # Footholds 3 cm inside the shoulders along the body (the feet of a side span fewer
+    # treads), and a foot counts as lifted only after 10 ticks (20 ms) under the sensor's
+    # off threshold: with 2 a stance foot's impact bounce made it "lost", so the scheduler
+    # had it reach down and the MPC plan it no force, on and off every few ms.
+    # With the three: 49/120 randomised climbs of the 15 cm flight against 16/120 (42 : 9
+    # paired; README, "Stairs"). (Measured worse, 40 trials each against 15-22: swings of
+    # 16 cm (0/40; 22 cm fell on flat ground: the 0.25 s swing could not come back down in
+    # time), cycles of 0.45 and 0.6 s, height offsets of 0 and 6 cm, blocked-swing memory,
+    # a 10 % lift fraction, 40 ms debounce.)
     schedule: {cycle_duration: 0.5, early_contact_min_progress: 0.65}
-    whole_body: {swing_height: 0.18, stub_distance: 0.05}
-    footstep: {follow_the_leader: true, foothold_height: liftoff}
+    whole_body: {swing_height: 0.20, stub_distance: 0.05}
+    footstep: {follow_the_leader: true, foothold_height: liftoff, longitudinal_inset: 0.03}
+    contact: {debounce_off_ticks: 10}
     body: {height_offset: 0.03}
     # This blind controller was tuned with the Cheetah's still-feet estimator, and with it
     # it climbs 10 cm 10/10 in apps/sweep.py, against 6/10 with the rolling-feet model

@@ -136,14 +136,16 @@ class ControllerConfig:
     def resolved(self) -> "ControllerConfig":
         """The configuration that runs: itself, or with `baseline` every modification off
         (the paper's four, and ours: follow-the-leader footholds at lift-off height, blocked
-        swings, the stumble reflex, the stairs swing profile, the slip gate)."""
+        swings, footholds moved along the body, the stumble reflex, the stairs swing
+        profile, the slip gate)."""
         if not self.baseline:
             return self
         return dataclasses.replace(
             self, early_contact=False, walking_plane=False, pitch_roll_heuristics=False,
             global_height_heuristic=False,
             footstep=dataclasses.replace(self.footstep, follow_the_leader=False,
-                                         foothold_height="stance_mean", blocked_distance=0.0),
+                                         foothold_height="stance_mean", blocked_distance=0.0,
+                                         longitudinal_inset=0.0),
             kalman=dataclasses.replace(self.kalman, slip_speed=0.0),
             whole_body=dataclasses.replace(self.whole_body, stub_distance=0.0,
                                            lift_fraction=0.0, rise_fraction=0.5))
