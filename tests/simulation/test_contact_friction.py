@@ -4,15 +4,18 @@ A foot-sized sphere (its rotational inertia large, so it slides instead of rolli
 terrain, pushed sideways at half its weight while a lift unloads it in 20 ms: it must stick
 until mu f_n falls below the push and then slide at the bound, never with more friction
 than mu f_n. And dropped onto the terrain while pushed past the cone, it slides at the
-bound from its first contact, never with less. Drake's "lagged" approximation fails both (its
-friction bound is a normal force from the previous step's state: 1.51 f_n while
-unloading, up to 0.68 f_n short of it at a touchdown), which on the stairs let a loaded foot slide off a tread
-at zero friction.
+bound from its first contact, never with less. Drake's "lagged" approximation fails both
+(its friction bound is a normal force from the previous step's state: 1.51 f_n while
+unloading, up to 0.68 f_n short of it at a touchdown), which on the stairs let a loaded
+foot slide off a tread at zero friction.
 """
 
 import unittest
 
 import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.geometry import Sphere
+from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialForce, SpatialVelocity
 from pydrake.multibody.plant import (
     AddMultibodyPlant,
@@ -20,9 +23,6 @@ from pydrake.multibody.plant import (
     ExternallyAppliedSpatialForce,
 )
 from pydrake.multibody.tree import SpatialInertia, UnitInertia
-from pydrake.common.value import AbstractValue
-from pydrake.geometry import Sphere
-from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
