@@ -52,12 +52,18 @@ class BodyReferenceParams:
     level staircase fit a plane rolled by up to atan(rise / stance width) (0.5 rad for the
     A1 on 15 cm steps); a side slope steeper than the bound is not representable blind.
     max_leg_extension (0 = off): the walking plane's height reference is lowered until no
-    stance foot is farther from its shoulder than this fraction of the leg's reach (thigh
-    + calf). Why: on stairs a hind foot still on the lower tread is below the plane fitted
+    foot is farther from its shoulder than this fraction of the leg's reach (thigh +
+    calf). Why: on stairs a hind foot still on the lower tread is below the plane fitted
     to all four, and at the plane's height its leg is straight at the knee's joint limit,
-    where it can neither push nor lift off. lowest_base_above_feet [m]: that limit never
-    takes the base origin lower than this above the highest stance foot's sole (the trunk
-    must stay clear of the tread the front feet stand on)."""
+    where it can neither push nor lift off. Every foot, not only the stance feet: a foot
+    reaching for a late contact (paper 3.5) is not in stance, and with the stance feet
+    alone the body rose as the hind feet stepped up until that foot could no longer
+    reach its tread (at 18 cm a front foot reached for 0.2 s, 0.15 s of it with one hind
+    foot carrying the robot); a foot in swing is nearer its shoulder than in stance,
+    except at its ends, where it is where a stance foot would be.
+    lowest_base_above_feet [m]: that limit never takes the base origin lower than this
+    above the highest stance foot's sole (the trunk must stay clear of the tread the front
+    feet stand on)."""
 
     max_acceleration: float = 1.5
     max_yaw_acceleration: float = 4.0
@@ -242,7 +248,7 @@ class BodyReference(LeafSystem):
                     lowest = (feet[stance, 2].max() - self._foot_radius
                               + params.lowest_base_above_feet)
                     height = reach_limited_height(
-                        p_WB=p_WB, rpy=rpy, p_BS=self._p_BS[stance], p_WF=feet[stance],
+                        p_WB=p_WB, rpy=rpy, p_BS=self._p_BS, p_WF=feet,
                         max_length=self._max_leg_length)
                     target[0] = min(p_WB[2], max(height, lowest)) + p_BC_W[2]
             if self._global_height is not None:

@@ -40,7 +40,8 @@ class TestBodyReferenceReach(unittest.TestCase):
     walking plane through the four puts the body where RR cannot reach; with
     max_leg_extension the height reference comes down until it can."""
 
-    def _desired_height(self, max_leg_extension, lowest_base_above_feet=0.15):
+    def _desired_height(self, max_leg_extension, lowest_base_above_feet=0.15,
+                        contact=(1, 1, 1, 1)):
         from pydrake.systems.analysis import Simulator
 
         robot = Robot(RobotConfig("a1"))
@@ -61,6 +62,10 @@ class TestBodyReferenceReach(unittest.TestCase):
         dut.foot_positions_input.FixValue(context, feet.reshape(12))
         dut.contact_input.FixValue(context, np.ones(4))
         simulator.AdvanceTo(1.0)  # past the start rise
+        if not all(contact):
+            # A leg reaching for a late contact: planned in stance, reported contact 0.
+            dut.contact_input.FixValue(context, np.asarray(contact, dtype=float))
+            simulator.AdvanceTo(1.5)
         desired = dut.desired_state_output.Eval(context)
         rpy, p_WC = desired[0:3], desired[3:6]
         p_WB = p_WC - rotation_from_roll_pitch_yaw(*rpy) @ robot.p_BCom_nominal
@@ -76,6 +81,15 @@ class TestBodyReferenceReach(unittest.TestCase):
         height, lengths, reach = self._desired_height(0.85)
         self.assertLess(height, free_height)
         assert_allclose(lengths.max(), 0.85 * reach, atol=1e-9)
+
+    def test_limit_keeps_a_reaching_foot_within_reach(self):
+        """RR reaching for its tread (contact 0): the body still comes down until it can
+        reach it, as when it stood there; with the stance feet alone it would rise out of
+        its reach."""
+        stance_height, _, reach = self._desired_height(0.85)
+        height, lengths, _ = self._desired_height(0.85, contact=(1, 1, 0, 1))
+        assert_allclose(height, stance_height, atol=1e-9)
+        assert_allclose(lengths[2], 0.85 * reach, atol=1e-9)
 
     def test_limit_never_takes_the_base_below_the_floor_over_the_highest_foot(self):
         free_height, _, _ = self._desired_height(0.0)
