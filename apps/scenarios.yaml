@@ -127,12 +127,13 @@ stairs_perceptive_15cm:
     # is no touchdown; a foot lifting off against a mapped riser rises over its nose
     # before it moves (lift fraction 0.35 there, 0.2 at 10 cm). Measured over 11 start
     # offsets: 7/11 climbs against 4/11 without (README, "Perception").
-    # The height reference comes down until no foot is farther than 85 % of the leg's
+    # The height reference comes down until no foot is farther than 90 % of the leg's
     # reach from its shoulder: at the walking plane's height a hind foot still on the
     # lower tread had its leg straight at the knee's limit, unable to lift off (README).
     # Every foot, not only the stance feet: a front foot reaching for its tread was left
-    # out, the body rose out of its reach, and one hind foot carried the robot; at 18 cm
-    # 43/120 randomised climbs against 11/120 (README, "Perception").
+    # out, the body rose out of its reach, and one hind foot carried the robot. At 18 cm,
+    # 43/120 randomised climbs against 11/120 with 85 %, then 44/80 with 90 % against
+    # 26/80 with 85 %; at 15 cm 90 % gave 36/40 against 39/40 (README, "Perception").
     # And a contact where the map puts the ground more than 5 cm below the sole (a foot
     # caught on a step's nose) is no touchdown either: 23/40 randomised climbs against
     # 19/40 (README, "Perception").
@@ -145,7 +146,7 @@ stairs_perceptive_15cm:
                touchdown_only_descending: true, touchdown_on_mapped_ground: true}
     whole_body: {swing_height: 0.18, stub_distance: 0.05}
     footstep: {foothold_height: liftoff, step_lift_fraction_at_riser: 0.35}
-    body: {height_offset: 0.03, max_leg_extension: 0.85}
+    body: {height_offset: 0.03, max_leg_extension: 0.90}
   duration: 15.0
 
 stairs_perceptive_18cm:
