@@ -23,13 +23,8 @@ import numpy as np
 
 from quad_drake.cli import add_scenario_arguments, fail, scenario_from_arguments
 from quad_drake.scenario import make_diagram
-from quad_drake.simulation.footfalls import (
-    FOOTFALL_KINDS,
-    Footfall,
-    foot_positions_from_states,
-    footfalls,
-)
-from quad_drake.simulation.report import verdict
+from quad_drake.simulation.footfalls import FOOTFALL_KINDS, Footfall, footfalls
+from quad_drake.simulation.report import foot_positions_from_states, verdict
 from quad_drake.simulation.runner import RunOptions, run_scenario
 from quad_drake.terrain.terrains import Stairs
 from quad_drake.visualization.meshcat_server import start_meshcat

@@ -19,9 +19,8 @@ and classified (r the foot radius, `tolerance` the slack on heights):
                 (a stumble, or a touchdown that will slide down it);
     tread       anything else.
 
-Why: on blind stairs most falls follow a foot that came down on or against a nose, and
-counting them per run says whether a change moved the feet off the noses or only changed
-how the robot survives them.
+Why: a blind foot cannot see a nose, and counting these per run says whether a change
+moved the feet off the noses or only changed how the robot survives them.
 """
 
 import dataclasses
@@ -84,17 +83,4 @@ def footfalls(stairs, times, p_WF, contact, foot_radius: float, tolerance: float
                                                       tolerance)
         result.append(Footfall(time=float(times[tick]), leg=LEG_NAMES[leg], kind=kind,
                                riser=riser, u_nose=u_nose, sole_above_ground=sole))
-    return result
-
-
-def foot_positions_from_states(plant, model_instance, foot_frame_names, states) -> np.ndarray:
-    """p_WF (N x 4 x 3) of the feet from logged plant states (N x (nq + nv))."""
-    context = plant.CreateDefaultContext()
-    frames = [plant.GetFrameByName(name, model_instance) for name in foot_frame_names]
-    nq = plant.num_positions()
-    result = np.empty((len(states), len(frames), 3))
-    for row, state in enumerate(states):
-        plant.SetPositions(context, state[:nq])
-        for leg, frame in enumerate(frames):
-            result[row, leg] = frame.CalcPoseInWorld(context).translation()
     return result

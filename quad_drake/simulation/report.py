@@ -79,6 +79,19 @@ def _tracking_errors(times, commands, yaw, v_W, w_W):
     return _rms(velocity_error[window]), _rms(yaw_rate_error[window])
 
 
+def foot_positions_from_states(plant, model_instance, foot_frame_names, states) -> np.ndarray:
+    """p_WF (N x 4 x 3) of the feet from logged plant states (N rows of q, or of [q, v])."""
+    context = plant.CreateDefaultContext()
+    frames = [plant.GetFrameByName(name, model_instance) for name in foot_frame_names]
+    nq = plant.num_positions()
+    result = np.empty((len(states), len(frames), 3))
+    for row, state in enumerate(states):
+        plant.SetPositions(context, state[:nq])
+        for leg, frame in enumerate(frames):
+            result[row, leg] = frame.CalcPoseInWorld(context).translation()
+    return result
+
+
 def map_errors(terrain_map, terrain) -> dict:
     """terrain_map's height errors against the true terrain (see module docstring)."""
     centers = terrain_map.cell_centers()[terrain_map.known()]
@@ -127,15 +140,10 @@ def build_report(*, name, scenario, sim, logs, fall_record, wall_time_s,
         pitch_error = rpy[:, 1] - reference[:, 1]
         roll_error = rpy[:, 0] - reference[:, 0]
     else:
-        context = plant.CreateDefaultContext()
-        foot_frames = [plant.GetFrameByName(foot, sim.model_instance)
-                       for foot in robot.foot_frame_names]
-        mean_foot_z = []
-        for k in range(q.shape[1]):
-            plant.SetPositions(context, q[:, k])
-            mean_foot_z.append(np.mean([
-                frame.CalcPoseInWorld(context).translation()[2] for frame in foot_frames]))
-        height_error = base[:, 2] - (np.array(mean_foot_z) - robot.foot_radius) - nominal
+        p_WF = foot_positions_from_states(plant, sim.model_instance, robot.foot_frame_names,
+                                          q.T)
+        mean_foot_z = p_WF[:, :, 2].mean(axis=1)
+        height_error = base[:, 2] - (mean_foot_z - robot.foot_radius) - nominal
         pitch_error, roll_error = rpy[:, 1], rpy[:, 0]
     terrain_below = scenario.terrain.height_at(base[:, 0], base[:, 1])
 
