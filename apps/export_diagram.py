@@ -47,7 +47,9 @@ def normalized_graphviz(diagram) -> str:
         number = match.group(2)
         return match.group(1) + names[number] if number in names else match.group(0)
 
-    lines = [re.sub(r"\b(s|cluster|_)(\d+)", rename, line) for line in text.splitlines()]
+    # (clusters<id>in / out: a sub-Diagram's exported ports.)
+    lines = [re.sub(r"\b(clusters|s|cluster|_)(\d+)", rename, line)
+             for line in text.splitlines()]
     output, edges = [], []
     for line in lines + [""]:
         if "->" in line:

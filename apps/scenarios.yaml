@@ -142,11 +142,15 @@ stairs_perceptive_15cm:
     # the trunk less (it rolled 0.3 rad against a reference under 0.1 rad on the third tread).
     # 67/80 randomised climbs against 45/80 (27 : 5 paired), and 67/80 against 35/80 on 80
     # fresh trials (README, "Perception").
+    # And where the map shows steps the robot takes them at 0.2 m/s at most, whatever the
+    # command (planning/speed_limit.py): at 18 cm, 30/40 randomised climbs against 19/40
+    # (17 : 6 paired; commands of 0.3-0.4 m/s had climbed 4 of 19; README, "Perception").
     schedule: {cycle_duration: 0.35, early_contact_min_progress: 0.65,
                touchdown_only_descending: true, touchdown_on_mapped_ground: true}
     whole_body: {swing_height: 0.18, stub_distance: 0.05}
     footstep: {foothold_height: liftoff, step_lift_fraction_at_riser: 0.35}
     body: {height_offset: 0.03, max_leg_extension: 0.90}
+    speed_limit: {max_speed: 0.20}
   duration: 15.0
 
 stairs_perceptive_18cm:

@@ -27,6 +27,7 @@ from quad_drake.gait.gait_scheduler import GaitScheduler, GaitSchedulerParams
 from quad_drake.planning.body_reference import BodyReference, BodyReferenceParams
 from quad_drake.planning.footstep_planner import FootstepPlanner, FootstepPlannerParams
 from quad_drake.planning.global_height import GlobalHeightLine
+from quad_drake.planning.speed_limit import SpeedLimitParams, TerrainSpeedLimit
 from quad_drake.planning.walking_plane import PitchRollHeuristics
 from quad_drake.terrain.terrain_map import TerrainMapParams
 from quad_drake.terrain.terrain_mapper import TerrainMapper
@@ -85,7 +86,9 @@ class ControllerConfig:
         (paper Fig. 4, `global_height`; fitted to a !Stairs terrain when left unset).
     estimator: kalman (from the sensors) or ground_truth (the plant's state; ablations).
     perception: the head depth camera's elevation map (`terrain_map`, Fankhauser 2018) and
-        foothold adaptation (paper 3.6-3.7, Fig. 7) in the footstep planner (F5).
+        foothold adaptation (paper 3.6-3.7, Fig. 7) in the footstep planner (F5); with
+        `speed_limit.max_speed` set, the command is also slowed where the map shows steps
+        (ours, planning/speed_limit.py).
     baseline: MIT's controller as the paper compares against (`controller: {baseline:
         true}` over any scenario): every modification below is switched off, whatever the
         other keys say (see `resolved`); timings, gains and the swing height stay.
@@ -116,6 +119,7 @@ class ControllerConfig:
     global_height: GlobalHeightLine = dataclasses.field(default_factory=GlobalHeightLine)
     terrain_map: TerrainMapParams = dataclasses.field(default_factory=TerrainMapParams)
     contact: ContactDetectorParams = dataclasses.field(default_factory=ContactDetectorParams)
+    speed_limit: SpeedLimitParams = dataclasses.field(default_factory=SpeedLimitParams)
 
     def validate(self):
         if self.mode not in CONTROLLER_MODES:
@@ -131,13 +135,17 @@ class ControllerConfig:
         self.global_height.validate()
         self.terrain_map.validate()
         self.contact.validate()
+        self.speed_limit.validate()
+        if self.speed_limit.enabled and not self.perception:
+            raise ValueError("controller.speed_limit.max_speed: needs controller.perception "
+                             "(the limit reads the elevation map)")
         self.schedule_params().validate()
 
     def resolved(self) -> "ControllerConfig":
         """The configuration that runs: itself, or with `baseline` every modification off
         (the paper's four, and ours: follow-the-leader footholds at lift-off height, blocked
         swings, footholds moved along the body, the stumble reflex, the stairs swing
-        profile, the slip gate)."""
+        profile, the slip gate, the terrain speed limit)."""
         if not self.baseline:
             return self
         return dataclasses.replace(
@@ -147,6 +155,7 @@ class ControllerConfig:
                                          foothold_height="stance_mean", blocked_distance=0.0,
                                          longitudinal_inset=0.0),
             kalman=dataclasses.replace(self.kalman, slip_speed=0.0),
+            speed_limit=dataclasses.replace(self.speed_limit, max_speed=0.0),
             whole_body=dataclasses.replace(self.whole_body, stub_distance=0.0,
                                            lift_fraction=0.0, rise_fraction=0.5))
 
@@ -259,7 +268,16 @@ def _make_locomotion(builder, *, robot, config, ground_truth_estimator=None, cam
         export("imu_acceleration", estimator.imu_acceleration_input)
     else:
         export("plant_state", estimator.GetInputPort("plant_state"))
-    export("command", body.command_input, footsteps.command_input)
+    if config.perception and config.speed_limit.enabled:
+        # The operator's command, slowed where the map shows steps (ours).
+        speed_limit = builder.AddSystem(TerrainSpeedLimit(params=config.speed_limit))
+        connect(estimator.GetOutputPort("base_state"), speed_limit.base_state_input)
+        connect(mapper.terrain_map_output, speed_limit.terrain_map_input)
+        connect(speed_limit.command_output, body.command_input)
+        connect(speed_limit.command_output, footsteps.command_input)
+        export("command", speed_limit.command_input)
+    else:
+        export("command", body.command_input, footsteps.command_input)
     export("foot_forces", contact.foot_forces_input)
     if config.perception:
         export("depth_image", mapper.depth_input)
