@@ -15,19 +15,14 @@ import argparse
 import collections
 import csv
 import dataclasses
-import sys
-import tempfile
 from pathlib import Path
 
-import numpy as np
-
-from quad_drake.cli import add_scenario_arguments, fail, scenario_from_arguments
+from quad_drake.cli import (add_scenario_arguments, fail, run_with_logs,
+                            scenario_from_arguments)
 from quad_drake.scenario import make_diagram
 from quad_drake.simulation.footfalls import FOOTFALL_KINDS, Footfall, footfalls
 from quad_drake.simulation.report import foot_positions_from_states, verdict
-from quad_drake.simulation.runner import RunOptions, run_scenario
 from quad_drake.terrain.terrains import Stairs
-from quad_drake.visualization.meshcat_server import start_meshcat
 
 # Contact edges are read from the logs, so they are logged at the controller's rate.
 LOG_PERIOD_S = 0.002
@@ -55,15 +50,8 @@ def main(argv=None):
     if scenario.controller.mode != "locomotion":
         fail(f"scenario '{args.scenario}': controller.mode must be locomotion (a standing "
              "robot has no footfalls)")
-    meshcat = start_meshcat(announce=args.meshcat) if args.meshcat or args.html else None
-    with tempfile.TemporaryDirectory() as scratch:
-        logs_path = args.logs or Path(scratch) / "logs.npz"
-        report = run_scenario(scenario, args.scenario, RunOptions(
-            meshcat=meshcat, html_path=args.html, logs_path=logs_path,
-            report_path=args.report, log_period=LOG_PERIOD_S,
-            progress=not args.quiet and sys.stderr.isatty()))
-        logs = np.load(logs_path)
-        states, contact, times = logs["state"], logs["detected_contact"], logs["state_t"]
+    report, logs = run_with_logs(args, scenario, log_period=LOG_PERIOD_S)
+    states, contact, times = logs["state"], logs["detected_contact"], logs["state_t"]
     sim = make_diagram(scenario)
     p_WF = foot_positions_from_states(sim.plant, sim.model_instance,
                                       sim.robot.foot_frame_names, states)

@@ -79,3 +79,25 @@ def number_list(text: str, *, flag: str, example: str, in_range, range_text: str
         if value not in values:
             values.append(value)
     return values
+
+
+def run_with_logs(args, scenario, *, log_period: float):
+    """(report, logs) of running `scenario` as the scenario arguments ask (--meshcat,
+    --html, --report, --logs, --quiet), logged every `log_period` [s]; logs is a dict of
+    the logged signals (written to --logs if given, else to a scratch file)."""
+    import tempfile
+
+    import numpy as np
+
+    from quad_drake.simulation.runner import RunOptions, run_scenario
+    from quad_drake.visualization.meshcat_server import start_meshcat
+
+    meshcat = start_meshcat(announce=args.meshcat) if args.meshcat or args.html else None
+    with tempfile.TemporaryDirectory() as scratch:
+        logs_path = args.logs or Path(scratch) / "logs.npz"
+        report = run_scenario(scenario, args.scenario, RunOptions(
+            meshcat=meshcat, html_path=args.html, logs_path=logs_path,
+            report_path=args.report, log_period=log_period,
+            progress=not args.quiet and sys.stderr.isatty()))
+        with np.load(logs_path) as logs:
+            return report, dict(logs)
