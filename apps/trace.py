@@ -23,13 +23,13 @@ from pydrake.math import RollPitchYaw
 
 from quad_drake.cli import (add_scenario_arguments, fail, run_with_logs,
                             scenario_from_arguments)
-from quad_drake.robot.model import LEG_NAMES
+from quad_drake.robot.model import JOINT_KINDS, LEG_NAMES
 from quad_drake.scenario import make_diagram
 from quad_drake.simulation.joint_limits import limit_intervals
 from quad_drake.simulation.report import foot_positions_from_states, verdict
 
 LOG_PERIOD_S = 0.002
-KNEE_COLUMNS = [3 * leg + 2 for leg in range(4)]
+KNEE_COLUMNS = [3 * leg + JOINT_KINDS.index("calf") for leg in range(len(LEG_NAMES))]
 
 
 def _sample(logs, name, times):
@@ -78,8 +78,9 @@ def main(argv=None):
     states = _sample(logs, "state", times)
     q = states[:, :index_maps.nq]
     p_WF = foot_positions_from_states(sim.plant, sim.model_instance, robot.foot_frame_names, q)
-    joints = np.array([index_maps.joint_positions(row) for row in q])
-    knee_limit = robot.joint_upper_limits[KNEE_COLUMNS]  # the straight knee (A1: -0.916)
+    # The knee's upper limit is the straight leg (A1: -0.916 rad).
+    straight = np.abs(index_maps.joint_positions(q)[:, KNEE_COLUMNS]
+                      - robot.joint_upper_limits[KNEE_COLUMNS]) <= args.limit_tolerance
     planned = _sample(logs, "planned_contact", times)
     detected = _sample(logs, "detected_contact", times)
     forces = _sample(logs, "foot_forces", times)
@@ -99,15 +100,13 @@ def main(argv=None):
             foot = p_WF[row, leg]
             sole = foot[2] - robot.foot_radius - float(
                 np.asarray(terrain.height_at(foot[0], foot[1])))
-            straight = abs(joints[row, KNEE_COLUMNS[leg]] - knee_limit[leg]) <= args.limit_tolerance
             line += (f"    {int(planned[row, leg] > 0.5)}{int(detected[row, leg] > 0.5)}"
-                     f"{'!' if straight else ' '}{foot[0]:5.2f} {100 * sole:+5.1f} "
+                     f"{'!' if straight[row, leg] else ' '}{foot[0]:5.2f} {100 * sole:+5.1f} "
                      f"{forces[row, leg]:4.0f} {footholds[row, leg, 0]:5.2f} |")
         print(line)
 
     run = logs["state_t"] <= last + 1e-9
-    all_joints = np.array([index_maps.joint_positions(row)
-                           for row in logs["state"][run, :index_maps.nq]])
+    all_joints = index_maps.joint_positions(logs["state"][run, :index_maps.nq])
     intervals = limit_intervals(logs["state_t"][run], all_joints, robot.joint_lower_limits,
                                 robot.joint_upper_limits, tolerance=args.limit_tolerance,
                                 min_duration=args.min_limit_duration)

@@ -51,7 +51,8 @@ class IndexMaps:
         return q_drake[start:start + 4], q_drake[start + 4:start + 7]
 
     def joint_positions(self, q_drake):
-        return q_drake[self.drake_q_joints]
+        """Project-order joint positions of Drake's q (or of N rows of q, N x 12)."""
+        return np.asarray(q_drake)[..., self.drake_q_joints]
 
     def joint_velocities(self, v_drake):
         return v_drake[self.drake_v_joints]
