@@ -145,6 +145,13 @@ stairs_perceptive_15cm:
     # And where the map shows steps the robot takes them at 0.2 m/s at most, whatever the
     # command (planning/speed_limit.py): at 18 cm, 30/40 randomised climbs against 19/40
     # (17 : 6 paired; commands of 0.3-0.4 m/s had climbed 4 of 19; README, "Perception").
+    # And the robot weighs itself while it stands, before the trot (controller.mass,
+    # estimation/mass_estimator.py): the sweeps' plants are up to 10 % off the model's
+    # mass, and the model's gravity feed-forward lifted the lighter ones (14 of the 24
+    # falls over seeds 0-6 were plants 5-10 % light). At 18 cm, 36/40 randomised climbs
+    # against 30/40 (7 : 1 paired), then 37/40 against 33/40 on seeds 2-3 and 19/20
+    # against 17/20 on seed 4: 92/100 against 80/100 (README, "Perception").
+    mass: {enabled: true}
     schedule: {cycle_duration: 0.35, early_contact_min_progress: 0.65,
                touchdown_only_descending: true, touchdown_on_mapped_ground: true}
     whole_body: {swing_height: 0.18, stub_distance: 0.05}

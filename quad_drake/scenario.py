@@ -301,6 +301,8 @@ def make_diagram(scenario: Scenario, *, meshcat: typing.Optional[Meshcat] = None
                  "planned_contact", "swing_progress", "detected_contact", "footholds"]
         if scenario.controller.wbic:
             names.append("wbic_statistics")
+        if controller_config.mass.enabled:
+            names.append("mass_scale")
         for name in names:
             loggers[name] = LogVectorOutput(controller.GetOutputPort(name), builder, log_period)
     for name, logger in loggers.items():

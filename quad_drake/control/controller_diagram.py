@@ -23,6 +23,7 @@ from quad_drake.estimation.linear_kalman_filter import (
     LinearKalmanFilter,
     LinearKalmanFilterParams,
 )
+from quad_drake.estimation.mass_estimator import MassEstimator, MassEstimatorParams
 from quad_drake.gait.gait_scheduler import GaitScheduler, GaitSchedulerParams
 from quad_drake.planning.body_reference import BodyReference, BodyReferenceParams
 from quad_drake.planning.footstep_planner import FootstepPlanner, FootstepPlannerParams
@@ -120,6 +121,7 @@ class ControllerConfig:
     terrain_map: TerrainMapParams = dataclasses.field(default_factory=TerrainMapParams)
     contact: ContactDetectorParams = dataclasses.field(default_factory=ContactDetectorParams)
     speed_limit: SpeedLimitParams = dataclasses.field(default_factory=SpeedLimitParams)
+    mass: MassEstimatorParams = dataclasses.field(default_factory=MassEstimatorParams)
 
     def validate(self):
         if self.mode not in CONTROLLER_MODES:
@@ -136,6 +138,12 @@ class ControllerConfig:
         self.terrain_map.validate()
         self.contact.validate()
         self.speed_limit.validate()
+        self.mass.validate()
+        if self.mass.enabled and self.mass.window_end > self.schedule.start_time:
+            raise ValueError(
+                f"controller.mass.window_end: the robot is weighed standing, so the window "
+                f"must end by controller.schedule.start_time ({self.schedule.start_time} s), "
+                f"got {self.mass.window_end}")
         if self.speed_limit.enabled and not self.perception:
             raise ValueError("controller.speed_limit.max_speed: needs controller.perception "
                              "(the limit reads the elevation map)")
@@ -145,7 +153,7 @@ class ControllerConfig:
         """The configuration that runs: itself, or with `baseline` every modification off
         (the paper's four, and ours: follow-the-leader footholds at lift-off height, blocked
         swings, footholds moved along the body, the stumble reflex, the stairs swing
-        profile, the slip gate, the terrain speed limit)."""
+        profile, the slip gate, the terrain speed limit, the weighing)."""
         if not self.baseline:
             return self
         return dataclasses.replace(
@@ -156,6 +164,7 @@ class ControllerConfig:
                                          longitudinal_inset=0.0),
             kalman=dataclasses.replace(self.kalman, slip_speed=0.0),
             speed_limit=dataclasses.replace(self.speed_limit, max_speed=0.0),
+            mass=dataclasses.replace(self.mass, enabled=False),
             whole_body=dataclasses.replace(self.whole_body, stub_distance=0.0,
                                            lift_fraction=0.0, rise_fraction=0.5))
 
@@ -236,6 +245,12 @@ def _make_locomotion(builder, *, robot, config, ground_truth_estimator=None, cam
     # plans their forces after touchdown).
     connect(footsteps.footholds_output, mpc.foot_positions_input)
     connect(gait.contact_table_output, mpc.contact_table_input)
+    #    With the weighing (ours): the mass the robot measured while it stood.
+    weighing = None
+    if config.mass.enabled:
+        weighing = builder.AddSystem(MassEstimator(robot=robot, params=config.mass))
+        connect(contact.contact_output, weighing.contact_input)
+        connect(weighing.mass_scale_output, mpc.mass_scale_input)
     # 6. Joint commands: whole-body impulse control (eq. 5), or swing impedance along the
     #    Bezier and stance -J^T f.
     if config.wbic:
@@ -244,6 +259,8 @@ def _make_locomotion(builder, *, robot, config, ground_truth_estimator=None, cam
         connect(footsteps.swing_heights_output, legs.GetInputPort("swing_heights"))
         connect(footsteps.swing_lift_fractions_output,
                 legs.GetInputPort("swing_lift_fractions"))
+        if weighing is not None:
+            connect(weighing.mass_scale_output, legs.GetInputPort("mass_scale"))
     else:
         legs = builder.AddSystem(LegController(robot=robot, params=config.legs))
     connect(estimator.GetOutputPort("base_state"), legs.GetInputPort("base_state"))
@@ -262,12 +279,15 @@ def _make_locomotion(builder, *, robot, config, ground_truth_estimator=None, cam
     export("joint_velocities", legs.GetInputPort("joint_velocities"),
            *([estimator.GetInputPort("joint_velocities")] if ground_truth_estimator is None
              else []))
+    accelerometers = [] if weighing is None else [weighing.imu_acceleration_input]
     if ground_truth_estimator is None:
         export("imu_orientation", estimator.imu_orientation_input)
         export("imu_angular_velocity", estimator.imu_angular_velocity_input)
-        export("imu_acceleration", estimator.imu_acceleration_input)
+        accelerometers.insert(0, estimator.imu_acceleration_input)
     else:
         export("plant_state", estimator.GetInputPort("plant_state"))
+    if accelerometers:
+        export("imu_acceleration", *accelerometers)
     if config.perception and config.speed_limit.enabled:
         # The operator's command, slowed where the map shows steps (ours).
         speed_limit = builder.AddSystem(TerrainSpeedLimit(params=config.speed_limit))
@@ -278,7 +298,8 @@ def _make_locomotion(builder, *, robot, config, ground_truth_estimator=None, cam
         export("command", speed_limit.command_input)
     else:
         export("command", body.command_input, footsteps.command_input)
-    export("foot_forces", contact.foot_forces_input)
+    export("foot_forces", contact.foot_forces_input,
+           *([] if weighing is None else [weighing.foot_forces_input]))
     if config.perception:
         export("depth_image", mapper.depth_input)
         builder.ExportOutput(mapper.terrain_map_output, "terrain_map")
@@ -294,6 +315,8 @@ def _make_locomotion(builder, *, robot, config, ground_truth_estimator=None, cam
     builder.ExportOutput(body.reference_trajectory_output, "reference_trajectory")
     if config.wbic:
         builder.ExportOutput(legs.GetOutputPort("statistics"), "wbic_statistics")
+    if weighing is not None:
+        builder.ExportOutput(weighing.mass_scale_output, "mass_scale")
 
 
 def make_controller_diagram(*, robot, config: ControllerConfig, ground_truth_estimator=None,
@@ -305,7 +328,7 @@ def make_controller_diagram(*, robot, config: ControllerConfig, ground_truth_est
     the ground-truth estimator, plant_state instead of the IMU.
     Outputs: motor_command ([q_des, v_des, tau_ff], 36); locomotion also planned_contact,
     swing_progress, detected_contact, estimated_base_state, mpc_statistics, footholds,
-    reference_trajectory.
+    reference_trajectory; with controller.mass.enabled, mass_scale.
     """
     config = config.resolved()
     builder = DiagramBuilder()

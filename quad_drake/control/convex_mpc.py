@@ -303,7 +303,7 @@ class ConvexMpcProblem:
         B_d = B * dt + (A @ B) * (dt * dt / 2)
         return A_d, B_d
 
-    def _prediction_blocks(self, x0, r_feet, yaw, roll=0.0, pitch=0.0):
+    def _prediction_blocks(self, x0, r_feet, yaw, roll=0.0, pitch=0.0, mass_scale=1.0):
         """The condensed model in blocks (gravity row dropped), without forming B_qp.
 
         Returns free (N x 12: x_1..x_N with zero forces, i.e. A_qp x0) and D
@@ -320,7 +320,8 @@ class ConvexMpcProblem:
                   + (steps[:, None, None] ** 2 / 2) * A2[None])          # (N+1, 13, 13)
         # B_d per step (r may vary along the horizon).
         _, rotation = self.attitude_maps(yaw, roll, pitch)
-        inertia_W_inv = np.linalg.inv(rotation @ self.inertia_B @ rotation.T)
+        # (mass_scale: the weighed robot's mass and inertia relative to the model's.)
+        inertia_W_inv = np.linalg.inv(rotation @ self.inertia_B @ rotation.T) / mass_scale
         B = np.zeros((n, 13, FORCE_SIZE))
         skews = np.zeros((n, NUM_LEGS, 3, 3))
         skews[..., 0, 1] = -r_feet[..., 2]
@@ -331,7 +332,7 @@ class ConvexMpcProblem:
         skews[..., 2, 1] = r_feet[..., 0]
         angular = inertia_W_inv[None, None] @ skews                      # (N, 4, 3, 3)
         B[:, 6:9, :] = angular.transpose(0, 2, 1, 3).reshape(n, 3, FORCE_SIZE)
-        B[:, 9:12, :] = np.tile(np.eye(3) / self.mass, (1, NUM_LEGS))[None]
+        B[:, 9:12, :] = np.tile(np.eye(3) / (self.mass * mass_scale), (1, NUM_LEGS))[None]
         B_d = B * dt + (A[None] @ B) * (dt * dt / 2)                     # (N, 13, 12)
         D = powers[:n, None, :STATE_SIZE, :] @ B_d[None]                 # (N, N, 12, 12)
         free = powers[1:, :STATE_SIZE, :] @ np.append(x0, GRAVITY)        # (N, 12)
@@ -356,7 +357,7 @@ class ConvexMpcProblem:
                 self.horizon_steps, STATE_SIZE), self._r_feet_per_step(r_feet), yaw)
         return hessian, gradient
 
-    def _qp(self, x0, x_reference, r_feet, yaw, roll=0.0, pitch=0.0):
+    def _qp(self, x0, x_reference, r_feet, yaw, roll=0.0, pitch=0.0, mass_scale=1.0):
         """H, g of `qp_matrices` plus the blocks to predict the states afterwards.
 
         Uses only 12x12 products (no large BLAS calls: OpenBLAS threads those, and under
@@ -365,7 +366,7 @@ class ConvexMpcProblem:
         H_jl = (P^(l-j) B_j)^T G_(N-1-l) B_l for j <= l.
         """
         n = self.horizon_steps
-        free, D, powers = self._prediction_blocks(x0, r_feet, yaw, roll, pitch)
+        free, D, powers = self._prediction_blocks(x0, r_feet, yaw, roll, pitch, mass_scale)
         weights = self._weights[:STATE_SIZE]
         weighted_powers = powers * weights[None, :, None]
         G = np.cumsum(powers.transpose(0, 2, 1) @ weighted_powers, axis=0)   # (N, 12, 12)
@@ -405,7 +406,7 @@ class ConvexMpcProblem:
     # ----- solve ---------------------------------------------------------------------------
 
     def solve(self, x0, x_reference, r_feet, contact_table, yaw: float, *, roll: float = 0.0,
-              pitch: float = 0.0) -> ConvexMpcSolution:
+              pitch: float = 0.0, mass_scale: float = 1.0) -> ConvexMpcSolution:
         """Solves the QP for the current state (see class and module docstrings).
 
         x0: 12-state [roll, pitch, yaw, p_WCom, w_WB (W), v_WCom (W)].
@@ -415,6 +416,8 @@ class ConvexMpcProblem:
         contact_table: N x 4, 1 = stance (force allowed) at step k, 0 = swing (force zero).
         yaw: yaw about which I_W and R_z are formed (usually x0's yaw); roll, pitch: the
             rest of the attitude the model is linearised at (used with params.full_attitude).
+        mass_scale: the robot's mass (and inertia) relative to the model's
+            (estimation/mass_estimator.py).
         """
         start = time.perf_counter()
         n = self.horizon_steps
@@ -424,7 +427,7 @@ class ConvexMpcProblem:
         stance = np.asarray(contact_table, dtype=float).reshape(n, NUM_LEGS)
         finite = (np.all(np.isfinite(x0)) and np.all(np.isfinite(x_reference))
                   and np.all(np.isfinite(r_feet)) and np.all(np.isfinite(stance))
-                  and math.isfinite(yaw))
+                  and math.isfinite(yaw) and math.isfinite(mass_scale) and mass_scale > 0)
         if not finite:
             return ConvexMpcSolution(False, None, None, time.perf_counter() - start,
                                      "non-finite input")
@@ -432,7 +435,8 @@ class ConvexMpcProblem:
         x_reference[:, 2] = x0[2] + np.remainder(x_reference[:, 2] - x0[2] + np.pi,
                                                  2 * np.pi) - np.pi
 
-        hessian, gradient, free, D = self._qp(x0, x_reference, r_feet, yaw, roll, pitch)
+        hessian, gradient, free, D = self._qp(x0, x_reference, r_feet, yaw, roll, pitch,
+                                              mass_scale)
 
         stance_variables = np.repeat(stance.reshape(-1), 3)
         lower = np.where(stance_variables, -np.inf, 0.0)
@@ -542,6 +546,7 @@ class ConvexMpc(LeafSystem):
         - reference_trajectory
         - foot_positions
         - contact_table
+        - mass_scale (optional)
         output_ports:
         - foot_forces
         - predicted_trajectory
@@ -556,6 +561,9 @@ class ConvexMpc(LeafSystem):
           the horizon).
       contact_table (N*4): row-major, step-major: step k (over [t + k dt, t + (k+1) dt),
           k = 0..N-1) legs FR, FL, RR, RL; 1 = stance, 0 = swing.
+      mass_scale (1, optional): the weighed mass relative to the model's
+          (estimation/mass_estimator.py); the model's mass and inertia are scaled by it.
+          Unconnected: 1.
     Outputs:
       foot_forces (12): the plan's force for the current time, step
           floor((t - plan_time) / dt) clipped to the horizon; ground reaction forces ON the
@@ -585,6 +593,7 @@ class ConvexMpc(LeafSystem):
             "reference_trajectory", n * STATE_SIZE)
         self.foot_positions_input = self.DeclareVectorInputPort("foot_positions", FORCE_SIZE)
         self.contact_table_input = self.DeclareVectorInputPort("contact_table", n * NUM_LEGS)
+        self.mass_scale_input = self.DeclareVectorInputPort("mass_scale", 1)
 
         standing = np.tile([0.0, 0.0, robot.mass * GRAVITY / NUM_LEGS], NUM_LEGS * n)
         self._plan = self.DeclareDiscreteState(BasicVector(standing))
@@ -633,7 +642,9 @@ class ConvexMpc(LeafSystem):
             x0, x_reference, p_WF - x0[3:6], contact_table,
             float(x0[2]) if np.isfinite(x0[2]) else 0.0,
             roll=float(x0[0]) if np.isfinite(x0[0]) else 0.0,
-            pitch=float(x0[1]) if np.isfinite(x0[1]) else 0.0)
+            pitch=float(x0[1]) if np.isfinite(x0[1]) else 0.0,
+            mass_scale=(float(self.mass_scale_input.Eval(context)[0])
+                        if self.mass_scale_input.HasValue(context) else 1.0))
 
         statistics = context.get_discrete_state(self._statistics).get_value().copy()
         statistics[0] += 1

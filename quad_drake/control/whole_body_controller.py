@@ -315,6 +315,7 @@ class WholeBodyController(LeafSystem):
         - body_reference
         - swing_heights (optional)
         - swing_lift_fractions (optional)
+        - mass_scale (optional)
         output_ports:
         - motor_command
         - swing_reference
@@ -334,6 +335,8 @@ class WholeBodyController(LeafSystem):
       swing_lift_fractions (4): per leg, the swing's lift_fraction (the foot rises before
           it moves: the footstep planner asks for it where the map shows a riser just
           ahead of the lift-off); < 0 (or unconnected) = params.lift_fraction.
+      mass_scale (1): the weighed mass relative to the model's (estimation/mass_estimator.py);
+          M and h are scaled by it (unconnected: 1).
     Outputs (discrete state, updated every period and at initialization):
       motor_command (60): motor_command.pack(q_des, v_des, kp, kd, tau_ff).
       swing_reference (12): p_WF reference of every leg (a stance leg's is its foot).
@@ -394,6 +397,7 @@ class WholeBodyController(LeafSystem):
             "body_reference", BODY_REFERENCE_SIZE)
         self.swing_heights_input = self.DeclareVectorInputPort("swing_heights", 4)
         self.swing_lift_fractions_input = self.DeclareVectorInputPort("swing_lift_fractions", 4)
+        self.mass_scale_input = self.DeclareVectorInputPort("mass_scale", 1)
 
         # State: lift-off points (12), previous contact (4), command (60), reference (12),
         # statistics (3), QP solves (1).
@@ -440,11 +444,15 @@ class WholeBodyController(LeafSystem):
         # (Bounded below 0.5: the horizontal motion needs some of the swing.)
         lift_fractions = np.where(np.asarray(fractions) >= 0,
                                   np.minimum(fractions, 0.45), self._params.lift_fraction)
+        mass_scale = (float(self.mass_scale_input.Eval(context)[0])
+                      if self.mass_scale_input.HasValue(context) else 1.0)
+        if not (math.isfinite(mass_scale) and mass_scale > 0):
+            return WholeBodyControllerSolution("hold: non-finite input")
         liftoff = context.get_discrete_state(self._liftoff).get_value()
         was_stance = context.get_discrete_state(self._previous_contact).get_value() > 0.5
         try:
             solution = self._calc_tick(*inputs, liftoff, was_stance, swing_heights,
-                                       lift_fractions)
+                                       lift_fractions, mass_scale)
         except (ValueError, np.linalg.LinAlgError, FloatingPointError) as error:
             return WholeBodyControllerSolution(f"hold: {type(error).__name__}: {error}")
         if not math.isfinite(float(np.concatenate(
@@ -484,7 +492,7 @@ class WholeBodyController(LeafSystem):
     def _calc_tick(self, base, joint_positions, joint_velocities, contact, progress,
                    duration, footholds, forces_mpc, body_reference, liftoff_previous,
                    was_stance, swing_heights=None,
-                   lift_fractions=None) -> WholeBodyControllerSolution:
+                   lift_fractions=None, mass_scale=1.0) -> WholeBodyControllerSolution:
         params = self._params
         nv = self._nv
         norm = math.sqrt(float(base[0:4] @ base[0:4]))
@@ -503,6 +511,9 @@ class WholeBodyController(LeafSystem):
         v[self._v_joints] = joint_velocities
 
         M, Minv, h, J_feet, J_feet_dot_v, p_WF = self._dynamics(q, v)
+        if mass_scale != 1.0:
+            # Every link's mass and inertia scaled: M and h (C v + g) scale with them.
+            M, Minv, h = M * mass_scale, Minv / mass_scale, h * mass_scale
         v_WF = J_feet @ v
 
         # Contact and swing references (lift-off points latched as in LegController).

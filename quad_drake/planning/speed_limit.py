@@ -22,6 +22,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from quad_drake.common.config_loading import require_non_negative
 from quad_drake.common.rotations import roll_pitch_yaw
 from quad_drake.common.timing import timed
 from quad_drake.terrain.terrain_map import ElevationMap, TerrainMapParams
@@ -45,10 +46,8 @@ class SpeedLimitParams:
 
     def validate(self):
         prefix = "controller.speed_limit."
-        for key in ("max_speed", "min_rise", "ahead", "behind", "half_width"):
-            value = getattr(self, key)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-                raise ValueError(f"{prefix}{key}: must be a number >= 0, got {value!r}")
+        require_non_negative(self, prefix,
+                             ("max_speed", "min_rise", "ahead", "behind", "half_width"))
         if self.min_rise <= 0:
             raise ValueError(f"{prefix}min_rise: must be > 0 m, got {self.min_rise}")
 

@@ -162,6 +162,11 @@ def build_report(*, name, scenario, sim, logs, fall_record, wall_time_s,
                                                     axis=1)),
             "height_rms_m": _rms(estimate[settled, 6] - base[settled, 2]),
         }
+        if "mass_scale" in logs:
+            # The weighing (estimation/mass_estimator.py) against the plant's true scale.
+            _, scale = logs["mass_scale"]
+            estimator["mass_scale"] = float(scale[0, -1])
+            estimator["plant_mass_scale"] = float(scenario.plant_mass_scale)
         _, statistics = logs["mpc_statistics"]
         mpc = {"solves": int(statistics[0, -1]), "failures": int(statistics[1, -1])}
     wbic = None

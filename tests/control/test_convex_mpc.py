@@ -394,7 +394,8 @@ class TestConvexMpcSystem(_StandingSetup, unittest.TestCase):
         sizes = {dut.get_input_port(i).get_name(): dut.get_input_port(i).size()
                  for i in range(dut.num_input_ports())}
         self.assertEqual(sizes, {"base_state": 12, "reference_trajectory": 120,
-                                 "foot_positions": 12, "contact_table": 40})
+                                 "foot_positions": 12, "contact_table": 40,
+                                 "mass_scale": 1})
         sizes = {dut.get_output_port(i).get_name(): dut.get_output_port(i).size()
                  for i in range(dut.num_output_ports())}
         self.assertEqual(sizes, {"foot_forces": 12, "predicted_trajectory": 120,
@@ -409,6 +410,21 @@ class TestConvexMpcSystem(_StandingSetup, unittest.TestCase):
         assert_allclose(dut.statistics_output.Eval(context), [1, 0])
         predicted = dut.predicted_trajectory_output.Eval(context).reshape(10, 12)
         assert_allclose(predicted[:, 3:6], np.tile(self.p_WCom, (10, 1)), atol=5e-4)
+
+    def test_weighed_mass_scales_the_standing_forces(self):
+        """With mass_scale k (the robot weighed k times its model) the plan carries k m g,
+        with no moment: the model's mass and inertia are scaled, not its geometry."""
+        for scale in (0.9, 1.2):
+            with self.subTest(scale=scale):
+                dut, context = self.make_system()
+                dut.mass_scale_input.FixValue(context, [scale])
+                dut.ExecuteInitializationEvents(context)
+                forces = dut.foot_forces_output.Eval(context).reshape(4, 3)
+                assert_allclose(forces.sum(axis=0)[2], scale * self.weight, rtol=1e-3)
+                assert_allclose(np.cross(self.r_feet, forces).sum(axis=0), np.zeros(3),
+                                atol=1e-3 * scale)
+                predicted = dut.predicted_trajectory_output.Eval(context).reshape(10, 12)
+                assert_allclose(predicted[:, 3:6], np.tile(self.p_WCom, (10, 1)), atol=5e-4)
 
     def test_periodic_solves_are_counted(self):
         dut, context = self.make_system()

@@ -259,7 +259,8 @@ class TestWholeBodyController(unittest.TestCase):
         self.assertEqual(dut.get_name(), "whole_body_controller")
         self.assertEqual({dut.get_input_port(i).get_name(): dut.get_input_port(i).size()
                           for i in range(dut.num_input_ports())},
-                         {**INPUT_SIZES, "swing_lift_fractions": 4})  # optional, unfixed here
+                         # optional, unfixed here:
+                         {**INPUT_SIZES, "swing_lift_fractions": 4, "mass_scale": 1})
         self.assertEqual({dut.get_output_port(i).get_name(): dut.get_output_port(i).size()
                           for i in range(dut.num_output_ports())},
                          {"motor_command": 60, "swing_reference": 12, "statistics": 3})
@@ -296,6 +297,26 @@ class TestWholeBodyController(unittest.TestCase):
         assert_allclose(solution.p_WF, self.foot_positions_W(inputs), atol=1e-9)
         assert_allclose(dut.swing_reference_output.Eval(context),
                         solution.p_WF.reshape(12), atol=1e-12)
+
+    def test_weighed_mass_scales_the_dynamics(self):
+        """With mass_scale k and the MPC's forces for k m g (the robot weighed k times its
+        model), standing still needs no relaxation and every torque is k times the
+        model's: gravity and the foot forces both scale."""
+        inputs = self.standing_inputs()
+        dut, context = self.make_dut()
+        self.fix(dut, context, inputs)
+        plain = dut.calc_solution(context)
+        scale = 1.1
+        dut.GetInputPort("foot_forces").FixValue(context, scale * inputs.foot_forces)
+        dut.GetInputPort("mass_scale").FixValue(context, [scale])
+        solution = dut.calc_solution(context)
+        self.assertEqual(solution.status, "closed_form")
+        assert_allclose(solution.delta_f, np.zeros(12), atol=1e-9)
+        assert_allclose(solution.delta_a, np.zeros(6), atol=1e-9)
+        assert_allclose(solution.tau, scale * plain.tau, rtol=1e-9, atol=1e-9)
+        # Without the scale, the same forces are more than the model's weight: relaxed.
+        dut.GetInputPort("mass_scale").FixValue(context, [1.0])
+        self.assertGreater(np.abs(dut.calc_solution(context).delta_f).max(), 1.0)
 
     # ----- dynamics, tasks and constraints in random states --------------------------------
 

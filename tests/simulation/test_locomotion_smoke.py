@@ -33,6 +33,26 @@ class TestLocomotionSmoke(unittest.TestCase):
         # over 5 s of this trot, 4 cm/s of velocity error).
         self.assertLess(report["estimator"]["position_rms_m"], 0.01)
 
+    def test_weighing_a_lighter_robot(self):
+        """A plant 10 % lighter than its model: weighed while it stands (controller.mass),
+        to within 0.5 %, its trot keeps the height reference; unweighed, the model's
+        gravity feed-forward lifts it (measured 10.9 mm rms over 5 s, against 1.3 mm)."""
+        errors = {}
+        for weighing in (True, False):
+            scenario = load_scenario(scenario_name="trot_flat", scenario_text=(
+                "{plant_mass_scale: 0.9, controller: {mass: {enabled: %s}}}"
+                % str(weighing).lower()))
+            report = run_scenario(scenario, "trot_flat", RunOptions(duration=DURATION_S))
+            self.assertFalse(report["fell"], report["fall_reason"])
+            errors[weighing] = report["base_height_rms_error_m"]
+            if weighing:
+                self.assertAlmostEqual(report["estimator"]["mass_scale"], 0.9, delta=0.0045)
+                self.assertEqual(report["estimator"]["plant_mass_scale"], 0.9)
+            else:
+                self.assertNotIn("mass_scale", report["estimator"])
+        self.assertLess(errors[True], 0.003)
+        self.assertGreater(errors[False], 2 * errors[True])
+
     def test_leg_controller_path_still_trots(self):
         """The J^T f leg controller (controller.wbic: false) stays working beside WBIC."""
         scenario = load_scenario(scenario_name="trot_flat",
