@@ -279,13 +279,15 @@ def _make_locomotion(builder, *, robot, config, ground_truth_estimator=None, cam
     export("joint_velocities", legs.GetInputPort("joint_velocities"),
            *([estimator.GetInputPort("joint_velocities")] if ground_truth_estimator is None
              else []))
-    accelerometers = [] if weighing is None else [weighing.imu_acceleration_input]
+    accelerometers = []
     if ground_truth_estimator is None:
         export("imu_orientation", estimator.imu_orientation_input)
         export("imu_angular_velocity", estimator.imu_angular_velocity_input)
-        accelerometers.insert(0, estimator.imu_acceleration_input)
+        accelerometers.append(estimator.imu_acceleration_input)
     else:
         export("plant_state", estimator.GetInputPort("plant_state"))
+    if weighing is not None:
+        accelerometers.append(weighing.imu_acceleration_input)
     if accelerometers:
         export("imu_acceleration", *accelerometers)
     if config.perception and config.speed_limit.enabled:

@@ -103,12 +103,12 @@ class MassEstimator(LeafSystem):
     def _calc_update(self, context, state):
         params = self._params
         time = context.get_time()
-        sums = context.get_discrete_state(self._sums).get_value().copy()
+        sums = context.get_discrete_state(self._sums).get_value()
         if params.window_start <= time < params.window_end:
             if np.all(self.contact_input.Eval(context) > 0.5):
-                sums += [float(np.sum(self.foot_forces_input.Eval(context))),
-                         float(np.linalg.norm(self.imu_acceleration_input.Eval(context))), 1.0]
-                state.get_mutable_vector(self._sums).SetFromVector(sums)
+                state.get_mutable_vector(self._sums).SetFromVector(sums + [
+                    float(np.sum(self.foot_forces_input.Eval(context))),
+                    float(np.linalg.norm(self.imu_acceleration_input.Eval(context))), 1.0])
         elif time >= params.window_end and sums[2] > 0:
             state.get_mutable_vector(self._scale).SetFromVector([mass_scale(
                 sums[0], sums[1], model_mass=self._model_mass,

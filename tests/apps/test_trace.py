@@ -1,16 +1,12 @@
 """apps/trace.py: rows over the asked window, the joint-limit list, one-line errors."""
 
-import subprocess
-import sys
 import unittest
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[2]
+from tests.apps import run_app
 
 
 def _trace(*args):
-    return subprocess.run([sys.executable, str(ROOT / "apps" / "trace.py"), *args],
-                          capture_output=True, text=True, cwd=ROOT, timeout=300)
+    return run_app("trace", *args, timeout=300)
 
 
 class TestTraceCli(unittest.TestCase):
