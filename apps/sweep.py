@@ -12,8 +12,9 @@ tool keeps working as keys are added):
     modified    the scenario's own controller (baseline false): for stairs_blind_15cm
                 early contact, walking plane, heuristics and our additions on, the global
                 height heuristic off (it measured worse: README, "Stairs").
-    perceptive  modified plus perception true (refused, exit 2, while controller.perception
-                cannot be switched on: F5).
+    perceptive  modified plus perception true (refused, exit 2, where the ControllerConfig
+                has no controller.perception). The perceptive scenarios
+                (stairs_perceptive_15cm, _18cm) already have it: their modified is this.
 Every trial forces controller.mode locomotion, a !ConstantVelocity command (vy = wz = 0,
 from the scenario's command start_time when it is one, else 1.0 s), stop_on_fall true, and
 the terrain's rise to the trial's step height (step_heights cleared: a regular flight).
@@ -28,7 +29,8 @@ many configurations are in the run. Same seed, same plan, same results.
     friction      friction = U(0.6, 1.0)
     noise seed    seed = an integer from the same draws (IMU and foot-sensor noise)
     mass          mass_factor = U(0.9, 1.1), applied as the scenario's plant_mass_scale (the
-                  simulated robot is heavier or lighter; the controller keeps the URDF's).
+                  simulated robot is heavier or lighter; the controller keeps the URDF's
+                  mass unless it weighs itself, controller.mass).
 
 Duration per trial: --duration, else the scenario's when it already is a locomotion
 !ConstantVelocity scenario, else 15 s (stairs at 0.2-0.4 m/s need about that).

@@ -77,7 +77,7 @@ class Scenario:
         should not then walk off the far end of the landing.
     plant_mass_scale: every robot link's mass (and so its inertia) in the simulated plant
         is multiplied by this; the controller keeps the URDF's model (model mismatch, as
-        the success-rate sweep's mass +-10 %).
+        the success-rate sweep's mass +-10 %) unless it weighs itself (controller.mass).
     """
 
     robot: RobotConfig = dataclasses.field(default_factory=RobotConfig)
