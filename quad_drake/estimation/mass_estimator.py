@@ -29,6 +29,7 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from quad_drake.common.config_loading import require_non_negative
+from quad_drake.common.timing import timed
 
 NUM_LEGS = 4
 
@@ -97,7 +98,8 @@ class MassEstimator(LeafSystem):
         self._sums = self.DeclareDiscreteState(3)
         self._scale = self.DeclareDiscreteState(np.ones(1))
         if params.enabled:
-            self.DeclarePeriodicDiscreteUpdateEvent(params.period, 0.0, self._calc_update)
+            self.DeclarePeriodicDiscreteUpdateEvent(
+                params.period, 0.0, timed("mass_estimator")(self._calc_update))
         self.mass_scale_output = self.DeclareStateOutputPort("mass_scale", self._scale)
 
     def _calc_update(self, context, state):
