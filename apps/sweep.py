@@ -37,12 +37,14 @@ Duration per trial: --duration, else the scenario's when it already is a locomot
 
 Writes in DIR:
     results.json  {config: {step_height: {success_rate, success_rate_ci95, trials, falls,
-                  successes, errors, mean_steps_climbed}}} (step heights as strings, e.g.
-                  "0.10"; success_rate_ci95: the 95 % Wilson score interval [low, high] of
-                  the rate, which at 20 trials is about +-20 points around one half)
+                  successes, errors, mean_steps_climbed, fall_causes}}} (step heights as
+                  strings, e.g. "0.10"; success_rate_ci95: the 95 % Wilson score interval
+                  [low, high] of the rate, which at 20 trials is about +-20 points around
+                  one half; fall_causes: {cause: count}, most frequent first, see
+                  fall_cause)
     trials.csv    one row per trial: the plan (every draw, mass_factor included) and the
                   outcome (success, fell, fall_reason, steps_climbed, sim_time, wall_time)
-    table.md      the Markdown table (also printed)
+    table.md      the Markdown table (also printed), and the falls by cause per config
     success_rate.png  success rate vs step height, one line per configuration
 and next to each, <stem>.scenario.yaml: the resolved base scenario (before the per-trial
 changes; loadable with --scenario-file), and in DIR/trials/ each trial's own resolved
@@ -222,24 +224,51 @@ def wilson_interval(successes: int, trials: int, z: float = 1.96) -> list:
     return [max(0.0, centre - half), min(1.0, centre + half)]
 
 
+def fall_cause(reason: str) -> str:
+    """The fall monitor's reason (simulation/fall_monitor.py) reduced to what fell: the
+    leg ("FR leg" for its hip, thigh or hip motor), another body by name ("trunk"), "base
+    too low" or "roll" / "pitch" (beyond the tilt limit); the reason itself otherwise."""
+    from quad_drake.robot.model import LEG_NAMES
+
+    reason = (reason or "").strip()
+    touched = " touched the terrain"
+    if reason.endswith(touched):
+        body = reason[: -len(touched)]
+        leg = body.split("_", 1)[0]
+        return f"{leg} leg" if leg in LEG_NAMES and body != leg else body
+    if reason.startswith("base ") and "below" in reason:
+        return "base too low"
+    for angle in ("roll", "pitch"):
+        if reason.startswith(angle + " ") and "beyond" in reason:
+            return angle
+    return reason or "unknown"
+
+
 def summarize(rows) -> dict:
     """{config: {height_key: {success_rate, success_rate_ci95, trials, falls, successes,
-    errors, mean_steps_climbed}}}, in the order the rows come. success_rate = successes /
-    trials (errored trials count as trials without success; see errors); None for no
-    trials; success_rate_ci95 = wilson_interval."""
+    errors, mean_steps_climbed, fall_causes}}}, in the order the rows come. success_rate =
+    successes / trials (errored trials count as trials without success; see errors); None
+    for no trials; success_rate_ci95 = wilson_interval; fall_causes = {fall_cause: count}
+    over the falls, most frequent first (ties by name)."""
     summary = {}
     for row in rows:
         cell = summary.setdefault(row["config"], {}).setdefault(
             height_key(row["step_height"]),
             {"success_rate": None, "success_rate_ci95": None, "trials": 0, "falls": 0,
-             "successes": 0, "errors": 0, "mean_steps_climbed": None, "_steps": 0})
+             "successes": 0, "errors": 0, "mean_steps_climbed": None, "fall_causes": {},
+             "_steps": 0})
         cell["trials"] += 1
         cell["successes"] += bool(row.get("success"))
         cell["falls"] += bool(row.get("fell"))
         cell["errors"] += row.get("error") is not None
         cell["_steps"] += int(row.get("steps_climbed") or 0)
+        if row.get("fell"):
+            cause = fall_cause(row.get("fall_reason"))
+            cell["fall_causes"][cause] = cell["fall_causes"].get(cause, 0) + 1
     for cells in summary.values():
         for cell in cells.values():
+            cell["fall_causes"] = dict(sorted(cell["fall_causes"].items(),
+                                              key=lambda item: (-item[1], item[0])))
             steps = cell.pop("_steps")
             if cell["trials"]:
                 cell["success_rate"] = cell["successes"] / cell["trials"]
@@ -267,6 +296,20 @@ def markdown_table(summary: dict) -> str:
             text += f", {cell['errors']} errors)" if cell["errors"] else ")"
             cells.append(text)
         lines.append(f"| {height} | " + " | ".join(cells) + " |")
+    # What fell, per config over every height: which leg or body, so that a side or a
+    # leg that fails more than the others shows (README, "Stairs").
+    causes = []
+    for config in configs:
+        counts = {}
+        for cell in summary[config].values():
+            for cause, count in cell["fall_causes"].items():
+                counts[cause] = counts.get(cause, 0) + count
+        if counts:
+            ranked = sorted(counts.items(), key=lambda item: (-item[1], item[0]))
+            causes.append(f"Falls by cause, {config}: "
+                          + ", ".join(f"{cause} {count}" for cause, count in ranked) + ".")
+    if causes:
+        lines += [""] + causes
     return "\n".join(lines) + "\n"
 
 

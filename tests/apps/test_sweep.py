@@ -148,6 +148,25 @@ class TestSummarize(unittest.TestCase):
                       "(0 falls) |", table)
         self.assertIn("| 0.15 | - |", table)
 
+    def test_fall_causes(self):
+        reasons = ["FR_thigh touched the terrain", "FR_thigh_shoulder touched the terrain",
+                   "trunk touched the terrain", "base 0.110 m above the terrain, below 0.12 m",
+                   "FL_hip touched the terrain", "roll 63 deg beyond +-60"]
+        rows = [{"config": "modified", "step_height": 0.18, "success": False, "fell": True,
+                 "fall_reason": reason, "steps_climbed": 2, "error": None}
+                for reason in reasons]
+        rows.append({"config": "modified", "step_height": 0.18, "success": True,
+                     "fell": False, "fall_reason": None, "steps_climbed": 4, "error": None})
+        cell = app.summarize(rows)["modified"]["0.18"]
+        self.assertEqual(cell["falls"], 6)
+        self.assertEqual(cell["fall_causes"], {"FR leg": 2, "FL leg": 1, "base too low": 1,
+                                               "roll": 1, "trunk": 1})
+        self.assertEqual(sum(cell["fall_causes"].values()), cell["falls"])
+        self.assertIn("Falls by cause, modified: FR leg 2, FL leg 1, base too low 1, roll 1, "
+                      "trunk 1.", app.markdown_table(app.summarize(rows)))
+        self.assertEqual(app.fall_cause("pitch -61 deg beyond +-60"), "pitch")
+        self.assertEqual(app.fall_cause("something new"), "something new")
+
     def test_wilson_interval(self):
         # 0/10: the textbook 95 % Wilson interval is [0, 0.278] (the normal one is empty).
         assert_allclose(app.wilson_interval(0, 10), [0.0, 0.2775], atol=1e-4)
