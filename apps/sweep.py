@@ -41,7 +41,7 @@ Writes in DIR:
                   strings, e.g. "0.10"; success_rate_ci95: the 95 % Wilson score interval
                   [low, high] of the rate, which at 20 trials is about +-20 points around
                   one half; fall_causes: {cause: count}, most frequent first, see
-                  fall_cause)
+                  simulation/fall_monitor.py's fall_cause)
     trials.csv    one row per trial: the plan (every draw, mass_factor included) and the
                   outcome (success, fell, fall_reason, steps_climbed, sim_time, wall_time)
     table.md      the Markdown table (also printed), and the falls by cause per config
@@ -224,24 +224,9 @@ def wilson_interval(successes: int, trials: int, z: float = 1.96) -> list:
     return [max(0.0, centre - half), min(1.0, centre + half)]
 
 
-def fall_cause(reason: str) -> str:
-    """The fall monitor's reason (simulation/fall_monitor.py) reduced to what fell: the
-    leg ("FR leg" for its hip, thigh or hip motor), another body by name ("trunk"), "base
-    too low" or "roll" / "pitch" (beyond the tilt limit); the reason itself otherwise."""
-    from quad_drake.robot.model import LEG_NAMES
-
-    reason = (reason or "").strip()
-    touched = " touched the terrain"
-    if reason.endswith(touched):
-        body = reason[: -len(touched)]
-        leg = body.split("_", 1)[0]
-        return f"{leg} leg" if leg in LEG_NAMES and body != leg else body
-    if reason.startswith("base ") and "below" in reason:
-        return "base too low"
-    for angle in ("roll", "pitch"):
-        if reason.startswith(angle + " ") and "beyond" in reason:
-            return angle
-    return reason or "unknown"
+def ranked(counts: dict) -> dict:
+    """counts ({name: count}) most frequent first, ties by name."""
+    return dict(sorted(counts.items(), key=lambda item: (-item[1], item[0])))
 
 
 def summarize(rows) -> dict:
@@ -249,7 +234,9 @@ def summarize(rows) -> dict:
     errors, mean_steps_climbed, fall_causes}}}, in the order the rows come. success_rate =
     successes / trials (errored trials count as trials without success; see errors); None
     for no trials; success_rate_ci95 = wilson_interval; fall_causes = {fall_cause: count}
-    over the falls, most frequent first (ties by name)."""
+    over the falls (simulation/fall_monitor.py), ranked."""
+    from quad_drake.simulation.fall_monitor import fall_cause
+
     summary = {}
     for row in rows:
         cell = summary.setdefault(row["config"], {}).setdefault(
@@ -267,8 +254,7 @@ def summarize(rows) -> dict:
             cell["fall_causes"][cause] = cell["fall_causes"].get(cause, 0) + 1
     for cells in summary.values():
         for cell in cells.values():
-            cell["fall_causes"] = dict(sorted(cell["fall_causes"].items(),
-                                              key=lambda item: (-item[1], item[0])))
+            cell["fall_causes"] = ranked(cell["fall_causes"])
             steps = cell.pop("_steps")
             if cell["trials"]:
                 cell["success_rate"] = cell["successes"] / cell["trials"]
@@ -305,9 +291,8 @@ def markdown_table(summary: dict) -> str:
             for cause, count in cell["fall_causes"].items():
                 counts[cause] = counts.get(cause, 0) + count
         if counts:
-            ranked = sorted(counts.items(), key=lambda item: (-item[1], item[0]))
-            causes.append(f"Falls by cause, {config}: "
-                          + ", ".join(f"{cause} {count}" for cause, count in ranked) + ".")
+            causes.append(f"Falls by cause, {config}: " + ", ".join(
+                f"{cause} {count}" for cause, count in ranked(counts).items()) + ".")
     if causes:
         lines += [""] + causes
     return "\n".join(lines) + "\n"

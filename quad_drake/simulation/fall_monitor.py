@@ -16,6 +16,9 @@ from pydrake.multibody.plant import ContactResults
 from pydrake.systems.framework import LeafSystem
 
 from quad_drake.common.timing import timed
+from quad_drake.robot.model import LEG_NAMES
+
+TOUCHED = " touched the terrain"
 
 
 @dataclasses.dataclass
@@ -100,5 +103,22 @@ class FallMonitor(LeafSystem):
             for body, other in ((info.bodyA_index(), info.bodyB_index()),
                                 (info.bodyB_index(), info.bodyA_index())):
                 if body in self._forbidden and other == self._world:
-                    return f"{self._forbidden[body]} touched the terrain"
+                    return f"{self._forbidden[body]}{TOUCHED}"
         return ""
+
+
+def fall_cause(reason: str) -> str:
+    """A fall reason of FallMonitor reduced to what fell: the leg ("FR leg" for its hip,
+    thigh or hip motor), another body by name ("trunk"), "base too low" or "roll" / "pitch"
+    (beyond the tilt limit); the reason itself otherwise (apps/sweep.py counts them)."""
+    reason = (reason or "").strip()
+    if reason.endswith(TOUCHED):
+        body = reason[: -len(TOUCHED)]
+        leg = body.split("_", 1)[0]
+        return f"{leg} leg" if leg in LEG_NAMES and body != leg else body
+    if reason.startswith("base ") and "below" in reason:
+        return "base too low"
+    for angle in ("roll", "pitch"):
+        if reason.startswith(angle + " ") and "beyond" in reason:
+            return angle
+    return reason or "unknown"

@@ -164,8 +164,9 @@ class TestSummarize(unittest.TestCase):
         self.assertEqual(sum(cell["fall_causes"].values()), cell["falls"])
         self.assertIn("Falls by cause, modified: FR leg 2, FL leg 1, base too low 1, roll 1, "
                       "trunk 1.", app.markdown_table(app.summarize(rows)))
-        self.assertEqual(app.fall_cause("pitch -61 deg beyond +-60"), "pitch")
-        self.assertEqual(app.fall_cause("something new"), "something new")
+        from quad_drake.simulation.fall_monitor import fall_cause
+        self.assertEqual(fall_cause("pitch -61 deg beyond +-60"), "pitch")
+        self.assertEqual(fall_cause("something new"), "something new")
 
     def test_wilson_interval(self):
         # 0/10: the textbook 95 % Wilson interval is [0, 0.278] (the normal one is empty).
