@@ -374,6 +374,60 @@ class TestConvexMpcProblem(_StandingSetup, unittest.TestCase):
         assert_allclose(self.solve(problem).forces, first.forces, atol=1e-9)
 
 
+# The left-right mirror (y -> -y): legs FR <-> FL and RR <-> RL; a force or position flips
+# its y; the state's roll, yaw, y, w_x, w_z and v_y flip (Euler angles and the angular
+# velocity, a pseudovector, about x and z change sign, those about y do not).
+MIRRORED_LEGS = [1, 0, 3, 2]
+MIRROR_VECTOR = np.array([1.0, -1.0, 1.0])
+MIRROR_STATE = np.array([-1, 1, -1, 1, -1, 1, -1, 1, -1, 1, -1, 1], dtype=float)
+
+
+def _mirror_legs(per_leg):
+    """Mirrors a (..., 4, 3) array of per-leg vectors."""
+    return np.asarray(per_leg)[..., MIRRORED_LEGS, :] * MIRROR_VECTOR
+
+
+class TestMirrorSymmetry(_StandingSetup, unittest.TestCase):
+    def test_mirrored_problem_has_the_mirrored_plan(self):
+        """The QP has no side of its own: mirroring its inputs (state, reference, feet,
+        contact table) mirrors its forces and predicted states. The model's inertia is made
+        mirror-symmetric for the test: the A1's products of inertia about x-y and y-z (0.1 %
+        of its diagonal) are the one asymmetry it really has, and they move these forces by
+        0.08 N; a sign slip (w_x not flipped) moves them by 9 N. Swapping the diagonals
+        also checks that both trot phases plan alike."""
+        inertia = self.robot.composite_inertia_B
+        mirror = np.diag(MIRROR_VECTOR)
+        inertia = 0.5 * (inertia + mirror @ inertia @ mirror)
+        # An asymmetric moment: rolled, yawed, off to the side, turning while moving
+        # forward and sideways; the reference moves on at 0.3 m/s, 0.1 m/s to the left.
+        x0 = self.x_standing.copy()
+        x0[[0, 1, 2, 4, 6, 8, 9, 10]] = [0.04, -0.02, 0.1, 0.015, 0.3, -0.2, 0.25, 0.08]
+        n = 10
+        steps = np.arange(1, n + 1)[:, None] * 0.03
+        reference = np.tile(self.x_standing, (n, 1))
+        reference[:, 2] = 0.1 + 0.5 * steps[:, 0]
+        reference[:, 3:5] = self.x_standing[3:5] + steps * [0.3, 0.1]
+        reference[:, 8:11] = [0.5, 0.3, 0.1]
+        r_feet = self.r_feet + np.array([0.01, 0.0, 0.0]) * np.arange(4)[:, None]
+        for solver in ("clarabel", "clarabel_direct"):
+            with self.subTest(solver=solver):
+                problem = ConvexMpcProblem(mass=self.mass, inertia_B=inertia,
+                                           params=ConvexMpcParams(solver=solver))
+                plain = problem.solve(x0, reference, r_feet, TROT_TABLE, yaw=float(x0[2]))
+                mirrored = problem.solve(
+                    MIRROR_STATE * x0, MIRROR_STATE * reference, _mirror_legs(r_feet),
+                    TROT_TABLE[:, MIRRORED_LEGS], yaw=-float(x0[2]))
+                self.assertTrue(plain.success and mirrored.success)
+                forces = plain.forces.reshape(n, 4, 3)
+                # The plan is not trivially symmetric: the legs carry different forces.
+                self.assertGreater(np.abs(forces[0, 0] - forces[0, 3] * MIRROR_VECTOR).max(),
+                                   1.0)
+                assert_allclose(mirrored.forces.reshape(n, 4, 3), _mirror_legs(forces),
+                                atol=1e-4)
+                assert_allclose(mirrored.predicted_states, MIRROR_STATE * plain.predicted_states,
+                                atol=1e-7)
+
+
 class TestConvexMpcSystem(_StandingSetup, unittest.TestCase):
     def make_system(self, **param_overrides):
         # The same inertia as make_problem, so plans can be compared.

@@ -61,6 +61,29 @@ class TestRaibertFootholds(unittest.TestCase):
         assert_allclose(yawed[0, :2], [1.0 - self.shoulders[0, 1], 2.0 + self.shoulders[0, 0]],
                         atol=1e-12)
 
+    def test_mirrored_inputs_give_mirrored_footholds(self):
+        """No side of its own: with y -> -y (legs FR <-> FL, RR <-> RL, the yaw, lateral
+        speed and yaw rate negated) the footholds are the mirror image, for a turning,
+        sideways-drifting step and per-leg swing times that differ."""
+        mirror_legs, flip = [1, 0, 3, 2], np.array([1.0, -1.0, 1.0])
+        shoulders = self.shoulders.copy()
+        shoulders[[1, 3]] = shoulders[[0, 2]] * flip  # exactly mirrored shoulders
+        remaining = np.array([0.02, 0.05, 0.08, 0.11])
+        stance = np.array([0.15, 0.16, 0.17, 0.18])
+
+        def footholds(sign):
+            order = mirror_legs if sign < 0 else [0, 1, 2, 3]
+            return raibert_footholds(
+                p_BH_shoulders=shoulders, p_WB=np.array([1.0, 2.0 * sign, 0.27]),
+                yaw=0.3 * sign, v_WB=np.array([0.4, 0.15 * sign, 0.0]),
+                command=np.array([0.5, -0.1 * sign, 0.8 * sign]),
+                swing_remaining=remaining[order], stance_duration=stance[order],
+                height=0.27, params=self.params, max_step=0.35 * self.robot.max_leg_reach)
+
+        plain = footholds(+1)
+        self.assertGreater(np.ptp(plain[:, 0] - shoulders[:, 0]), 0.01)  # legs step differently
+        assert_allclose(footholds(-1), plain[mirror_legs] * flip, atol=1e-12)
+
 
 class TestFollowTheLeader(unittest.TestCase):
     """Hind feet step where the front foot on their side stood (ours, for blind stairs)."""
