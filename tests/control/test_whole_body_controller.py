@@ -354,6 +354,65 @@ class TestWholeBodyController(unittest.TestCase):
         assert_array_equal(statistics[0:2], [40, 0])
         self.assertEqual(dut.qp_solve_count(context), statuses.count("clarabel"))
 
+    def test_mirrored_inputs_give_mirrored_commands(self):
+        """No side of its own: with y -> -y (legs FR <-> FL and RR <-> RL, hip angles,
+        velocities and torques negated as the A1's hip axes all point along +x; the base's
+        roll, yaw, y and their rates negated) the motor command is the mirror image.
+
+        The A1 itself is not exactly symmetric: its trunk's centre of mass sits 4 mm to the
+        left and the trunk has small products of inertia, which move these torques by up
+        to 0.4 N m (measured). So the controller here gets the A1 with the trunk made
+        symmetric (its legs already mirror each other in the URDF), and the mirror must
+        hold to solver precision."""
+        import pinocchio
+
+        robot = Robot(RobotConfig("a1"))
+        model = robot.pinocchio_model
+        trunk = model.inertias[1]  # the free-flyer's body: the trunk and what is fixed to it
+        lever = np.array(trunk.lever) * [1.0, 0.0, 1.0]
+        inertia = np.array(trunk.inertia)
+        inertia[[0, 1, 1, 2], [1, 0, 2, 1]] = 0.0
+        model.inertias[1] = pinocchio.Inertia(trunk.mass, lever, inertia)
+        self.robot = robot  # body_state and random_inputs use the symmetric COM
+
+        legs, flip = [1, 0, 3, 2], np.array([1.0, -1.0, 1.0])
+        state_flip = np.array([-1, 1, -1, 1, -1, 1, -1, 1, -1, 1, -1, 1], dtype=float)
+
+        def vectors(a):
+            return (np.asarray(a).reshape(4, 3)[legs] * flip).reshape(12)
+
+        def joints(a):
+            return (np.asarray(a).reshape(4, 3)[legs] * [-1.0, 1.0, 1.0]).reshape(12)
+
+        def mirrored(inputs):
+            base = inputs.base_state * np.concatenate([[1, -1, 1, -1], flip, [-1, 1, -1], flip])
+            return Inputs(
+                base_state=base, joint_positions=joints(inputs.joint_positions),
+                joint_velocities=joints(inputs.joint_velocities),
+                contact=inputs.contact[legs], swing_progress=inputs.swing_progress[legs],
+                swing_duration=inputs.swing_duration[legs], footholds=vectors(inputs.footholds),
+                foot_forces=vectors(inputs.foot_forces),
+                body_reference=state_flip * inputs.body_reference,
+                swing_heights=inputs.swing_heights[legs])
+
+        rng = np.random.default_rng(3)
+        leg_order = np.arange(12).reshape(4, 3)[legs].reshape(12)
+        for _ in range(6):
+            inputs = self.random_inputs(rng)
+            commands = []
+            for case in (inputs, mirrored(inputs)):
+                dut = WholeBodyController(robot=robot, params=WholeBodyControllerParams())
+                context = dut.CreateDefaultContext()
+                self.fix(dut, context, case)
+                commands.append(motor_command.unpack(self.update(dut, context)))
+            (q, v, kp, kd, tau), (q_m, v_m, kp_m, kd_m, tau_m) = commands
+            self.assertGreater(np.ptp(tau), 2.0)  # the legs' torques differ
+            assert_allclose(tau_m, joints(tau), atol=1e-6)
+            assert_allclose(q_m, joints(q), atol=1e-9)
+            assert_allclose(v_m, joints(v), atol=1e-9)
+            assert_array_equal(kp_m, kp[leg_order])
+            assert_array_equal(kd_m, kd[leg_order])
+
     def test_tasks_are_achieved(self):
         """Away from singularities the hierarchy achieves every task: stance feet do not
         accelerate, swing feet follow their commanded accelerations, the body tasks theirs
