@@ -11,8 +11,11 @@ variance (inf: never seen). Per depth frame:
 2. each observed cell is then updated by a 1-D Kalman filter, h' = (s_z h + s_h z) /
    (s_h + s_z), s' = s_h s_z / (s_h + s_z), unless the measurement is a Mahalanobis
    outlier, |z - h| / sqrt(s_h + s_z) > mahalanobis_threshold: then the cell keeps its
-   height and its variance grows by the outlier's (Fankhauser's rule: evidence that the
-   cell is uncertain, without trusting a single wild reading);
+   height and its variance grows by the squared disagreement (z - h)^2: evidence that
+   the cell is uncertain, without trusting a single wild reading, so that a second
+   reading like it is fused. (Fankhauser's rule grows it by the reading's own variance;
+   at ~1e-6 m^2 that kept cells locked for good at what their first, noisy views had
+   said: a tread's first 3 cm behind its nose mapped at floor height.);
 3. between frames every known cell's variance grows with the estimator's motion
    uncertainty (motion_variance_rate [m^2/s]), so old cells count less than fresh ones.
 
@@ -168,7 +171,8 @@ class ElevationMap:
         s_h = variance[update]
         height[update] = (s_z[update] * height[update] + s_h * z[update]) / (s_h + s_z[update])
         variance[update] = s_h * s_z[update] / (s_h + s_z[update])
-        variance[outlier] += s_z[outlier]
+        # Rejected: the height stays, the variance widens to the disagreement (step 2).
+        variance[outlier] += (z[outlier] - height[outlier]) ** 2
         np.maximum(variance, self.params.min_variance, out=variance)
         self.height = height.reshape(n, n)
         self.variance = variance.reshape(n, n)

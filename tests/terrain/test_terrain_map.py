@@ -32,6 +32,24 @@ class TestFusion(unittest.TestCase):
         self.assertEqual(counts["outliers"], 1)
         self.assertEqual(float(terrain.height_at([0.0, 0.0])), before)
 
+    def test_a_lasting_change_is_fused_at_its_second_reading(self):
+        """A rejected reading widens the cell's variance to the disagreement: the next reading
+        like it is fused (the map is not locked to what it saw first), and a wild reading
+        followed by ordinary ones leaves the height where it was."""
+        terrain = ElevationMap(TerrainMapParams(size=0.2, resolution=0.02))
+        for _ in range(10):
+            terrain.fuse([[0.0, 0.0, 0.05]], 1e-6)
+        self.assertEqual(terrain.fuse([[0.0, 0.0, 0.20]], 1e-6)["outliers"], 1)
+        npt.assert_allclose(terrain.height_at([0.0, 0.0]), 0.05)
+        self.assertEqual(terrain.fuse([[0.0, 0.0, 0.20]], 1e-6)["outliers"], 0)
+        npt.assert_allclose(terrain.height_at([0.0, 0.0]), 0.20, atol=1e-4)
+
+        terrain.fuse([[0.0, 0.0, 0.90]], 1e-6)  # one wild reading
+        terrain.fuse([[0.0, 0.0, 0.20]], 1e-6)
+        npt.assert_allclose(terrain.height_at([0.0, 0.0]), 0.20, atol=1e-4)
+        cell = tuple(terrain.cell_of([0.0, 0.0]))
+        self.assertLess(terrain.variance[cell], 2e-6)
+
     def test_motion_update_and_recentering(self):
         params = TerrainMapParams(size=0.4, resolution=0.02, motion_variance_rate=1e-3)
         terrain = ElevationMap(params)
