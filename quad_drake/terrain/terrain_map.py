@@ -15,7 +15,7 @@ variance (inf: never seen). Per depth frame:
    the cell is uncertain, without trusting a single wild reading, so that a second
    reading like it is fused. (Fankhauser's rule grows it by the reading's own variance;
    at ~1e-6 m^2 that kept cells locked for good at what their first, noisy views had
-   said: a tread's first 3 cm behind its nose mapped at floor height.);
+   said: a tread's first 2-3 cm behind its nose mapped at floor height.);
 3. between frames every known cell's variance grows with the estimator's motion
    uncertainty (motion_variance_rate [m^2/s]), so old cells count less than fresh ones.
 

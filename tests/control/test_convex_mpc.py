@@ -21,6 +21,7 @@ from quad_drake.control.convex_mpc import (
     ConvexMpcSolution,
 )
 from quad_drake.robot.model import Robot, RobotConfig
+from tests.mirror import MIRROR_STATE, MIRROR_VECTOR, MIRRORED_LEGS, mirror_legs
 
 BASE_HEIGHT = 0.27
 # Solver-accuracy slack for inequality constraints (interior-point / ADMM residuals).
@@ -374,19 +375,6 @@ class TestConvexMpcProblem(_StandingSetup, unittest.TestCase):
         assert_allclose(self.solve(problem).forces, first.forces, atol=1e-9)
 
 
-# The left-right mirror (y -> -y): legs FR <-> FL and RR <-> RL; a force or position flips
-# its y; the state's roll, yaw, y, w_x, w_z and v_y flip (Euler angles and the angular
-# velocity, a pseudovector, about x and z change sign, those about y do not).
-MIRRORED_LEGS = [1, 0, 3, 2]
-MIRROR_VECTOR = np.array([1.0, -1.0, 1.0])
-MIRROR_STATE = np.array([-1, 1, -1, 1, -1, 1, -1, 1, -1, 1, -1, 1], dtype=float)
-
-
-def _mirror_legs(per_leg):
-    """Mirrors a (..., 4, 3) array of per-leg vectors."""
-    return np.asarray(per_leg)[..., MIRRORED_LEGS, :] * MIRROR_VECTOR
-
-
 class TestMirrorSymmetry(_StandingSetup, unittest.TestCase):
     def test_mirrored_problem_has_the_mirrored_plan(self):
         """The QP has no side of its own: mirroring its inputs (state, reference, feet,
@@ -415,14 +403,14 @@ class TestMirrorSymmetry(_StandingSetup, unittest.TestCase):
                                            params=ConvexMpcParams(solver=solver))
                 plain = problem.solve(x0, reference, r_feet, TROT_TABLE, yaw=float(x0[2]))
                 mirrored = problem.solve(
-                    MIRROR_STATE * x0, MIRROR_STATE * reference, _mirror_legs(r_feet),
+                    MIRROR_STATE * x0, MIRROR_STATE * reference, mirror_legs(r_feet),
                     TROT_TABLE[:, MIRRORED_LEGS], yaw=-float(x0[2]))
                 self.assertTrue(plain.success and mirrored.success)
                 forces = plain.forces.reshape(n, 4, 3)
                 # The plan is not trivially symmetric: the legs carry different forces.
                 self.assertGreater(np.abs(forces[0, 0] - forces[0, 3] * MIRROR_VECTOR).max(),
                                    1.0)
-                assert_allclose(mirrored.forces.reshape(n, 4, 3), _mirror_legs(forces),
+                assert_allclose(mirrored.forces.reshape(n, 4, 3), mirror_legs(forces),
                                 atol=1e-4)
                 assert_allclose(mirrored.predicted_states, MIRROR_STATE * plain.predicted_states,
                                 atol=1e-7)

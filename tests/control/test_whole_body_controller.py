@@ -30,6 +30,8 @@ from quad_drake.robot.drake_plant import add_robot_to_plant
 from quad_drake.robot.index_maps import IndexMaps
 from quad_drake.robot.leg_kinematics import foot_positions_in_base
 from quad_drake.robot.model import Robot, RobotConfig
+from tests.mirror import (MIRROR_STATE, MIRROR_VECTOR, MIRRORED_LEGS, mirror_joints,
+                          mirror_legs)
 
 GRAVITY = 9.81
 INPUT_SIZES = {"base_state": 13, "joint_positions": 12, "joint_velocities": 12, "contact": 4,
@@ -361,7 +363,7 @@ class TestWholeBodyController(unittest.TestCase):
 
         The A1 itself is not exactly symmetric: its trunk's centre of mass sits 4 mm to the
         left and the trunk has small products of inertia, which move these torques by up
-        to 0.4 N m (measured). So the controller here gets the A1 with the trunk made
+        to 0.46 N m (measured). So the controller here gets the A1 with the trunk made
         symmetric (its legs already mirror each other in the URDF), and the mirror must
         hold to solver precision."""
         import pinocchio
@@ -375,28 +377,25 @@ class TestWholeBodyController(unittest.TestCase):
         model.inertias[1] = pinocchio.Inertia(trunk.mass, lever, inertia)
         self.robot = robot  # body_state and random_inputs use the symmetric COM
 
-        legs, flip = [1, 0, 3, 2], np.array([1.0, -1.0, 1.0])
-        state_flip = np.array([-1, 1, -1, 1, -1, 1, -1, 1, -1, 1, -1, 1], dtype=float)
-
         def vectors(a):
-            return (np.asarray(a).reshape(4, 3)[legs] * flip).reshape(12)
-
-        def joints(a):
-            return (np.asarray(a).reshape(4, 3)[legs] * [-1.0, 1.0, 1.0]).reshape(12)
+            return mirror_legs(np.asarray(a).reshape(4, 3)).reshape(12)
 
         def mirrored(inputs):
-            base = inputs.base_state * np.concatenate([[1, -1, 1, -1], flip, [-1, 1, -1], flip])
+            # [quaternion wxyz, p_WB, w_WB, v_WB]: the rotation M R M is (w, -x, y, -z).
+            base = inputs.base_state * np.concatenate(
+                [[1, -1, 1, -1], MIRROR_VECTOR, [-1, 1, -1], MIRROR_VECTOR])
+            legs = MIRRORED_LEGS
             return Inputs(
-                base_state=base, joint_positions=joints(inputs.joint_positions),
-                joint_velocities=joints(inputs.joint_velocities),
+                base_state=base, joint_positions=mirror_joints(inputs.joint_positions),
+                joint_velocities=mirror_joints(inputs.joint_velocities),
                 contact=inputs.contact[legs], swing_progress=inputs.swing_progress[legs],
                 swing_duration=inputs.swing_duration[legs], footholds=vectors(inputs.footholds),
                 foot_forces=vectors(inputs.foot_forces),
-                body_reference=state_flip * inputs.body_reference,
+                body_reference=MIRROR_STATE * inputs.body_reference,
                 swing_heights=inputs.swing_heights[legs])
 
         rng = np.random.default_rng(3)
-        leg_order = np.arange(12).reshape(4, 3)[legs].reshape(12)
+        leg_order = np.arange(12).reshape(4, 3)[MIRRORED_LEGS].reshape(12)
         for _ in range(6):
             inputs = self.random_inputs(rng)
             commands = []
@@ -407,9 +406,9 @@ class TestWholeBodyController(unittest.TestCase):
                 commands.append(motor_command.unpack(self.update(dut, context)))
             (q, v, kp, kd, tau), (q_m, v_m, kp_m, kd_m, tau_m) = commands
             self.assertGreater(np.ptp(tau), 2.0)  # the legs' torques differ
-            assert_allclose(tau_m, joints(tau), atol=1e-6)
-            assert_allclose(q_m, joints(q), atol=1e-9)
-            assert_allclose(v_m, joints(v), atol=1e-9)
+            assert_allclose(tau_m, mirror_joints(tau), atol=1e-6)
+            assert_allclose(q_m, mirror_joints(q), atol=1e-9)
+            assert_allclose(v_m, mirror_joints(v), atol=1e-9)
             assert_array_equal(kp_m, kp[leg_order])
             assert_array_equal(kd_m, kd[leg_order])
 

@@ -7,6 +7,7 @@ from numpy.testing import assert_allclose
 
 from quad_drake.planning.footstep_planner import FootstepPlannerParams, raibert_footholds
 from quad_drake.robot.model import Robot, RobotConfig
+from tests.mirror import MIRROR_VECTOR, MIRRORED_LEGS
 
 
 class TestRaibertFootholds(unittest.TestCase):
@@ -65,14 +66,13 @@ class TestRaibertFootholds(unittest.TestCase):
         """No side of its own: with y -> -y (legs FR <-> FL, RR <-> RL, the yaw, lateral
         speed and yaw rate negated) the footholds are the mirror image, for a turning,
         sideways-drifting step and per-leg swing times that differ."""
-        mirror_legs, flip = [1, 0, 3, 2], np.array([1.0, -1.0, 1.0])
         shoulders = self.shoulders.copy()
-        shoulders[[1, 3]] = shoulders[[0, 2]] * flip  # exactly mirrored shoulders
+        shoulders[[1, 3]] = shoulders[[0, 2]] * MIRROR_VECTOR  # exactly mirrored shoulders
         remaining = np.array([0.02, 0.05, 0.08, 0.11])
         stance = np.array([0.15, 0.16, 0.17, 0.18])
 
         def footholds(sign):
-            order = mirror_legs if sign < 0 else [0, 1, 2, 3]
+            order = MIRRORED_LEGS if sign < 0 else [0, 1, 2, 3]
             return raibert_footholds(
                 p_BH_shoulders=shoulders, p_WB=np.array([1.0, 2.0 * sign, 0.27]),
                 yaw=0.3 * sign, v_WB=np.array([0.4, 0.15 * sign, 0.0]),
@@ -82,7 +82,7 @@ class TestRaibertFootholds(unittest.TestCase):
 
         plain = footholds(+1)
         self.assertGreater(np.ptp(plain[:, 0] - shoulders[:, 0]), 0.01)  # legs step differently
-        assert_allclose(footholds(-1), plain[mirror_legs] * flip, atol=1e-12)
+        assert_allclose(footholds(-1), plain[MIRRORED_LEGS] * MIRROR_VECTOR, atol=1e-12)
 
 
 class TestFollowTheLeader(unittest.TestCase):
