@@ -46,10 +46,9 @@ stairs_blind_15cm:
     footstep: {follow_the_leader: true, foothold_height: liftoff, longitudinal_inset: 0.03}
     contact: {debounce_off_ticks: 10}
     body: {height_offset: 0.03}
-    # This blind controller was tuned with the Cheetah's still-feet estimator, and with it
-    # it climbs 10 cm 10/10 in apps/sweep.py, against 6/10 with the rolling-feet model
-    # (40x more accurate on flat ground): an open item (README, "Stairs").
-    kalman: {rolling_feet: false}
+    # The estimator models the feet rolling (the default). This controller was tuned on
+    # seeds 0-1 with the Cheetah's still feet, and there still feet climb more (24/40
+    # against 18/40); on the fresh seeds 6-9 rolling feet climb more (README, "Stairs").
   duration: 15.0
 
 stairs_blind_10cm:
