@@ -72,8 +72,8 @@ stairs_down_15cm:
     # keeps going down into the lower tread instead of stopping in the air), and the
     # walking plane's pitch bounded at 0.35 rad (the front feet a tread lower pitched the
     # trunk nose-down past the flight's slope). 4/11 start offsets reach the bottom against
-    # 0/11 (README, "Stairs"). The rolling-feet estimator (the climbing controller keeps
-    # the still-feet one it was tuned with): with still feet the estimate drifted 7 cm rms
+    # 0/11 (README, "Stairs"). The rolling-feet estimator (the default; the climbing
+    # controller has run it too since round 25): with still feet the estimate drifted 7 cm rms
     # on the way down, against 1.4 cm; 19/80 randomised descents against 14/80 (both with
     # the plant's former `lagged` contact; 30/80 with `similar`, README "Stairs").
     gait: trot
