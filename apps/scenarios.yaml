@@ -75,7 +75,8 @@ stairs_down_15cm:
     # 0/11 (README, "Stairs"). The rolling-feet estimator (the default; the climbing
     # controller has run it too since round 25): with still feet the estimate drifted 7 cm rms
     # on the way down, against 1.4 cm; 19/80 randomised descents against 14/80 (both with
-    # the plant's former `lagged` contact; 30/80 with `similar`, README "Stairs").
+    # the plant's former `lagged` contact; with `similar`, 46/120 over seeds 0-5, README
+    # "Stairs").
     gait: trot
     wbic: true
     early_contact: true
