@@ -76,15 +76,21 @@ stairs_down_15cm:
     # controller has run it too since round 25): with still feet the estimate drifted 7 cm rms
     # on the way down, against 1.4 cm; 19/80 randomised descents against 14/80 (both with
     # the plant's former `lagged` contact; with `similar`, 46/120 over seeds 0-5, README
-    # "Stairs").
+    # "Stairs"). A leg reaching for a late contact moves down at 0.15 m/s, not 0.3: 84/200
+    # randomised descents over seeds 0-9 against 65/200 (59 : 40 paired; 0.6 m/s, 1 of 10
+    # against 6). And a diagonal due to lift off waits, up to 0.1 s, until the other one
+    # has found its lower tread (`schedule.liftoff_max_wait`; without it, for a moment no
+    # foot carried the robot): 135/200 against 84/200 (80 : 29 paired; 0.05 and 0.2 s
+    # lost on seeds 0-1).
     gait: trot
     wbic: true
     early_contact: true
     walking_plane: true
     pitch_roll_heuristics: true
     global_height_heuristic: false
-    schedule: {cycle_duration: 0.5, early_contact_min_progress: 0.65}
-    whole_body: {swing_height: 0.08, stub_distance: 0.05, touchdown_depth: 0.05}
+    schedule: {cycle_duration: 0.5, early_contact_min_progress: 0.65, liftoff_max_wait: 0.1}
+    whole_body: {swing_height: 0.08, stub_distance: 0.05, touchdown_depth: 0.05,
+                 reach_speed: 0.15}
     footstep: {follow_the_leader: true, foothold_height: liftoff}
     body: {height_offset: 0.03, plane_max_pitch: 0.35}
   duration: 15.0

@@ -48,7 +48,10 @@ class GaitTiming:
     while the leg's swing reference is not rising (ours: rising, the foot has met a riser);
     touchdown_on_mapped_ground: with early contact and perception, only where the terrain
     map's ground is under the foot (ours: footstep.touchdown_tolerance; a foot caught on a
-    step's nose is no touchdown)."""
+    step's nose is no touchdown);
+    liftoff_max_wait [s]: with early contact, a leg at its scheduled lift-off stays in
+    stance, up to this long, while a leg the gait has in stance after it senses no contact
+    (ours; 0 = off)."""
 
     cycle_duration: float = 0.3
     start_time: float = 1.0
@@ -57,6 +60,7 @@ class GaitTiming:
     late_contact_min_progress: float = 0.2
     touchdown_only_descending: bool = False
     touchdown_on_mapped_ground: bool = False
+    liftoff_max_wait: float = 0.0
 ESTIMATORS = ("kalman", "ground_truth")
 
 # The controller Diagram's ports (sensor signals and the operator command in).
@@ -153,7 +157,8 @@ class ControllerConfig:
         """The configuration that runs: itself, or with `baseline` every modification off
         (the paper's four, and ours: follow-the-leader footholds at lift-off height, blocked
         swings, footholds moved along the body, the stumble reflex, the stairs swing
-        profile, the slip gate, the terrain speed limit, the weighing)."""
+        profile, the slip gate, the terrain speed limit, the weighing; the lift-off wait
+        goes with early contact)."""
         if not self.baseline:
             return self
         return dataclasses.replace(
@@ -176,7 +181,8 @@ class ControllerConfig:
             start_time=self.schedule.start_time, period=self.schedule.period,
             mpc_dt=self.mpc.dt, horizon_steps=self.mpc.horizon_steps,
             early_contact_min_progress=self.schedule.early_contact_min_progress,
-            late_contact_min_progress=self.schedule.late_contact_min_progress)
+            late_contact_min_progress=self.schedule.late_contact_min_progress,
+            liftoff_max_wait=self.schedule.liftoff_max_wait)
 
 
 def _make_stand(builder, *, robot, config):

@@ -54,6 +54,15 @@ lift-off comes. A foot that slips off a step's nose, or steps down into a lower 
 finds the ground again instead of pushing the body over. The later table rows assume it
 finds the ground at once.
 
+With late contact on and params.liftoff_max_wait > 0 (ours), a leg does not lift off on
+schedule while a leg the gait has in stance after that lift-off senses no contact: it
+stays in stance through each such tick, for at most liftoff_max_wait, and then swings in
+the time left before its scheduled touchdown (its stance fraction is lengthened up to
+the tick it lifts off and restored at that touchdown; an eq. 9 offset is dropped). Why:
+going down stairs blind, the old diagonal lifted off on schedule while the new one was
+still reaching for the lower tread, and for a moment no foot carried the robot. The
+contact table assumes each postponed lift-off comes at the next tick.
+
 With both off, or detected_contact unconnected, the schedule is purely time-based.
 """
 
@@ -87,7 +96,10 @@ class GaitSchedulerParams:
       to be still leaving the ground).
     late_contact_min_progress: with early contact on, a leg planned in stance whose sensor
       reports no contact from this stance_progress on reaches down for the ground (paper
-      3.5, the opposite case; before it the foot is taken to be still landing)."""
+      3.5, the opposite case; before it the foot is taken to be still landing).
+    liftoff_max_wait [s]: with late contact on, a leg at its scheduled lift-off stays in
+      stance, up to this long, while any leg the gait has in stance after that lift-off
+      senses no contact (ours; 0 = off)."""
 
     gait: str = "trot"
     cycle_duration: float = 0.3
@@ -97,6 +109,7 @@ class GaitSchedulerParams:
     horizon_steps: int = 10
     early_contact_min_progress: float = 0.5
     late_contact_min_progress: float = 0.2
+    liftoff_max_wait: float = 0.0
 
     def validate(self, gait_names=GAIT_NAMES):
         """gait_names: the names `gait` may take (the library's; a GaitScheduler built with
@@ -123,6 +136,9 @@ class GaitSchedulerParams:
         if not 0 <= self.late_contact_min_progress < 1:
             raise ValueError("controller.schedule.late_contact_min_progress: must be in "
                              f"[0, 1), got {self.late_contact_min_progress}")
+        if not (math.isfinite(self.liftoff_max_wait) and self.liftoff_max_wait >= 0):
+            raise ValueError("controller.schedule.liftoff_max_wait: must be >= 0 s, "
+                             f"got {self.liftoff_max_wait}")
         if not 0 < self.early_contact_min_progress <= 1:
             raise ValueError("controller.schedule.early_contact_min_progress: must be in "
                              f"(0, 1], got {self.early_contact_min_progress}")
@@ -142,7 +158,8 @@ _HOLD_LENGTH = slice(21, 25)  # length of the hold, fraction of the cycle, in (0
 _EARLY = slice(25, 29)        # 1: leg touched down early, offset/fraction modified (eq. 9)
 _REACHING = slice(29, 33)     # 1: planned in stance, no contact sensed: reaching down
 _REFERENCE_Z = slice(33, 37)  # each foot's swing reference height at the last tick [m]
-_STATE_SIZE = 37
+_WAITED = slice(37, 41)       # 1: lift-off postponed for support, fraction lengthened
+_STATE_SIZE = 41
 
 _STAND_INDEX = -1
 
@@ -187,8 +204,8 @@ class GaitScheduler(LeafSystem):
     stance_progress (4): 0 at touchdown to ~1 at lift-off through the current stance, 0 in
       swing; 0.5 (mid-stance) for a leg that never lifts off (stand).
     swing_duration, stance_duration (4) [s]: the active gait's (1 - phi_i) T and phi_i T, so
-      they sum to its cycle duration T (also while a leg is held or after an early
-      touchdown: they stay the gait's, not eq. 9's phi'). Stand (the "stand" gait,
+      they sum to its cycle duration T (also while a leg is held, after an early
+      touchdown or a postponed lift-off: they stay the gait's, not eq. 9's phi'). Stand (the "stand" gait,
       or before start_time with T of the gait params.gait names): swing 0, stance T.
     contact_table (horizon_steps * 4): step-major (step k, then legs), the contact planned
       at (tick time) + k mpc_dt for k = 0 .. horizon_steps - 1 (the last tick at or before
@@ -313,10 +330,15 @@ class GaitScheduler(LeafSystem):
 
     def _calc_update(self, context, state):
         x = self._state(context)
-        x_next = self._advance(x, context.get_time(), self._command(context, x))
+        time, pending = context.get_time(), self._command(context, x)
+        detected = None
         if ((self._early_contact or self._late_contact)
                 and self.detected_contact_input.HasValue(context)):
             detected = np.asarray(self.detected_contact_input.Eval(context)) > 0.5
+        if detected is not None and self._late_contact and self._params.liftoff_max_wait > 0:
+            x = self._wait_for_support(x, time, pending, detected)
+        x_next = self._advance(x, time, pending)
+        if detected is not None:
             if self._early_contact:
                 touching = detected
                 if self.swing_reference_input.HasValue(context):
@@ -368,6 +390,13 @@ class GaitScheduler(LeafSystem):
             x[_FRACTIONS] = np.where(restore, fractions, x[_FRACTIONS])
             x[_EARLY] = np.where(restore, 0.0, x[_EARLY])
         x[_REACHING] = np.where(liftoff, 0.0, x[_REACHING])
+        # A postponed lift-off's swing ends at the gait's touchdown: the gait's fraction
+        # returns there.
+        touchdown = ~nominal_old & nominal_new & (x[_WAITED] > 0.5)
+        if np.any(touchdown):
+            fractions = self._gait_segments(active)[1]
+            x[_FRACTIONS] = np.where(touchdown, fractions, x[_FRACTIONS])
+            x[_WAITED] = np.where(touchdown, 0.0, x[_WAITED])
         x[_TIME] = time
         x[_PHASE] = phase
         x[_HELD] = held
@@ -392,11 +421,46 @@ class GaitScheduler(LeafSystem):
         early = detected & ~contact & (
             swing_progress >= self._params.early_contact_min_progress)
         if np.any(early):
-            offsets, fractions, _ = early_contact_segment(
-                x[_PHASE], x[_OFFSETS], x[_FRACTIONS])
+            # A swing after a postponed lift-off: eq. 9 from the gait's fraction.
+            waited = x[_WAITED] > 0.5
+            base = np.where(waited, self._gait_segments(int(x[_ACTIVE]))[1], x[_FRACTIONS])
+            offsets, fractions, _ = early_contact_segment(x[_PHASE], x[_OFFSETS], base)
+            x[_WAITED] = np.where(early, 0.0, x[_WAITED])
             x[_OFFSETS] = np.where(early, offsets, x[_OFFSETS])
             x[_FRACTIONS] = np.where(early, fractions, x[_FRACTIONS])
             x[_EARLY] = np.where(early, 1.0, x[_EARLY])
+
+    def _wait_for_support(self, x, time: float, pending: int, detected) -> np.ndarray:
+        """x, or a copy of it in which the legs that would lift off at this tick stay in
+        stance through it: when a leg the gait has in stance after the lift-off senses no
+        contact (it is still reaching for a lower tread), lifting off would leave the robot
+        short of support. A postponed leg's stance segment starts at the gait's touchdown
+        (an eq. 9 offset is dropped) and lasts to this tick; its fraction is lengthened by
+        at most liftoff_max_wait; its swing still ends at the gait's touchdown."""
+        active = int(x[_ACTIVE])
+        if active == _STAND_INDEX:
+            return x
+        after = self._advance(x, time, pending)
+        if int(after[_ACTIVE]) != active:
+            return x  # a gait switch: its own rules hold the legs
+        before = self._legs(x, reaching=False)[0]
+        planned = self._legs(after, reaching=False)[0]
+        lifting = before & ~planned
+        if not np.any(lifting) or not np.any(planned & ~detected):
+            return x
+        offsets, fractions = self._gait_segments(active)
+        since_touchdown = np.mod(after[_PHASE] - offsets, 1.0)
+        lengthened = since_touchdown + 0.5 * self._params.period * self._rate(x)
+        postpone = lifting & (lengthened < fractions
+                              + self._params.liftoff_max_wait * self._rate(x))
+        if not np.any(postpone):
+            return x
+        x = np.array(x, dtype=float)
+        x[_OFFSETS] = np.where(postpone, offsets, x[_OFFSETS])
+        x[_FRACTIONS] = np.where(postpone, lengthened, x[_FRACTIONS])
+        x[_EARLY] = np.where(postpone, 0.0, x[_EARLY])
+        x[_WAITED] = np.where(postpone, 1.0, x[_WAITED])
+        return x
 
     def _reach_for_late_contact(self, x, detected):
         """Paper 3.5, the opposite case, in place on tick-state x: a leg planned in stance
@@ -446,6 +510,7 @@ class GaitScheduler(LeafSystem):
         x[_HOLD_LENGTH] = hold_length
         x[_EARLY] = 0.0  # the new gait's values replace eq. 9's
         x[_REACHING] = 0.0
+        x[_WAITED] = 0.0
 
     def _legs(self, x, reaching: bool = True):
         """(contact, swing_progress, stance_progress) of state x, per leg; with `reaching`
@@ -467,7 +532,7 @@ class GaitScheduler(LeafSystem):
 
     def _in_transition(self, x) -> bool:
         return (int(x[_PENDING]) != int(x[_ACTIVE]) or bool(np.any(x[_HELD] > 0.5))
-                or bool(np.any(x[_EARLY] > 0.5)))
+                or bool(np.any(x[_EARLY] > 0.5)) or bool(np.any(x[_WAITED] > 0.5)))
 
     def _predict_contacts(self, x) -> np.ndarray:
         """Contact at the ticks self._table_ticks after x's tick (horizon_steps x 4).
@@ -512,13 +577,15 @@ class GaitScheduler(LeafSystem):
 
     def _ticks_to_event(self, x, max_steps: int) -> int:
         """The first k in 1..max_steps at which `_advance` would release a held leg, restore
-        an early-contact leg's gait values or switch the gait (the command held);
+        an early-contact leg's gait values (at its lift-off) or a postponed one's (at its
+        touchdown), or switch the gait (the command held);
         max_steps + 1 if none."""
         k = np.arange(max_steps + 1)
         phases = x[_PHASE] + k * self._params.period * self._rate(x)
         nominal = leg_schedule(phases, x[_OFFSETS], x[_FRACTIONS])[0]
         held = x[_HELD] > 0.5
         events = np.any((held | (x[_EARLY] > 0.5)) & nominal[:-1] & ~nominal[1:], axis=1)
+        events |= np.any((x[_WAITED] > 0.5) & ~nominal[:-1] & nominal[1:], axis=1)
         if int(x[_PENDING]) != int(x[_ACTIVE]):
             effective = nominal | held
             completes = np.all(effective[:-1] | effective[1:], axis=1)

@@ -446,3 +446,65 @@ class TestLateContact(unittest.TestCase):
                           _pulse(FR, TOUCHDOWN + 10, LIFTOFF,
                                  base=lambda n: base.contact[n] * [0, 1, 1, 1]))
         npt.assert_array_equal(quick.contact[TOUCHDOWN:LIFTOFF, FR], 1.0)
+
+
+class TestLiftoffWait(unittest.TestCase):
+    """Ours (schedule.liftoff_max_wait): at FR's touchdown (tick 250) its sensor finds no
+    ground (a step down); FL and RR, due to lift off then, stay in stance until it does,
+    for at most 50 ticks (0.1 s), and their swings still end on time at tick 350."""
+
+    WAIT = 0.1
+
+    def _record(self, found, wait=WAIT):
+        """FR's sensor finds ground at tick `found`; every other sensor is on while its
+        foot stands: RL as planned, FL and RR until they lift off (at `found`, or at the
+        bound)."""
+        released = TOUCHDOWN if wait == 0 else min(found, TOUCHDOWN + 50)
+
+        def sensor(n):
+            standing = n < START / PERIOD
+            values = np.zeros(4)
+            values[FR] = (standing or n < SWING_START or found <= n < LIFTOFF
+                          or NEXT_TOUCHDOWN <= n)
+            values[RL] = (standing or n < SWING_START or TOUCHDOWN <= n < LIFTOFF
+                          or NEXT_TOUCHDOWN <= n)
+            values[[FL, RR]] = standing or SWING_START <= n < released or LIFTOFF <= n
+            return values
+        return _simulate(_scheduler(late_contact=True, liftoff_max_wait=wait), 480, sensor)
+
+    def test_waits_for_the_touchdown_then_swings_in_the_time_left(self):
+        found = TOUCHDOWN + 40
+        record = self._record(found)
+        for leg in (FL, RR):
+            npt.assert_array_equal(record.contact[SWING_START:found, leg], 1.0)
+            npt.assert_array_equal(record.contact[found:LIFTOFF, leg], 0.0)
+            swing = record.swing_progress[found:LIFTOFF, leg]
+            self.assertLess(swing[0], 0.02)
+            # 60 ticks for what was a 100-tick swing: it still ends at the gait's touchdown.
+            npt.assert_allclose(np.diff(swing), 1.0 / 60, rtol=0.02)
+            npt.assert_array_equal(record.contact[LIFTOFF:NEXT_TOUCHDOWN, leg], 1.0)
+            self.assertEqual(record.contact[NEXT_TOUCHDOWN, leg], 0.0)
+            # Back to the gait's fraction at that touchdown.
+            npt.assert_allclose(record.fractions[LIFTOFF:, leg], 0.5)
+        # FR reaches meanwhile (0.2 of its stance on), and stands once it finds ground.
+        npt.assert_array_equal(record.contact[TOUCHDOWN + 20:found, FR], 0.0)
+        npt.assert_array_equal(record.contact[found:LIFTOFF, FR], 1.0)
+        # After the wait the tables predict the contacts that follow.
+        _assert_tables_predict(self, record, found, found + 20)
+
+    def test_waits_no_longer_than_the_bound(self):
+        record = self._record(found=LIFTOFF)  # FR never finds ground
+        for leg in (FL, RR):
+            npt.assert_array_equal(record.contact[SWING_START:TOUCHDOWN + 50, leg], 1.0)
+            npt.assert_array_equal(record.contact[TOUCHDOWN + 51:LIFTOFF, leg], 0.0)
+            npt.assert_array_equal(record.contact[LIFTOFF:NEXT_TOUCHDOWN, leg], 1.0)
+
+    def test_off_lifts_off_on_schedule(self):
+        record = self._record(found=TOUCHDOWN + 40, wait=0.0)
+        for leg in (FL, RR):
+            npt.assert_array_equal(record.contact[SWING_START:TOUCHDOWN, leg], 1.0)
+            npt.assert_array_equal(record.contact[TOUCHDOWN:LIFTOFF, leg], 0.0)
+
+    def test_negative_wait_is_refused(self):
+        with self.assertRaisesRegex(ValueError, "liftoff_max_wait"):
+            _scheduler(late_contact=True, liftoff_max_wait=-0.1)
