@@ -335,9 +335,11 @@ class GaitScheduler(LeafSystem):
         if ((self._early_contact or self._late_contact)
                 and self.detected_contact_input.HasValue(context)):
             detected = np.asarray(self.detected_contact_input.Eval(context)) > 0.5
-        if detected is not None and self._late_contact and self._params.liftoff_max_wait > 0:
-            x = self._wait_for_support(x, time, pending, detected)
         x_next = self._advance(x, time, pending)
+        if detected is not None and self._late_contact and self._params.liftoff_max_wait > 0:
+            postponed = self._wait_for_support(x, x_next, detected)
+            if postponed is not None:
+                x_next = self._advance(postponed, time, pending)
         if detected is not None:
             if self._early_contact:
                 touching = detected
@@ -430,31 +432,29 @@ class GaitScheduler(LeafSystem):
             x[_FRACTIONS] = np.where(early, fractions, x[_FRACTIONS])
             x[_EARLY] = np.where(early, 1.0, x[_EARLY])
 
-    def _wait_for_support(self, x, time: float, pending: int, detected) -> np.ndarray:
-        """x, or a copy of it in which the legs that would lift off at this tick stay in
-        stance through it: when a leg the gait has in stance after the lift-off senses no
-        contact (it is still reaching for a lower tread), lifting off would leave the robot
-        short of support. A postponed leg's stance segment starts at the gait's touchdown
-        (an eq. 9 offset is dropped) and lasts to this tick; its fraction is lengthened by
-        at most liftoff_max_wait; its swing still ends at the gait's touchdown."""
+    def _wait_for_support(self, x, after, detected):
+        """None, or a copy of the previous tick's state x in which the legs that lift off
+        in `after` (x advanced to this tick) stay in stance through this tick: when a leg
+        the gait has in stance after the lift-off senses no contact (it is still reaching
+        for a lower tread), lifting off would leave the robot short of support. A postponed
+        leg's stance segment starts at the gait's touchdown (an eq. 9 offset is dropped)
+        and lasts to this tick; its fraction is lengthened by at most liftoff_max_wait; its
+        swing still ends at the gait's touchdown."""
         active = int(x[_ACTIVE])
-        if active == _STAND_INDEX:
-            return x
-        after = self._advance(x, time, pending)
-        if int(after[_ACTIVE]) != active:
-            return x  # a gait switch: its own rules hold the legs
+        if active == _STAND_INDEX or int(after[_ACTIVE]) != active:
+            return None  # the stand, or a gait switch: its own rules hold the legs
         before = self._legs(x, reaching=False)[0]
         planned = self._legs(after, reaching=False)[0]
         lifting = before & ~planned
         if not np.any(lifting) or not np.any(planned & ~detected):
-            return x
+            return None
         offsets, fractions = self._gait_segments(active)
         since_touchdown = np.mod(after[_PHASE] - offsets, 1.0)
         lengthened = since_touchdown + 0.5 * self._params.period * self._rate(x)
         postpone = lifting & (lengthened < fractions
                               + self._params.liftoff_max_wait * self._rate(x))
         if not np.any(postpone):
-            return x
+            return None
         x = np.array(x, dtype=float)
         x[_OFFSETS] = np.where(postpone, offsets, x[_OFFSETS])
         x[_FRACTIONS] = np.where(postpone, lengthened, x[_FRACTIONS])
