@@ -43,8 +43,10 @@ from quad_drake.planning.walking_plane import (
 class BodyReferenceParams:
     """max_acceleration [m/s^2] and max_yaw_acceleration [rad/s^2]: limits on the command.
     max_position_error [m] / max_yaw_error [rad]: how far the integrated reference may lead
-    the estimate. rise_duration [s]: crouch to nominal height. height_offset [m]: added to
-    the model's nominal base height.
+    the estimate (MIT's 0.1 m). With the walking plane the height reference is the plane's
+    at the reference's position, so on a slope the lead also raises it.
+    rise_duration [s]: crouch to nominal height. height_offset [m]: added to the model's
+    nominal base height.
     With the walking plane: plane_time_constant [s] low-passes its height, pitch and roll
     references (the plane jumps at every touchdown; the MPC should see a ramp, not a step);
     plane_max_pitch, plane_max_roll [rad] bound its angles. Why a roll bound: in a trot on
@@ -85,6 +87,10 @@ class BodyReferenceParams:
             raise ValueError("controller.body.plane_max_pitch: must be in [0, pi/2) rad")
         if not 0 <= self.plane_max_roll < math.pi / 2:
             raise ValueError("controller.body.plane_max_roll: must be in [0, pi/2) rad")
+        if not self.max_position_error >= 0:
+            raise ValueError("controller.body.max_position_error: must be >= 0 m")
+        if not self.max_yaw_error >= 0:
+            raise ValueError("controller.body.max_yaw_error: must be >= 0 rad")
         if min(self.max_acceleration, self.max_yaw_acceleration) <= 0:
             raise ValueError("controller.body.max_acceleration: must be > 0")
         if self.rise_duration <= 0:

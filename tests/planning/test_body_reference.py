@@ -103,5 +103,45 @@ class TestBodyReferenceReach(unittest.TestCase):
         assert_allclose(height, free_height, atol=1e-12)
 
 
+class TestBodyReferenceLead(unittest.TestCase):
+    """The integrated position reference leads a body that does not move by exactly
+    max_position_error; on contact points rising 0.5 m per m the walking plane's height
+    reference, taken at that position, rises by half the lead."""
+
+    def _desired(self, max_position_error):
+        from pydrake.systems.analysis import Simulator
+
+        robot = Robot(RobotConfig("a1"))
+        params = BodyReferenceParams(max_position_error=max_position_error,
+                                     plane_time_constant=0.0)
+        dut = BodyReference(robot=robot, params=params, horizon_steps=4, mpc_dt=0.03,
+                            walking_plane=True)
+        simulator = Simulator(dut)
+        context = simulator.get_mutable_context()
+        feet = robot.nominal_p_BF.copy()
+        feet[:, 2] = 0.5 * feet[:, 0]  # a flight's slope: 15 cm rise per 30 cm tread
+        dut.base_state_input.FixValue(
+            context, np.concatenate([[1, 0, 0, 0], [0.0, 0.0, 0.3], np.zeros(6)]))
+        dut.command_input.FixValue(context, [0.3, 0.0, 0.0])
+        dut.foot_positions_input.FixValue(context, feet.reshape(12))
+        dut.contact_input.FixValue(context, np.ones(4))
+        simulator.AdvanceTo(1.5)  # past the start rise; the lead has saturated
+        desired = dut.desired_state_output.Eval(context)
+        estimate = dut.mpc_state_output.Eval(context)
+        return desired[3] - estimate[3], desired[4] - estimate[4], desired[5]
+
+    def test_lead_is_bounded_and_raises_the_height_on_a_slope(self):
+        lead_mit, lateral, height_mit = self._desired(0.1)
+        assert_allclose(lead_mit, 0.1, atol=1e-9)
+        assert_allclose(lateral, 0.0, atol=1e-12)
+        lead, _, height = self._desired(0.05)
+        assert_allclose(lead, 0.05, atol=1e-9)
+        assert_allclose(height_mit - height, 0.5 * (lead_mit - lead), atol=1e-9)
+
+    def test_negative_bound_is_refused(self):
+        with self.assertRaisesRegex(ValueError, "controller.body.max_position_error"):
+            BodyReferenceParams(max_position_error=-0.01).validate()
+
+
 if __name__ == "__main__":
     unittest.main()
