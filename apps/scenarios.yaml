@@ -85,7 +85,8 @@ stairs_down_15cm:
     # against 6). And a diagonal due to lift off waits, up to 0.1 s, until the other one
     # has found its lower tread (`schedule.liftoff_max_wait`; without it, for a moment no
     # foot carried the robot): 135/200 against 84/200 (80 : 29 paired; 0.05 and 0.2 s
-    # lost on seeds 0-1).
+    # lost on seeds 0-1). And the climb's 5 cm bound on the position reference's lead:
+    # 51/60 randomised descents against 43/60 (13 : 5 paired; README, "Stairs").
     gait: trot
     wbic: true
     early_contact: true
@@ -96,7 +97,7 @@ stairs_down_15cm:
     whole_body: {swing_height: 0.08, stub_distance: 0.05, touchdown_depth: 0.05,
                  reach_speed: 0.15}
     footstep: {follow_the_leader: true, foothold_height: liftoff}
-    body: {height_offset: 0.03, plane_max_pitch: 0.35}
+    body: {height_offset: 0.03, plane_max_pitch: 0.35, max_position_error: 0.05}
   duration: 15.0
 
 balance_step:
