@@ -46,9 +46,9 @@ stairs_blind_15cm:
     footstep: {follow_the_leader: true, foothold_height: liftoff, longitudinal_inset: 0.03}
     contact: {debounce_off_ticks: 10}
     # The position reference leads the estimate by at most 5 cm, not MIT's 10. It binds
-    # only when the trunk lags (a foot stalled at a riser); the walking plane's height is
-    # taken at the reference's position, so on a flight rising 0.5 m per m every cm of lead
-    # is half a cm of height. Randomised climbs: 79 % against 61 % (README, "Stairs").
+    # only when the trunk lags; the walking plane's height is taken at the reference's
+    # position, so on a flight rising 0.5 m per m every cm of lead is half a cm of height.
+    # Randomised climbs, seeds 6-9: 63/80 against 49/80 (21 : 7 paired; README, "Stairs").
     body: {height_offset: 0.03, max_position_error: 0.05}
     # The estimator models the feet rolling (the default). This controller was tuned on
     # seeds 0-1 with the Cheetah's still feet, and there still feet climb more (24/40
