@@ -205,8 +205,9 @@ class GaitScheduler(LeafSystem):
       swing; 0.5 (mid-stance) for a leg that never lifts off (stand).
     swing_duration, stance_duration (4) [s]: the active gait's (1 - phi_i) T and phi_i T, so
       they sum to its cycle duration T (also while a leg is held, after an early
-      touchdown or a postponed lift-off: they stay the gait's, not eq. 9's phi'). Stand (the "stand" gait,
-      or before start_time with T of the gait params.gait names): swing 0, stance T.
+      touchdown or a postponed lift-off: they stay the gait's, not eq. 9's phi'). Stand
+      (the "stand" gait, or before start_time with T of the gait params.gait names):
+      swing 0, stance T.
     contact_table (horizon_steps * 4): step-major (step k, then legs), the contact planned
       at (tick time) + k mpc_dt for k = 0 .. horizon_steps - 1 (the last tick at or before
       it if mpc_dt is not a multiple of period), predicted exactly as the
@@ -449,10 +450,10 @@ class GaitScheduler(LeafSystem):
         if not np.any(lifting) or not np.any(planned & ~detected):
             return None
         offsets, fractions = self._gait_segments(active)
+        rate = self._rate(x)
         since_touchdown = np.mod(after[_PHASE] - offsets, 1.0)
-        lengthened = since_touchdown + 0.5 * self._params.period * self._rate(x)
-        postpone = lifting & (lengthened < fractions
-                              + self._params.liftoff_max_wait * self._rate(x))
+        lengthened = since_touchdown + 0.5 * self._params.period * rate
+        postpone = lifting & (lengthened < fractions + self._params.liftoff_max_wait * rate)
         if not np.any(postpone):
             return None
         x = np.array(x, dtype=float)
