@@ -86,7 +86,8 @@ stairs_down_15cm:
     # has found its lower tread (`schedule.liftoff_max_wait`; without it, for a moment no
     # foot carried the robot): 135/200 against 84/200 (80 : 29 paired; 0.05 and 0.2 s
     # lost on seeds 0-1). And the climb's 5 cm bound on the position reference's lead:
-    # 51/60 randomised descents against 43/60 (13 : 5 paired; README, "Stairs").
+    # 67/80 randomised descents over seeds 0-3 against 53/80 (21 : 7 paired; on seed 3,
+    # run after it was adopted, 16/20 against 10/20; README, "Stairs").
     gait: trot
     wbic: true
     early_contact: true
