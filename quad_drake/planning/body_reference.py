@@ -23,6 +23,7 @@ import math
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from quad_drake.common.config_loading import require_non_negative
 from quad_drake.common.rotations import (
     cross,
     roll_pitch_yaw,
@@ -87,10 +88,8 @@ class BodyReferenceParams:
             raise ValueError("controller.body.plane_max_pitch: must be in [0, pi/2) rad")
         if not 0 <= self.plane_max_roll < math.pi / 2:
             raise ValueError("controller.body.plane_max_roll: must be in [0, pi/2) rad")
-        if not self.max_position_error >= 0:
-            raise ValueError("controller.body.max_position_error: must be >= 0 m")
-        if not self.max_yaw_error >= 0:
-            raise ValueError("controller.body.max_yaw_error: must be >= 0 rad")
+        require_non_negative(self, "controller.body.",
+                             ("max_position_error", "max_yaw_error", "lowest_base_above_feet"))
         if min(self.max_acceleration, self.max_yaw_acceleration) <= 0:
             raise ValueError("controller.body.max_acceleration: must be > 0")
         if self.rise_duration <= 0:
@@ -98,8 +97,6 @@ class BodyReferenceParams:
         if not 0 <= self.max_leg_extension <= 1:
             raise ValueError("controller.body.max_leg_extension: must be in [0, 1] "
                              "(a fraction of the leg's reach; 0 = off)")
-        if not self.lowest_base_above_feet >= 0:
-            raise ValueError("controller.body.lowest_base_above_feet: must be >= 0 m")
 
 
 def mpc_state_from_base_state(base_state, p_BC) -> np.ndarray:

@@ -4,6 +4,7 @@ import unittest
 
 import numpy as np
 from numpy.testing import assert_allclose
+from pydrake.systems.analysis import Simulator
 
 from quad_drake.planning.body_reference import (
     BodyReference,
@@ -42,8 +43,6 @@ class TestBodyReferenceReach(unittest.TestCase):
 
     def _desired_height(self, max_leg_extension, lowest_base_above_feet=0.15,
                         contact=(1, 1, 1, 1)):
-        from pydrake.systems.analysis import Simulator
-
         robot = Robot(RobotConfig("a1"))
         params = BodyReferenceParams(max_leg_extension=max_leg_extension,
                                      plane_time_constant=0.0, height_offset=0.03,
@@ -109,8 +108,6 @@ class TestBodyReferenceLead(unittest.TestCase):
     reference, taken at that position, rises by half the lead."""
 
     def _desired(self, max_position_error):
-        from pydrake.systems.analysis import Simulator
-
         robot = Robot(RobotConfig("a1"))
         params = BodyReferenceParams(max_position_error=max_position_error,
                                      plane_time_constant=0.0)
