@@ -29,7 +29,7 @@ from quad_drake.control.whole_body_controller import (
 from quad_drake.robot.drake_plant import add_robot_to_plant
 from quad_drake.robot.index_maps import IndexMaps
 from quad_drake.robot.leg_kinematics import foot_positions_in_base
-from quad_drake.robot.model import Robot, RobotConfig
+from quad_drake.robot.model import LEG_NAMES, Robot, RobotConfig
 from tests.mirror import (MIRROR_STATE, MIRROR_VECTOR, MIRRORED_LEGS, mirror_joints,
                           mirror_legs)
 
@@ -252,7 +252,8 @@ class TestWholeBodyController(unittest.TestCase):
         for key, value in (("fz_max", -1.0), ("friction_coefficient", 0.0),
                            ("weight_delta_a", [1.0, 2.0]), ("weight_delta_f", [0.0]),
                            ("solver", "qpoases"), ("period", 0.0), ("kp_swing", -1.0),
-                           ("swing_height", 0.0), ("touchdown_depth", -0.01)):
+                           ("swing_height", 0.0), ("touchdown_depth", -0.01),
+                           ("fold_margin", -0.01)):
             with self.assertRaisesRegex(ValueError, f"controller.whole_body.{key}"):
                 WholeBodyControllerParams(**{key: value}).validate()
 
@@ -574,6 +575,80 @@ class TestWholeBodyController(unittest.TestCase):
         swing = dut.swing_reference_output.Eval(context).reshape(4, 3)
         assert_allclose(swing[[1, 2]], p_ref[[1, 2]], atol=1e-9)
         assert_array_less(p_WF0[[1, 2], 2] + 0.01, swing[[1, 2], 2])
+
+    def test_stumble_reflex_restarts_a_blocked_swing(self):
+        """stub_distance: a swing foot held back (here: still at its lift-off) while its
+        reference runs 5 cm or more ahead restarts its swing from where it is, backed off
+        stub_backoff, rising first; only until the descent begins (progress 1 -
+        rise_fraction)."""
+        params = WholeBodyControllerParams()
+        for progress, rise_fraction, restarts in ((0.4, 0.5, True), (0.6, 0.5, False),
+                                                  (0.6, 0.3, True), (0.8, 0.3, False)):
+            inputs, p_WF0, footholds = self.diagonal_swing_inputs(progress=0.0)
+            dut, context = self.make_dut(stub_distance=0.05, rise_fraction=rise_fraction)
+            self.fix(dut, context, inputs)
+            self.update(dut, context)  # latches the lift-off points
+            footholds[[1, 2], 0] += 0.20
+            inputs.footholds = footholds.reshape(12)
+            inputs.swing_progress = np.array([0.0, progress, progress, 0.0])
+            self.fix(dut, context, inputs)
+            solution = dut.calc_solution(context)
+            self.assertTrue(solution.ok, solution.status)
+            if restarts:
+                assert_allclose(solution.swing_start[[1, 2]], [progress, progress])
+                assert_allclose(solution.liftoff[[1, 2]],
+                                p_WF0[[1, 2]] - [params.stub_backoff, 0.0, 0.0], atol=1e-9)
+                # From the next tick the reference starts over at the backed-off point.
+                self.update(dut, context)
+                restarted = dut.calc_solution(context)
+                assert_allclose(restarted.p_ref[[1, 2]], solution.liftoff[[1, 2]],
+                                atol=1e-9)
+            else:
+                assert_array_equal(solution.swing_start[[1, 2]], [0.0, 0.0])
+                assert_allclose(solution.liftoff[[1, 2]], p_WF0[[1, 2]], atol=1e-12)
+                assert_array_less(p_WF0[[1, 2], 0] + 0.05, solution.p_ref[[1, 2], 0])
+
+    def thigh_joint_positions_W(self, inputs: Inputs) -> np.ndarray:
+        """The thigh joints' positions in W, from Drake (the joint frames on the thighs)."""
+        self.set_plant_state(inputs)
+        world = self.plant.world_frame()
+        return np.array([self.plant.CalcPointsPositions(
+            self.plant_context,
+            self.plant.GetJointByName(f"{leg}_thigh_joint", self.instance).frame_on_child(),
+            np.zeros(3), world).reshape(3) for leg in LEG_NAMES])
+
+    def test_swing_reference_stays_out_of_the_folded_leg(self):
+        """fold_margin: a swing apex higher than the folded knee can lift the foot is lowered
+        onto the sphere of (folded distance + margin) around the thigh joint; a reachable
+        swing is unchanged. The folded distance is checked in Drake, knee at its limit."""
+        margin = 0.01
+        inputs = self.standing_inputs()
+        inputs.joint_positions[[2, 5, 8, 11]] = self.robot.joint_lower_limits[[2, 5, 8, 11]]
+        folded = np.linalg.norm(self.foot_positions_W(inputs)
+                                - self.thigh_joint_positions_W(inputs), axis=1)
+        for swing_height, lowered in ((0.25, True), (0.08, False)):
+            inputs, _, _ = self.diagonal_swing_inputs(progress=0.5)
+            references = {}
+            for fold_margin in (0.0, margin):
+                dut, context = self.make_dut(swing_height=swing_height,
+                                             fold_margin=fold_margin)
+                self.fix(dut, context, inputs)
+                solution = dut.calc_solution(context)
+                self.assertTrue(solution.ok, solution.status)
+                references[fold_margin] = solution.p_ref
+            distance = np.linalg.norm(references[margin]
+                                      - self.thigh_joint_positions_W(inputs), axis=1)
+            if lowered:
+                assert_allclose(distance[[1, 2]], folded[[1, 2]] + margin, atol=1e-9)
+                unlimited = np.linalg.norm(references[0.0][[1, 2]]
+                                           - self.thigh_joint_positions_W(inputs)[[1, 2]],
+                                           axis=1)
+                assert_array_less(unlimited, folded[[1, 2]])
+                assert_allclose(references[margin][[1, 2], :2],
+                                references[0.0][[1, 2], :2], atol=1e-12)
+            else:
+                assert_array_less(folded[[1, 2]] + margin, distance[[1, 2]])
+                assert_allclose(references[margin], references[0.0], atol=1e-12)
 
     def test_octagon_keeps_the_forces_inside_the_cone(self):
         """With friction_cone octagon every solved stance force lies inside the cone
