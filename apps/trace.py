@@ -23,13 +23,12 @@ from pydrake.math import RollPitchYaw
 
 from quad_drake.cli import (add_scenario_arguments, fail, run_with_logs,
                             scenario_from_arguments)
-from quad_drake.robot.model import JOINT_KINDS, LEG_NAMES
+from quad_drake.robot.model import KNEE_JOINTS, LEG_NAMES
 from quad_drake.scenario import make_diagram
 from quad_drake.simulation.joint_limits import limit_intervals
 from quad_drake.simulation.report import foot_positions_from_states, verdict
 
 LOG_PERIOD_S = 0.002
-KNEE_COLUMNS = [3 * leg + JOINT_KINDS.index("calf") for leg in range(len(LEG_NAMES))]
 
 
 def _sample(logs, name, times):
@@ -79,8 +78,8 @@ def main(argv=None):
     q = states[:, :index_maps.nq]
     p_WF = foot_positions_from_states(sim.plant, sim.model_instance, robot.foot_frame_names, q)
     # The knee's upper limit is the straight leg (A1: -0.916 rad).
-    straight = np.abs(index_maps.joint_positions(q)[:, KNEE_COLUMNS]
-                      - robot.joint_upper_limits[KNEE_COLUMNS]) <= args.limit_tolerance
+    straight = np.abs(index_maps.joint_positions(q)[:, KNEE_JOINTS]
+                      - robot.joint_upper_limits[KNEE_JOINTS]) <= args.limit_tolerance
     planned = _sample(logs, "planned_contact", times)
     detected = _sample(logs, "detected_contact", times)
     forces = _sample(logs, "foot_forces", times)

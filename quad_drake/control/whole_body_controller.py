@@ -64,7 +64,7 @@ from quad_drake.control.friction_cone import (
     friction_violation,
 )
 from quad_drake.control.swing_trajectory import latch_liftoff, reach_down, swing_reference
-from quad_drake.robot.model import JOINT_KINDS
+from quad_drake.robot.model import KNEE_JOINTS
 
 SOLVERS = ("closed_form_then_clarabel", "clarabel", "osqp")
 
@@ -443,8 +443,7 @@ class WholeBodyController(LeafSystem):
         distances = np.full(4, np.inf)
         for limits in (robot.joint_lower_limits, robot.joint_upper_limits):
             joints = np.asarray(robot.nominal_joint_positions, dtype=float).copy()
-            knees = [3 * leg + JOINT_KINDS.index("calf") for leg in range(4)]
-            joints[knees] = np.asarray(limits, dtype=float)[knees]
+            joints[KNEE_JOINTS] = np.asarray(limits, dtype=float)[KNEE_JOINTS]
             pinocchio.framesForwardKinematics(model, data, robot.pinocchio_q(joints))
             for leg, frame in enumerate(self._foot_frames):
                 distances[leg] = min(distances[leg], np.linalg.norm(
@@ -691,7 +690,8 @@ class WholeBodyController(LeafSystem):
 
     def _calc_dynamics(self, q, v):
         """M, M^-1, h, J_feet (12 x 18, LOCAL_WORLD_ALIGNED translational), J_feet-dot v
-        (12), p_WF (4x3) and the thigh joints' p_WT (4x3), from Pinocchio (one pass each)."""
+        (12), p_WF (4x3) and, with the fold bound on, the thigh joints' p_WT (4x3), from
+        Pinocchio (one pass each)."""
         model, data = self._model, self._data
         M = pinocchio.crba(model, data, q).copy()
         Minv = pinocchio.computeMinverse(model, data, q).copy()
@@ -705,7 +705,8 @@ class WholeBodyController(LeafSystem):
         J_feet = np.empty((12, self._nv))
         J_feet_dot_v = np.empty(12)
         p_WF = np.empty((4, 3))
-        p_WT = np.array([data.oMi[joint].translation for joint in self._thigh_joints])
+        p_WT = (np.array([data.oMi[joint].translation for joint in self._thigh_joints])
+                if self._params.fold_margin > 0 else None)  # only the fold bound reads it
         for leg, frame in enumerate(self._foot_frames):
             J_feet[3 * leg:3 * leg + 3] = pinocchio.getFrameJacobian(
                 model, data, frame, _LOCAL_WORLD_ALIGNED)[0:3]

@@ -23,6 +23,9 @@ LEG_NAMES = ("FR", "FL", "RR", "RL")
 
 JOINT_KINDS = ("hip", "thigh", "calf")
 
+KNEE_JOINTS = [3 * leg + JOINT_KINDS.index("calf") for leg in range(len(LEG_NAMES))]
+"""Each leg's knee (calf joint) in the project's 12-joint order."""
+
 SUPPORTED_ROBOTS = ("a1", "go1", "go2")
 
 

@@ -29,7 +29,7 @@ from quad_drake.control.whole_body_controller import (
 from quad_drake.robot.drake_plant import add_robot_to_plant
 from quad_drake.robot.index_maps import IndexMaps
 from quad_drake.robot.leg_kinematics import foot_positions_in_base
-from quad_drake.robot.model import LEG_NAMES, Robot, RobotConfig
+from quad_drake.robot.model import KNEE_JOINTS, LEG_NAMES, Robot, RobotConfig
 from tests.mirror import (MIRROR_STATE, MIRROR_VECTOR, MIRRORED_LEGS, mirror_joints,
                           mirror_legs)
 
@@ -623,7 +623,7 @@ class TestWholeBodyController(unittest.TestCase):
         swing is unchanged. The folded distance is checked in Drake, knee at its limit."""
         margin = 0.01
         inputs = self.standing_inputs()
-        inputs.joint_positions[[2, 5, 8, 11]] = self.robot.joint_lower_limits[[2, 5, 8, 11]]
+        inputs.joint_positions[KNEE_JOINTS] = self.robot.joint_lower_limits[KNEE_JOINTS]
         folded = np.linalg.norm(self.foot_positions_W(inputs)
                                 - self.thigh_joint_positions_W(inputs), axis=1)
         for swing_height, lowered in ((0.25, True), (0.08, False)):
