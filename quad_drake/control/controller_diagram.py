@@ -171,7 +171,8 @@ class ControllerConfig:
             speed_limit=dataclasses.replace(self.speed_limit, max_speed=0.0),
             mass=dataclasses.replace(self.mass, enabled=False),
             whole_body=dataclasses.replace(self.whole_body, stub_distance=0.0,
-                                           fold_margin=0.0, lift_fraction=0.0,
+                                           fold_margin=0.0, joint_limit_margin=[0.0],
+                                           lift_fraction=0.0,
                                            rise_fraction=0.5))
 
     def schedule_params(self) -> GaitSchedulerParams:
