@@ -157,7 +157,7 @@ class ControllerConfig:
         """The configuration that runs: itself, or with `baseline` every modification off
         (the paper's four, and ours: follow-the-leader footholds at lift-off height, blocked
         swings, footholds moved along the body, the stumble reflex, the fold bound, the
-        stairs swing profile, the slip gate, the terrain speed limit, the weighing; the
+        joint-limit task, the stairs swing profile, the slip gate, the terrain speed limit, the weighing; the
         lift-off wait goes with early contact)."""
         if not self.baseline:
             return self

@@ -200,6 +200,19 @@ class WholeBodyControllerParams:
                 raise ValueError(f"{prefix}{name}: must be a finite number, got {value!r}")
             return value
 
+        def numbers(name, size, names=""):
+            # A list of `size` finite numbers, or 1 for all of them.
+            try:
+                values = np.asarray(getattr(self, name), dtype=float).reshape(-1)
+            except (TypeError, ValueError):
+                raise ValueError(f"{prefix}{name}: must be a list of numbers") from None
+            if values.size not in (1, size):
+                raise ValueError(f"{prefix}{name}: must have {size} values{names} (or 1), "
+                                 f"got {values.size}")
+            if not np.all(np.isfinite(values)):
+                raise ValueError(f"{prefix}{name}: must be finite")
+            return values
+
         if not 0 < finite("period") <= 0.1:
             raise ValueError(f"{prefix}period: must be in (0, 0.1] s, got {self.period!r}")
         for name in ("kp_body_orientation", "kd_body_orientation", "kp_body_position",
@@ -208,27 +221,14 @@ class WholeBodyControllerParams:
                      "pseudo_inverse_damping", "singularity_threshold"):
             if finite(name) < 0:
                 raise ValueError(f"{prefix}{name}: must be >= 0, got {getattr(self, name)!r}")
-        try:
-            margins = np.asarray(self.joint_limit_margin, dtype=float).reshape(-1)
-        except (TypeError, ValueError):
-            raise ValueError(f"{prefix}joint_limit_margin: must be a list of numbers") from None
-        if margins.size not in (1, 3):
-            raise ValueError(f"{prefix}joint_limit_margin: must have 3 values [hip, thigh, "
-                             f"calf] (or 1), got {margins.size}")
-        if not np.all(np.isfinite(margins)) or np.any(margins < 0):
-            raise ValueError(f"{prefix}joint_limit_margin: must be finite and >= 0 rad, "
+        if np.any(numbers("joint_limit_margin", 3, " [hip, thigh, calf]") < 0):
+            raise ValueError(f"{prefix}joint_limit_margin: must be >= 0 rad, "
                              f"got {self.joint_limit_margin!r}")
-        for name, sizes in (("weight_delta_a", (1, 6)), ("weight_delta_f", (1, 3))):
-            try:
-                weights = np.asarray(getattr(self, name), dtype=float).reshape(-1)
-            except (TypeError, ValueError):
-                raise ValueError(f"{prefix}{name}: must be a list of numbers") from None
-            if weights.size not in sizes:
-                raise ValueError(f"{prefix}{name}: must have {sizes[1]} values (or 1), "
-                                 f"got {weights.size}")
-            if not np.all(np.isfinite(weights)) or np.any(weights <= 0):
-                raise ValueError(f"{prefix}{name}: must be finite and > 0 (the QP must be "
-                                 "strictly convex)")
+        for name, size in (("weight_delta_a", 6), ("weight_delta_f", 3)):
+            weights = numbers(name, size)
+            if np.any(weights <= 0):
+                raise ValueError(f"{prefix}{name}: must be > 0 (the QP must be strictly "
+                                 "convex)")
         if finite("friction_coefficient") <= 0:
             raise ValueError(f"{prefix}friction_coefficient: must be > 0, "
                              f"got {self.friction_coefficient!r}")
@@ -422,6 +422,7 @@ class WholeBodyController(LeafSystem):
         self._limited = self._limit_margin > 0
         self._upper_edge = self._joint_upper - self._limit_margin
         self._lower_edge = self._joint_lower + self._limit_margin
+        self._joint_limit_task_on = bool(self._limited.any())
         self._q1 = params.q1()
         self._q2 = params.q2()
         self._q2_tiled = np.tile(self._q2, 4)
@@ -670,7 +671,7 @@ class WholeBodyController(LeafSystem):
                                                        hold_xy=liftoff[legs, :2])
                 p_swing[reaching], v_swing[reaching], a_swing[reaching] = (
                     p_reach, v_reach, a_reach)
-            if self._limited.any():
+            if self._joint_limit_task_on:
                 limit_task = self._joint_limit_task(~stance, joint_positions,
                                                     joint_velocities)
                 if limit_task is not None:

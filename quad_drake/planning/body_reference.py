@@ -231,13 +231,12 @@ class BodyReference(LeafSystem):
             state.get_mutable_vector(self._history).SetFromVector(np.concatenate(
                 [np.ones(4), np.tile(feet.reshape(12), self._older)]))
 
-    def _plane_points(self, context, points) -> np.ndarray:
+    @staticmethod
+    def _plane_points(points, older) -> np.ndarray:
         """The points the walking plane is fitted to: each leg's last contact point (4x3)
-        and, with plane_contacts_per_leg > 1, its earlier ones."""
-        if self._history is None:
-            return points.reshape(4, 3)
-        older = context.get_discrete_state(self._history).get_value()[4:]
-        return np.vstack([points.reshape(4, 3), older.reshape(-1, 3)])
+        and its earlier ones (None without: plane_contacts_per_leg 1)."""
+        points = np.asarray(points).reshape(4, 3)
+        return points if older is None else np.vstack([points, older.reshape(-1, 3)])
 
     def _shift_history(self, context, state, points, stance):
         """At a leg's touchdown its last contact point (where its stance ended) becomes
@@ -281,7 +280,7 @@ class BodyReference(LeafSystem):
         older = (self._shift_history(context, state, last_points, stance)
                  if self._history is not None else None)
         points = update_contact_points(last_points, feet, stance)
-        fitted = points if older is None else np.vstack([points, older.reshape(-1, 3)])
+        fitted = self._plane_points(points, older)
         plane = desired[_PLANE_HEIGHT:_STATE_SIZE]
         if self._plane_reference:
             target = np.array([feet_height + self._leg_height + self._p_BC[2], 0.0, 0.0])
@@ -314,7 +313,9 @@ class BodyReference(LeafSystem):
 
     def _calc_walking_plane(self, context, output: BasicVector):
         points = context.get_discrete_state(self._desired).get_value()[_CONTACT_POINTS]
-        fit = fit_walking_plane(self._plane_points(context, points))
+        older = (context.get_discrete_state(self._history).get_value()[4:]
+                 if self._history is not None else None)
+        fit = fit_walking_plane(self._plane_points(points, older))
         output.SetFromVector(np.concatenate([fit.normal, [fit.offset]]))
 
     def _calc_mpc_state(self, context, output: BasicVector):
