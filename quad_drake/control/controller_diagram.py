@@ -25,6 +25,11 @@ from quad_drake.estimation.linear_kalman_filter import (
 )
 from quad_drake.estimation.mass_estimator import MassEstimator, MassEstimatorParams
 from quad_drake.gait.gait_scheduler import GaitScheduler, GaitSchedulerParams
+from quad_drake.gait.gaits import gait_named
+from quad_drake.gait.stability_supervisor import (
+    StabilitySupervisor,
+    StabilitySupervisorParams,
+)
 from quad_drake.planning.body_reference import BodyReference, BodyReferenceParams
 from quad_drake.planning.footstep_planner import FootstepPlanner, FootstepPlannerParams
 from quad_drake.planning.global_height import GlobalHeightLine
@@ -126,6 +131,8 @@ class ControllerConfig:
     contact: ContactDetectorParams = dataclasses.field(default_factory=ContactDetectorParams)
     speed_limit: SpeedLimitParams = dataclasses.field(default_factory=SpeedLimitParams)
     mass: MassEstimatorParams = dataclasses.field(default_factory=MassEstimatorParams)
+    supervisor: StabilitySupervisorParams = dataclasses.field(
+        default_factory=StabilitySupervisorParams)
 
     def validate(self):
         if self.mode not in CONTROLLER_MODES:
@@ -143,6 +150,7 @@ class ControllerConfig:
         self.contact.validate()
         self.speed_limit.validate()
         self.mass.validate()
+        self.supervisor.validate()
         if self.mass.enabled and self.mass.window_end > self.schedule.start_time:
             raise ValueError(
                 f"controller.mass.window_end: the robot is weighed standing, so the window "
@@ -170,6 +178,8 @@ class ControllerConfig:
             kalman=dataclasses.replace(self.kalman, slip_speed=0.0),
             speed_limit=dataclasses.replace(self.speed_limit, max_speed=0.0),
             mass=dataclasses.replace(self.mass, enabled=False),
+            supervisor=dataclasses.replace(self.supervisor, max_roll_error=0.0,
+                                           max_pitch_error=0.0),
             whole_body=dataclasses.replace(self.whole_body, stub_distance=0.0,
                                            fold_margin=0.0, joint_limit_margin=[0.0],
                                            lift_fraction=0.0,
@@ -208,7 +218,12 @@ def _make_locomotion(builder, *, robot, config, ground_truth_estimator=None, cam
     # 1. Which feet touch the ground (foot sensors, paper 3.4), and when each leg should
     #    (paper 3.5; with early contact, eq. 9, a sensed touchdown starts the stance).
     contact = builder.AddSystem(ContactDetector(robot=robot, params=config.contact))
-    gait = builder.AddSystem(GaitScheduler(params=config.schedule_params(),
+    schedule = config.schedule_params()
+    # With the supervisor, the scheduler also knows the stand it pauses in (index 1).
+    gaits = ([gait_named(schedule.gait, schedule.cycle_duration),
+              gait_named("stand", schedule.cycle_duration)]
+             if config.supervisor.enabled else None)
+    gait = builder.AddSystem(GaitScheduler(params=schedule, gaits=gaits,
                                            early_contact=config.early_contact,
                                            late_contact=config.early_contact))
     connect(contact.contact_output, gait.detected_contact_input)
@@ -298,16 +313,30 @@ def _make_locomotion(builder, *, robot, config, ground_truth_estimator=None, cam
         accelerometers.append(weighing.imu_acceleration_input)
     if accelerometers:
         export("imu_acceleration", *accelerometers)
+    # The operator's command, through the supervisor's pause and the terrain speed limit
+    # (each optional, ours), to the body reference and the footstep planner.
+    command_consumers = [body.command_input, footsteps.command_input]
     if config.perception and config.speed_limit.enabled:
-        # The operator's command, slowed where the map shows steps (ours).
+        # Slowed where the map shows steps.
         speed_limit = builder.AddSystem(TerrainSpeedLimit(params=config.speed_limit))
         connect(estimator.GetOutputPort("base_state"), speed_limit.base_state_input)
         connect(mapper.terrain_map_output, speed_limit.terrain_map_input)
-        connect(speed_limit.command_output, body.command_input)
-        connect(speed_limit.command_output, footsteps.command_input)
-        export("command", speed_limit.command_input)
-    else:
-        export("command", body.command_input, footsteps.command_input)
+        for port in command_consumers:
+            connect(speed_limit.command_output, port)
+        command_consumers = [speed_limit.command_input]
+    supervisor = None
+    if config.supervisor.enabled:
+        # Zero, with the gait paused in the stand, while the trunk tips.
+        supervisor = builder.AddSystem(StabilitySupervisor(
+            params=config.supervisor, period=schedule.period, start_time=schedule.start_time,
+            gait_index=0, stand_index=1))
+        connect(estimator.GetOutputPort("base_state"), supervisor.base_state_input)
+        connect(body.desired_state_output, supervisor.desired_state_input)
+        connect(supervisor.gait_command_output, gait.gait_command_input)
+        for port in command_consumers:
+            connect(supervisor.command_output, port)
+        command_consumers = [supervisor.command_input]
+    export("command", *command_consumers)
     export("foot_forces", contact.foot_forces_input,
            *([] if weighing is None else [weighing.foot_forces_input]))
     if config.perception:
@@ -327,6 +356,8 @@ def _make_locomotion(builder, *, robot, config, ground_truth_estimator=None, cam
         builder.ExportOutput(legs.GetOutputPort("statistics"), "wbic_statistics")
     if weighing is not None:
         builder.ExportOutput(weighing.mass_scale_output, "mass_scale")
+    if supervisor is not None:
+        builder.ExportOutput(supervisor.statistics_output, "supervisor_statistics")
 
 
 def make_controller_diagram(*, robot, config: ControllerConfig, ground_truth_estimator=None,
