@@ -165,8 +165,9 @@ class ControllerConfig:
         """The configuration that runs: itself, or with `baseline` every modification off
         (the paper's four, and ours: follow-the-leader footholds at lift-off height, blocked
         swings, footholds moved along the body, the stumble reflex, the fold bound, the
-        joint-limit task, the stairs swing profile, the slip gate, the terrain speed limit, the weighing; the
-        lift-off wait goes with early contact)."""
+        joint-limit task, the stairs swing profile, the slip gate, the terrain speed limit,
+        the weighing, the stability supervisor; the lift-off wait goes with early
+        contact)."""
         if not self.baseline:
             return self
         return dataclasses.replace(
@@ -369,7 +370,8 @@ def make_controller_diagram(*, robot, config: ControllerConfig, ground_truth_est
     the ground-truth estimator, plant_state instead of the IMU.
     Outputs: motor_command ([q_des, v_des, tau_ff], 36); locomotion also planned_contact,
     swing_progress, detected_contact, estimated_base_state, mpc_statistics, footholds,
-    reference_trajectory; with controller.mass.enabled, mass_scale.
+    reference_trajectory; with controller.mass.enabled, mass_scale; with
+    controller.supervisor on, supervisor_statistics.
     """
     config = config.resolved()
     builder = DiagramBuilder()
