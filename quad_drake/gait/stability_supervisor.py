@@ -101,8 +101,9 @@ class StabilitySupervisor(LeafSystem):
     command (3): the operator's while walking, zero while paused.
     statistics (3): [paused (0/1), number of pauses, total time paused [s]].
 
-    Every output is computed from the discrete state (updated every `period`), so the
-    supervisor adds no direct feedthrough to the controller's loop.
+    gait_command and statistics are computed from the discrete state only (updated every
+    `period`, from the estimate and the reference); command is the operator's input passed
+    through or zeroed, so the supervisor closes no algebraic loop.
     """
 
     def __init__(self, *, params: StabilitySupervisorParams, period: float, start_time: float,
