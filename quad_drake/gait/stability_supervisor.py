@@ -75,8 +75,7 @@ _PAUSE_START = 1   # time the pause began [s]
 _CALM_SINCE = 2    # time since which the robot has been calm in the pause (NaN: not calm)
 _PAUSES = 3        # number of pauses so far
 _PAUSED_TIME = 4   # total time paused so far [s]
-_LAST_TIME = 5     # time of the last update [s]
-_STATE_SIZE = 6
+_STATE_SIZE = 5
 
 
 class StabilitySupervisor(LeafSystem):
@@ -111,6 +110,7 @@ class StabilitySupervisor(LeafSystem):
         super().__init__()
         self.set_name("stability_supervisor")
         self._params = params
+        self._period = period
         self._start_time = start_time
         self._gait_index = gait_index
         self._stand_index = stand_index
@@ -142,12 +142,10 @@ class StabilitySupervisor(LeafSystem):
         x = np.array(context.get_discrete_state(self._state_index).get_value())
         time = context.get_time()
         params = self._params
-        if x[_PAUSED] > 0.5:
-            x[_PAUSED_TIME] += time - x[_LAST_TIME]
-        x[_LAST_TIME] = time
         if time < self._start_time:
-            state.get_mutable_vector(self._state_index).SetFromVector(x)
-            return
+            return  # the state stays as it is (Drake starts the update from a copy of it)
+        if x[_PAUSED] > 0.5:
+            x[_PAUSED_TIME] += self._period  # paused since the last tick
         roll_error, pitch_error = self.attitude_errors(context)
         if x[_PAUSED] < 0.5:
             tipping = ((params.max_roll_error > 0 and roll_error > params.max_roll_error)
