@@ -303,8 +303,6 @@ def make_diagram(scenario: Scenario, *, meshcat: typing.Optional[Meshcat] = None
             names.append("wbic_statistics")
         if controller_config.mass.enabled:
             names.append("mass_scale")
-        if controller_config.supervisor.enabled:
-            names.append("supervisor_statistics")
         for name in names:
             loggers[name] = LogVectorOutput(controller.GetOutputPort(name), builder, log_period)
     for name, logger in loggers.items():

@@ -25,11 +25,6 @@ from quad_drake.estimation.linear_kalman_filter import (
 )
 from quad_drake.estimation.mass_estimator import MassEstimator, MassEstimatorParams
 from quad_drake.gait.gait_scheduler import GaitScheduler, GaitSchedulerParams
-from quad_drake.gait.gaits import gait_named
-from quad_drake.gait.stability_supervisor import (
-    StabilitySupervisor,
-    StabilitySupervisorParams,
-)
 from quad_drake.planning.body_reference import BodyReference, BodyReferenceParams
 from quad_drake.planning.footstep_planner import FootstepPlanner, FootstepPlannerParams
 from quad_drake.planning.global_height import GlobalHeightLine
@@ -131,8 +126,6 @@ class ControllerConfig:
     contact: ContactDetectorParams = dataclasses.field(default_factory=ContactDetectorParams)
     speed_limit: SpeedLimitParams = dataclasses.field(default_factory=SpeedLimitParams)
     mass: MassEstimatorParams = dataclasses.field(default_factory=MassEstimatorParams)
-    supervisor: StabilitySupervisorParams = dataclasses.field(
-        default_factory=StabilitySupervisorParams)
 
     def validate(self):
         if self.mode not in CONTROLLER_MODES:
@@ -150,7 +143,6 @@ class ControllerConfig:
         self.contact.validate()
         self.speed_limit.validate()
         self.mass.validate()
-        self.supervisor.validate()
         if self.mass.enabled and self.mass.window_end > self.schedule.start_time:
             raise ValueError(
                 f"controller.mass.window_end: the robot is weighed standing, so the window "
@@ -166,7 +158,7 @@ class ControllerConfig:
         (the paper's four, and ours: follow-the-leader footholds at lift-off height, blocked
         swings, footholds moved along the body, the stumble reflex, the fold bound, the
         joint-limit task, the stairs swing profile, the slip gate, the terrain speed limit,
-        the weighing, the stability supervisor; the lift-off wait goes with early
+        the weighing; the lift-off wait goes with early
         contact)."""
         if not self.baseline:
             return self
@@ -179,8 +171,6 @@ class ControllerConfig:
             kalman=dataclasses.replace(self.kalman, slip_speed=0.0),
             speed_limit=dataclasses.replace(self.speed_limit, max_speed=0.0),
             mass=dataclasses.replace(self.mass, enabled=False),
-            supervisor=dataclasses.replace(self.supervisor, max_roll_error=0.0,
-                                           max_pitch_error=0.0),
             whole_body=dataclasses.replace(self.whole_body, stub_distance=0.0,
                                            fold_margin=0.0, joint_limit_margin=[0.0],
                                            lift_fraction=0.0,
@@ -220,11 +210,7 @@ def _make_locomotion(builder, *, robot, config, ground_truth_estimator=None, cam
     #    (paper 3.5; with early contact, eq. 9, a sensed touchdown starts the stance).
     contact = builder.AddSystem(ContactDetector(robot=robot, params=config.contact))
     schedule = config.schedule_params()
-    # With the supervisor, the scheduler also knows the stand it pauses in (index 1).
-    gaits = ([gait_named(schedule.gait, schedule.cycle_duration),
-              gait_named("stand", schedule.cycle_duration)]
-             if config.supervisor.enabled else None)
-    gait = builder.AddSystem(GaitScheduler(params=schedule, gaits=gaits,
+    gait = builder.AddSystem(GaitScheduler(params=schedule,
                                            early_contact=config.early_contact,
                                            late_contact=config.early_contact))
     connect(contact.contact_output, gait.detected_contact_input)
@@ -314,8 +300,8 @@ def _make_locomotion(builder, *, robot, config, ground_truth_estimator=None, cam
         accelerometers.append(weighing.imu_acceleration_input)
     if accelerometers:
         export("imu_acceleration", *accelerometers)
-    # The operator's command, through the supervisor's pause and the terrain speed limit
-    # (each optional, ours), to the body reference and the footstep planner.
+    # The operator's command, through the terrain speed limit (optional, ours), to the body
+    # reference and the footstep planner.
     command_consumers = [body.command_input, footsteps.command_input]
     if config.perception and config.speed_limit.enabled:
         # Slowed where the map shows steps.
@@ -325,18 +311,6 @@ def _make_locomotion(builder, *, robot, config, ground_truth_estimator=None, cam
         for port in command_consumers:
             connect(speed_limit.command_output, port)
         command_consumers = [speed_limit.command_input]
-    supervisor = None
-    if config.supervisor.enabled:
-        # Zero, with the gait paused in the stand, while the trunk tips.
-        supervisor = builder.AddSystem(StabilitySupervisor(
-            params=config.supervisor, period=schedule.period, start_time=schedule.start_time,
-            gait_index=0, stand_index=1))
-        connect(estimator.GetOutputPort("base_state"), supervisor.base_state_input)
-        connect(body.desired_state_output, supervisor.desired_state_input)
-        connect(supervisor.gait_command_output, gait.gait_command_input)
-        for port in command_consumers:
-            connect(supervisor.command_output, port)
-        command_consumers = [supervisor.command_input]
     export("command", *command_consumers)
     export("foot_forces", contact.foot_forces_input,
            *([] if weighing is None else [weighing.foot_forces_input]))
@@ -357,8 +331,6 @@ def _make_locomotion(builder, *, robot, config, ground_truth_estimator=None, cam
         builder.ExportOutput(legs.GetOutputPort("statistics"), "wbic_statistics")
     if weighing is not None:
         builder.ExportOutput(weighing.mass_scale_output, "mass_scale")
-    if supervisor is not None:
-        builder.ExportOutput(supervisor.statistics_output, "supervisor_statistics")
 
 
 def make_controller_diagram(*, robot, config: ControllerConfig, ground_truth_estimator=None,
@@ -370,8 +342,7 @@ def make_controller_diagram(*, robot, config: ControllerConfig, ground_truth_est
     the ground-truth estimator, plant_state instead of the IMU.
     Outputs: motor_command ([q_des, v_des, tau_ff], 36); locomotion also planned_contact,
     swing_progress, detected_contact, estimated_base_state, mpc_statistics, footholds,
-    reference_trajectory; with controller.mass.enabled, mass_scale; with
-    controller.supervisor on, supervisor_statistics.
+    reference_trajectory; with controller.mass.enabled, mass_scale.
     """
     config = config.resolved()
     builder = DiagramBuilder()

@@ -25,8 +25,6 @@ Keys and what they measure:
   whole-body controller's updates, those that fell back to the MPC forces or held the last
   command (QP failure, non-finite input), and those in which a joint torque was clamped to
   its limit (null without WBIC).
-- supervisor (with controller.supervisor on, else null): {pauses, paused_time_s,
-  paused_at_end}: how often and how long the stability supervisor paused the gait.
 - terrain_map (perception, else null): {known_cells, height_rms_error_m,
   height_mean_error_m} of the final elevation map against the true terrain, over the known
   cells where the terrain is locally flat (the same height MAP_EDGE_CLEARANCE_M to either
@@ -177,14 +175,6 @@ def build_report(*, name, scenario, sim, logs, fall_record, wall_time_s,
         wbic = {"ticks": int(statistics[0, -1]), "fallbacks": int(statistics[1, -1]),
                 "saturated_ticks": int(statistics[2, -1])}
 
-    supervisor = None
-    if "supervisor_statistics" in logs:
-        # The stability supervisor's pauses (gait/stability_supervisor.py).
-        _, statistics = logs["supervisor_statistics"]
-        supervisor = {"pauses": int(statistics[1, -1]),
-                      "paused_time_s": float(statistics[2, -1]),
-                      "paused_at_end": bool(statistics[0, -1] > 0.5)}
-
     final = base[-1]
     fell = bool(fall_record.fell)
     success = not fell
@@ -222,7 +212,6 @@ def build_report(*, name, scenario, sim, logs, fall_record, wall_time_s,
         "estimator": estimator,
         "mpc": mpc,
         "wbic": wbic,
-        "supervisor": supervisor,
         "terrain_map": None if terrain_map is None else map_errors(terrain_map,
                                                                    scenario.terrain),
         "timing": timing,
