@@ -65,7 +65,6 @@ from quad_drake.control.friction_cone import (
     friction_violation,
 )
 from quad_drake.control.swing_trajectory import latch_liftoff, reach_down, swing_reference
-from quad_drake.robot.model import KNEE_JOINTS
 
 SOLVERS = ("closed_form_then_clarabel", "clarabel", "osqp")
 
@@ -130,12 +129,6 @@ class WholeBodyControllerParams:
         (a riser): its swing restarts from where it is (backed off by stub_backoff [m]) over
         the rest of the swing, rising first (stub_lift_fraction of the rest) to the apex
         above that point before moving on.
-    fold_margin [m]: a swing foot's reference keeps this much more distance from its thigh
-        joint than the knee's folded limit allows (0 = off): a reference above that
-        sphere's lower half is lowered onto it, so the foot is never asked to rise where
-        the folded leg cannot reach (it did with a 20 cm swing under a 28 cm high trunk: the knee sat at its
-        limit and the task lifted the foot by swinging the leg out on its hip joint,
-        rolling the trunk 0.7 rad in 0.1 s).
     joint_limit_margin [rad]: 3 values [hip, thigh, calf] (or 1 for all; 0 = off): a
         swing leg's joint closer than this to a position limit gets a task of its own,
         above the swing feet's and below the body's, that takes it back to this distance
@@ -185,7 +178,6 @@ class WholeBodyControllerParams:
     stub_distance: float = 0.0
     stub_lift_fraction: float = 0.4
     stub_backoff: float = 0.01
-    fold_margin: float = 0.0
     joint_limit_margin: list[float] = dataclasses.field(default_factory=lambda: [0.0])
     solver: str = "closed_form_then_clarabel"
     pseudo_inverse_damping: float = 1e-8
@@ -251,8 +243,6 @@ class WholeBodyControllerParams:
         if not 0 <= finite("stub_lift_fraction") < 0.5:
             raise ValueError(f"{prefix}stub_lift_fraction: must be in [0, 0.5), "
                              f"got {self.stub_lift_fraction!r}")
-        if finite("fold_margin") < 0:
-            raise ValueError(f"{prefix}fold_margin: must be >= 0, got {self.fold_margin!r}")
         if finite("reach_speed") < 0:
             raise ValueError(f"{prefix}reach_speed: must be >= 0, got {self.reach_speed!r}")
         if not 0 <= finite("touchdown_depth") < self.swing_height:
@@ -397,11 +387,6 @@ class WholeBodyController(LeafSystem):
         self._q_joints = robot.pinocchio_q_joints
         self._v_joints = robot.pinocchio_v_joints
         self._foot_frames = [model.getFrameId(name) for name in robot.foot_frame_names]
-        # Each leg's thigh joint (the foot's joint's parent) and the foot's least distance
-        # from it, with the knee at a position limit (the distance depends on the knee only).
-        self._thigh_joints = [model.parents[model.frames[frame].parentJoint]
-                              for frame in self._foot_frames]
-        self._fold_radius = self._folded_distances(robot) + params.fold_margin
         if model.nv != 18 or sorted(self._v_joints.tolist()) != list(range(6, 18)):
             raise ValueError(f"{robot.name}: expected a free-flyer model with 12 joints")
         self._nv = model.nv
@@ -468,21 +453,6 @@ class WholeBodyController(LeafSystem):
         self._dynamics = timed("wbic_dynamics")(self._calc_dynamics)
         self._tasks = timed("wbic_tasks")(self._calc_task_hierarchy)
         self._qp = timed("wbic_qp")(self._calc_qp)
-
-    def _folded_distances(self, robot) -> np.ndarray:
-        """Per leg, the least distance of the foot from its thigh joint: with the knee at
-        either position limit (the other joints nominal), whichever is closer."""
-        model, data = self._model, self._data
-        distances = np.full(4, np.inf)
-        for limits in (robot.joint_lower_limits, robot.joint_upper_limits):
-            joints = np.asarray(robot.nominal_joint_positions, dtype=float).copy()
-            joints[KNEE_JOINTS] = np.asarray(limits, dtype=float)[KNEE_JOINTS]
-            pinocchio.framesForwardKinematics(model, data, robot.pinocchio_q(joints))
-            for leg, frame in enumerate(self._foot_frames):
-                distances[leg] = min(distances[leg], np.linalg.norm(
-                    data.oMf[frame].translation
-                    - data.oMi[self._thigh_joints[leg]].translation))
-        return distances
 
     # ----- public helpers ------------------------------------------------------------------
 
@@ -573,7 +543,7 @@ class WholeBodyController(LeafSystem):
         v[3:6] = w_W @ R_WB
         v[self._v_joints] = joint_velocities
 
-        M, Minv, h, J_feet, J_feet_dot_v, p_WF, p_WT = self._dynamics(q, v)
+        M, Minv, h, J_feet, J_feet_dot_v, p_WF = self._dynamics(q, v)
         if mass_scale != 1.0:
             # Every link's mass and inertia scaled: M and h (C v + g) scale with them.
             M, Minv, h = M * mass_scale, Minv / mass_scale, h * mass_scale
@@ -639,11 +609,6 @@ class WholeBodyController(LeafSystem):
                                        params.lift_fraction if lift_fractions is None
                                        else lift_fractions[swing_legs]),
                 rise_fraction=params.rise_fraction)
-            reachable_apex = apex
-            if params.fold_margin > 0:
-                p_swing, v_swing, a_swing, reachable_apex = self._below_fold(
-                    p_swing, v_swing, a_swing, apex, p_WT[swing_legs],
-                    self._fold_radius[swing_legs])
             if params.stub_distance > 0:
                 lag = p_swing[:, :2] - p_WF[swing_legs, :2]
                 distance = np.sqrt(np.sum(lag**2, axis=1))
@@ -651,7 +616,7 @@ class WholeBodyController(LeafSystem):
                 speed = np.sum(v_WF[swing_rows].reshape(-1, 3)[:, :2] * direction, axis=1)
                 # Blocked: far behind its reference, not moving towards it, below the apex.
                 stubbed = ((distance > params.stub_distance) & (speed < 0.1)
-                           & (p_WF[swing_legs, 2] < reachable_apex - 0.02)
+                           & (p_WF[swing_legs, 2] < apex - 0.02)
                            & (s_swing < 1.0 - params.rise_fraction))
                 if stubbed.any():
                     legs = swing_legs[stubbed]
@@ -728,8 +693,7 @@ class WholeBodyController(LeafSystem):
 
     def _calc_dynamics(self, q, v):
         """M, M^-1, h, J_feet (12 x 18, LOCAL_WORLD_ALIGNED translational), J_feet-dot v
-        (12), p_WF (4x3) and, with the fold bound on, the thigh joints' p_WT (4x3), from
-        Pinocchio (one pass each)."""
+        (12) and p_WF (4x3), from Pinocchio (one pass each)."""
         model, data = self._model, self._data
         M = pinocchio.crba(model, data, q).copy()
         Minv = pinocchio.computeMinverse(model, data, q).copy()
@@ -743,31 +707,13 @@ class WholeBodyController(LeafSystem):
         J_feet = np.empty((12, self._nv))
         J_feet_dot_v = np.empty(12)
         p_WF = np.empty((4, 3))
-        p_WT = (np.array([data.oMi[joint].translation for joint in self._thigh_joints])
-                if self._params.fold_margin > 0 else None)  # only the fold bound reads it
         for leg, frame in enumerate(self._foot_frames):
             J_feet[3 * leg:3 * leg + 3] = pinocchio.getFrameJacobian(
                 model, data, frame, _LOCAL_WORLD_ALIGNED)[0:3]
             J_feet_dot_v[3 * leg:3 * leg + 3] = pinocchio.getFrameClassicalAcceleration(
                 model, data, frame, _LOCAL_WORLD_ALIGNED).linear
             p_WF[leg] = data.oMf[frame].translation
-        return M, Minv, h, J_feet, J_feet_dot_v, p_WF, p_WT
-
-    @staticmethod
-    def _below_fold(p_swing, v_swing, a_swing, apex, p_WT, radius):
-        """The swing references lowered onto the lower halves of the spheres of `radius`
-        around the thigh joints p_WT where they were above them (within their horizontal
-        radius; held there: zero vertical velocity and acceleration), and the highest
-        point the folded legs reach (straight below the joints)."""
-        horizontal = np.sum((p_swing[:, :2] - p_WT[:, :2])**2, axis=1)
-        ceiling = p_WT[:, 2] - np.sqrt(np.maximum(radius**2 - horizontal, 0.0))
-        inside = (horizontal < radius**2) & (p_swing[:, 2] > ceiling)
-        if inside.any():
-            p_swing, v_swing, a_swing = p_swing.copy(), v_swing.copy(), a_swing.copy()
-            p_swing[inside, 2] = ceiling[inside]
-            v_swing[inside, 2] = 0.0
-            a_swing[inside, 2] = 0.0
-        return p_swing, v_swing, a_swing, np.minimum(apex, p_WT[:, 2] - radius)
+        return M, Minv, h, J_feet, J_feet_dot_v, p_WF
 
     # ----- 2. task hierarchy ---------------------------------------------------------------
 

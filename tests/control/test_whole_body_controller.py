@@ -29,7 +29,7 @@ from quad_drake.control.whole_body_controller import (
 from quad_drake.robot.drake_plant import add_robot_to_plant
 from quad_drake.robot.index_maps import IndexMaps
 from quad_drake.robot.leg_kinematics import foot_positions_in_base
-from quad_drake.robot.model import KNEE_JOINTS, LEG_NAMES, Robot, RobotConfig
+from quad_drake.robot.model import LEG_NAMES, Robot, RobotConfig
 from tests.mirror import (MIRROR_STATE, MIRROR_VECTOR, MIRRORED_LEGS, mirror_joints,
                           mirror_legs)
 
@@ -253,7 +253,7 @@ class TestWholeBodyController(unittest.TestCase):
                            ("weight_delta_a", [1.0, 2.0]), ("weight_delta_f", [0.0]),
                            ("solver", "qpoases"), ("period", 0.0), ("kp_swing", -1.0),
                            ("swing_height", 0.0), ("touchdown_depth", -0.01),
-                           ("fold_margin", -0.01), ("joint_limit_margin", [0.1, 0.1]),
+                           ("joint_limit_margin", [0.1, 0.1]),
                            ("joint_limit_margin", [-0.1])):
             with self.assertRaisesRegex(ValueError, f"controller.whole_body.{key}"):
                 WholeBodyControllerParams(**{key: value}).validate()
@@ -617,39 +617,6 @@ class TestWholeBodyController(unittest.TestCase):
             self.plant_context,
             self.plant.GetJointByName(f"{leg}_thigh_joint", self.instance).frame_on_child(),
             np.zeros(3), world).reshape(3) for leg in LEG_NAMES])
-
-    def test_swing_reference_stays_out_of_the_folded_leg(self):
-        """fold_margin: a swing apex higher than the folded knee can lift the foot is lowered
-        onto the sphere of (folded distance + margin) around the thigh joint; a reachable
-        swing is unchanged. The folded distance is checked in Drake, knee at its limit."""
-        margin = 0.01
-        inputs = self.standing_inputs()
-        inputs.joint_positions[KNEE_JOINTS] = self.robot.joint_lower_limits[KNEE_JOINTS]
-        folded = np.linalg.norm(self.foot_positions_W(inputs)
-                                - self.thigh_joint_positions_W(inputs), axis=1)
-        for swing_height, lowered in ((0.25, True), (0.08, False)):
-            inputs, _, _ = self.diagonal_swing_inputs(progress=0.5)
-            references = {}
-            for fold_margin in (0.0, margin):
-                dut, context = self.make_dut(swing_height=swing_height,
-                                             fold_margin=fold_margin)
-                self.fix(dut, context, inputs)
-                solution = dut.calc_solution(context)
-                self.assertTrue(solution.ok, solution.status)
-                references[fold_margin] = solution.p_ref
-            distance = np.linalg.norm(references[margin]
-                                      - self.thigh_joint_positions_W(inputs), axis=1)
-            if lowered:
-                assert_allclose(distance[[1, 2]], folded[[1, 2]] + margin, atol=1e-9)
-                unlimited = np.linalg.norm(references[0.0][[1, 2]]
-                                           - self.thigh_joint_positions_W(inputs)[[1, 2]],
-                                           axis=1)
-                assert_array_less(unlimited, folded[[1, 2]])
-                assert_allclose(references[margin][[1, 2], :2],
-                                references[0.0][[1, 2], :2], atol=1e-12)
-            else:
-                assert_array_less(folded[[1, 2]] + margin, distance[[1, 2]])
-                assert_allclose(references[margin], references[0.0], atol=1e-12)
 
     def test_joint_limit_task_takes_a_swing_hip_off_its_limit(self):
         """joint_limit_margin: a swing leg's hip inside its margin of a limit, moving towards

@@ -24,20 +24,6 @@ class TestPaperScenarios(unittest.TestCase):
         self.assertEqual(report["mpc"]["failures"], 0)
         self.assertEqual(report["wbic"]["fallbacks"], 0)
 
-    def test_fold_bound_keeps_a_lower_trunk_upright(self):
-        # The trunk 1.5 cm above nominal, not the scenario's 3: the 20 cm swing's apex is
-        # above where a folded front leg can lift its foot. Without the fold bound the swing
-        # task lifted it anyway by swinging the leg out on its hip joint, and the trunk
-        # rolled over on the flat at 1.9 s (docs/stairs.md, round 30).
-        scenario = load_scenario(
-            scenario_name="stairs_blind_15cm",
-            scenario_text="controller: {body: {height_offset: 0.015}, "
-                          "whole_body: {fold_margin: 0.01}}")
-        report = run_scenario(scenario, "stairs_blind_15cm", RunOptions(duration=2.5))
-        self.assertFalse(report["fell"], report["fall_reason"])
-        # (0.12 rad; without the bound 0.42 to the fall.)
-        self.assertLess(report["roll_rms_error_rad"], 0.2)
-
     def test_stairs_down_15cm_walks_to_the_first_drop(self):
         # The descent's own controller (8 cm swings, rolling-feet estimator) on the top
         # landing: it trots to the edge without falling, the estimate close to the truth.
@@ -71,7 +57,6 @@ class TestBaselineSwitch(unittest.TestCase):
         self.assertFalse(resolved.footstep.follow_the_leader)
         self.assertEqual(resolved.footstep.foothold_height, "stance_mean")
         self.assertEqual(resolved.whole_body.stub_distance, 0.0)
-        self.assertEqual(resolved.whole_body.fold_margin, 0.0)
         # An opt-in modification of ours is off in the baseline even where it is asked for.
         asked = load_scenario(
             scenario_name="stairs_blind_15cm",
