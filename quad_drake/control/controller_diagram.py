@@ -156,8 +156,7 @@ class ControllerConfig:
     def resolved(self) -> "ControllerConfig":
         """The configuration that runs: itself, or with `baseline` every modification off
         (the paper's four, and ours: follow-the-leader footholds at lift-off height, blocked
-        swings, footholds moved along the body, the stumble reflex, the
-        joint-limit task, the stairs swing profile, the slip gate, the terrain speed limit,
+        swings, footholds moved along the body, the stumble reflex, the stairs swing profile, the slip gate, the terrain speed limit,
         the weighing; the lift-off wait goes with early
         contact)."""
         if not self.baseline:
@@ -172,7 +171,6 @@ class ControllerConfig:
             speed_limit=dataclasses.replace(self.speed_limit, max_speed=0.0),
             mass=dataclasses.replace(self.mass, enabled=False),
             whole_body=dataclasses.replace(self.whole_body, stub_distance=0.0,
-                                           joint_limit_margin=[0.0],
                                            lift_fraction=0.0,
                                            rise_fraction=0.5))
 

@@ -10,8 +10,7 @@ the body reference. Each tick:
    xyzw, joints], v = [v_WB in B, w_WB in B, joint rates] (joints mapped by name).
 2. Kinematic task hierarchy with null-space projection (Kim et al. 2019):
    contact (stance feet: zero acceleration) > body orientation > body position (the point C
-   fixed in B at p_BC = robot.p_BCom_nominal, the MPC's "COM") > swing legs' joints near
-   a position limit (joint_limit_margin, off by default) > swing feet (Bezier reference
+   fixed in B at p_BC = robot.p_BCom_nominal, the MPC's "COM") > swing feet (Bezier reference
    from the latched lift-off point to the foothold lowered by touchdown_depth,
    control/swing_trajectory.py).
    Task i's command is xddot_i = xddot_ref + Kp (x_ref - x) + Kd (xdot_ref - xdot) and
@@ -129,16 +128,6 @@ class WholeBodyControllerParams:
         (a riser): its swing restarts from where it is (backed off by stub_backoff [m]) over
         the rest of the swing, rising first (stub_lift_fraction of the rest) to the apex
         above that point before moving on.
-    joint_limit_margin [rad]: 3 values [hip, thigh, calf] (or 1 for all; 0 = off): a
-        swing leg's joint closer than this to a position limit gets a task of its own,
-        above the swing feet's and below the body's, that takes it back to this distance
-        (a = Kp e - Kd qdot with the swing gains; the motors' target is the same point), so
-        the foot task moves that leg with its other joints only. Why: in 30 of 40 traced
-        stairs falls a hip abduction joint sat at its limit in the last second (1 of 37
-        one-second windows of climbs), mostly on legs in swing: the foot task pushed a
-        joint into its stop, whose reaction then acts on the trunk. On the blind climb it
-        lost (on the hips) and fell at the first risers (on the knees, which a swing needs
-        folded to the limit): docs/stairs.md, round 31.
     touchdown_depth [m]: the swing reference ends this far below the foothold (MIT's
         Cheetah uses 3 mm), so a foot that tracks its reference closely is on the ground
         when its stance begins (a foot still in the air then, latched by the Kalman filter
@@ -178,7 +167,6 @@ class WholeBodyControllerParams:
     stub_distance: float = 0.0
     stub_lift_fraction: float = 0.4
     stub_backoff: float = 0.01
-    joint_limit_margin: list[float] = dataclasses.field(default_factory=lambda: [0.0])
     solver: str = "closed_form_then_clarabel"
     pseudo_inverse_damping: float = 1e-8
     singularity_threshold: float = 1e-3
@@ -213,9 +201,6 @@ class WholeBodyControllerParams:
                      "pseudo_inverse_damping", "singularity_threshold"):
             if finite(name) < 0:
                 raise ValueError(f"{prefix}{name}: must be >= 0, got {getattr(self, name)!r}")
-        if np.any(numbers("joint_limit_margin", 3, " [hip, thigh, calf]") < 0):
-            raise ValueError(f"{prefix}joint_limit_margin: must be >= 0 rad, "
-                             f"got {self.joint_limit_margin!r}")
         for name, size in (("weight_delta_a", 6), ("weight_delta_f", 3)):
             weights = numbers(name, size)
             if np.any(weights <= 0):
@@ -256,11 +241,6 @@ class WholeBodyControllerParams:
         """Q1's diagonal (6)."""
         return np.broadcast_to(np.asarray(self.weight_delta_a, dtype=float).reshape(-1),
                                (6,)).copy()
-
-    def joint_limit_margins(self) -> np.ndarray:
-        """The margin of each of the 12 joints (project order)."""
-        return np.tile(np.broadcast_to(np.asarray(self.joint_limit_margin, dtype=float)
-                                       .reshape(-1), (3,)), 4)
 
     def q2(self) -> np.ndarray:
         """Q2's diagonal per foot (3: fx, fy, fz)."""
@@ -402,12 +382,6 @@ class WholeBodyController(LeafSystem):
         self._torque_limits = np.asarray(robot.torque_limits, dtype=float)
         self._joint_lower = np.asarray(robot.joint_lower_limits, dtype=float)
         self._joint_upper = np.asarray(robot.joint_upper_limits, dtype=float)
-        # The joint-limit tasks' zone: within the margin of a limit (margin 0: never).
-        self._limit_margin = params.joint_limit_margins()
-        self._limited = self._limit_margin > 0
-        self._upper_edge = self._joint_upper - self._limit_margin
-        self._lower_edge = self._joint_lower + self._limit_margin
-        self._joint_limit_task_on = bool(self._limited.any())
         self._q1 = params.q1()
         self._q2 = params.q2()
         self._q2_tiled = np.tile(self._q2, 4)
@@ -636,11 +610,6 @@ class WholeBodyController(LeafSystem):
                                                        hold_xy=liftoff[legs, :2])
                 p_swing[reaching], v_swing[reaching], a_swing[reaching] = (
                     p_reach, v_reach, a_reach)
-            if self._joint_limit_task_on:
-                limit_task = self._joint_limit_task(~stance, joint_positions,
-                                                    joint_velocities)
-                if limit_task is not None:
-                    tasks.append(limit_task)
             p_ref[swing_legs] = p_swing
             swing_error = (p_swing - p_WF[swing_legs]).reshape(-1)
             v_swing = v_swing.reshape(-1)
@@ -716,26 +685,6 @@ class WholeBodyController(LeafSystem):
         return M, Minv, h, J_feet, J_feet_dot_v, p_WF
 
     # ----- 2. task hierarchy ---------------------------------------------------------------
-
-    def _joint_limit_task(self, swing, joint_positions, joint_velocities):
-        """The task (J, Jdot v, xddot, targets) that takes every swing leg's joint within
-        its margin of a position limit back to the margin's edge, or None if there is none
-        (joint_limit_margin in WholeBodyControllerParams)."""
-        swing_joints = np.repeat(swing, 3) & self._limited
-        above = swing_joints & (joint_positions > self._upper_edge)
-        below = swing_joints & (joint_positions < self._lower_edge)
-        joints = np.flatnonzero(above | below)
-        if not joints.size:
-            return None
-        error = np.where(above, self._upper_edge, self._lower_edge)[joints] - (
-            joint_positions[joints])
-        J = np.zeros((joints.size, self._nv))
-        J[np.arange(joints.size), self._v_joints[joints]] = 1.0
-        params = self._params
-        xddot = params.kp_swing * error - params.kd_swing * joint_velocities[joints]
-        targets = np.zeros((joints.size, 2))
-        targets[:, 0] = error
-        return J, np.zeros(joints.size), xddot, targets
 
     def _inverse_transposes(self, J_pre, weights):
         """X (2 x k x 18) with X[i]^T = W_i J_i^T (J_i W_i J_i^T + lambda_i I)^-1, for the

@@ -252,9 +252,7 @@ class TestWholeBodyController(unittest.TestCase):
         for key, value in (("fz_max", -1.0), ("friction_coefficient", 0.0),
                            ("weight_delta_a", [1.0, 2.0]), ("weight_delta_f", [0.0]),
                            ("solver", "qpoases"), ("period", 0.0), ("kp_swing", -1.0),
-                           ("swing_height", 0.0), ("touchdown_depth", -0.01),
-                           ("joint_limit_margin", [0.1, 0.1]),
-                           ("joint_limit_margin", [-0.1])):
+                           ("swing_height", 0.0), ("touchdown_depth", -0.01)):
             with self.assertRaisesRegex(ValueError, f"controller.whole_body.{key}"):
                 WholeBodyControllerParams(**{key: value}).validate()
 
@@ -608,66 +606,6 @@ class TestWholeBodyController(unittest.TestCase):
                 assert_array_equal(solution.swing_start[[1, 2]], [0.0, 0.0])
                 assert_allclose(solution.liftoff[[1, 2]], p_WF0[[1, 2]], atol=1e-12)
                 assert_array_less(p_WF0[[1, 2], 0] + 0.05, solution.p_ref[[1, 2], 0])
-
-    def thigh_joint_positions_W(self, inputs: Inputs) -> np.ndarray:
-        """The thigh joints' positions in W, from Drake (the joint frames on the thighs)."""
-        self.set_plant_state(inputs)
-        world = self.plant.world_frame()
-        return np.array([self.plant.CalcPointsPositions(
-            self.plant_context,
-            self.plant.GetJointByName(f"{leg}_thigh_joint", self.instance).frame_on_child(),
-            np.zeros(3), world).reshape(3) for leg in LEG_NAMES])
-
-    def test_joint_limit_task_takes_a_swing_hip_off_its_limit(self):
-        """joint_limit_margin: a swing leg's hip inside its margin of a limit, moving towards
-        it, is commanded back to the margin's edge (a = Kp e - Kd qdot, target the edge,
-        rate 0) while the body's acceleration and the other swing leg's joints are as
-        without the task; a stance hip there and a swing hip outside the margin are not
-        touched. The equations of motion hold (Drake)."""
-        margin = 0.1
-        hip, stance_hip, other_swing = 3, 0, [6, 7, 8]   # FL hip; FR hip; RR's joints
-        inputs, p_WF0, footholds = self.diagonal_swing_inputs(progress=0.5)
-        upper = self.robot.joint_upper_limits
-        for joint in (hip, stance_hip):
-            inputs.joint_positions[joint] = upper[joint] - 0.02
-            inputs.joint_velocities[joint] = 0.5
-        # FL's foothold as far again beyond where the abducted hip put its foot.
-        p_WF = self.foot_positions_W(inputs)
-        footholds[1] = 2.0 * p_WF[1] - p_WF0[1]
-        inputs.footholds = footholds.reshape(12)
-        solutions = {}
-        for margins in ([0.0], [margin, 0.0, 0.0]):
-            dut, context = self.make_dut(joint_limit_margin=margins)
-            self.fix(dut, context, inputs)
-            solutions[margins[0]] = dut.calc_solution(context)
-            self.assertTrue(solutions[margins[0]].ok, solutions[margins[0]].status)
-        limited, free = solutions[margin], solutions[0.0]
-        params = WholeBodyControllerParams()
-        v_hip = self.maps.pinocchio_v_joints[hip]
-        error = (upper[hip] - margin) - inputs.joint_positions[hip]
-        # Without the task the foot task keeps the hip going into its stop.
-        self.assertGreater(free.qddot_cmd[v_hip], 0.0)
-        assert_allclose(limited.qddot_cmd[v_hip],
-                        params.kp_swing * error - params.kd_swing * 0.5, rtol=1e-3)  # damped inverses
-        assert_allclose(limited.q_desired[hip], upper[hip] - margin, atol=1e-4)
-        assert_allclose(limited.v_desired[hip], 0.0, atol=1e-4)
-        # The rest as without the task, to the damped inverses' precision (the body's
-        # accelerations are ~10 rad/s^2 or m/s^2 here, the hip's 34 rad/s^2; the FL foot
-        # task, one joint short, is singular, so its inverse is damped: 0.1 % on RR's).
-        assert_allclose(limited.qddot_cmd[0:6], free.qddot_cmd[0:6], atol=1e-3)
-        v_other = self.maps.pinocchio_v_joints[other_swing]
-        assert_allclose(limited.qddot_cmd[v_other], free.qddot_cmd[v_other], rtol=5e-3,
-                        atol=1e-2)
-        v_stance = self.maps.pinocchio_v_joints[stance_hip]
-        assert_allclose(limited.qddot_cmd[v_stance], free.qddot_cmd[v_stance], atol=1e-3)
-        self.assert_dynamics_hold(inputs, limited)
-        # Outside the margin nothing changes.
-        inputs.joint_positions[hip] = upper[hip] - 1.5 * margin
-        for margins in ([0.0], [margin]):
-            dut, context = self.make_dut(joint_limit_margin=margins)
-            self.fix(dut, context, inputs)
-            solutions[margins[0]] = dut.calc_solution(context)
-        assert_allclose(solutions[margin].qddot_cmd, solutions[0.0].qddot_cmd, atol=1e-12)
 
     def test_octagon_keeps_the_forces_inside_the_cone(self):
         """With friction_cone octagon every solved stance force lies inside the cone

@@ -57,13 +57,6 @@ class TestBaselineSwitch(unittest.TestCase):
         self.assertFalse(resolved.footstep.follow_the_leader)
         self.assertEqual(resolved.footstep.foothold_height, "stance_mean")
         self.assertEqual(resolved.whole_body.stub_distance, 0.0)
-        # An opt-in modification of ours is off in the baseline even where it is asked for.
-        asked = load_scenario(
-            scenario_name="stairs_blind_15cm",
-            scenario_text="controller: {baseline: true, whole_body: "
-                          "{joint_limit_margin: [0.1, 0, 0]}}").controller
-        self.assertEqual(asked.whole_body.joint_limit_margin, [0.1, 0, 0])
-        self.assertEqual(asked.resolved().whole_body.joint_limit_margin, [0.0])
         self.assertEqual(resolved.whole_body.rise_fraction, 0.5)
         self.assertEqual(resolved.kalman.slip_speed, 0.0)
         balance = load_scenario(scenario_name="balance_step",
