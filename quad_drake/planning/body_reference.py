@@ -64,13 +64,6 @@ class BodyReferenceParams:
     reach its tread (at 18 cm a front foot reached for 0.2 s, 0.15 s of it with one hind
     foot carrying the robot); a foot in swing is nearer its shoulder than in stance,
     except at its ends, where it is where a stance foot would be.
-    plane_contacts_per_leg: the walking plane is fitted to each leg's last this many
-        contact points (1 = the paper's four; the older ones are where the leg's earlier
-        stances ended). Why more: blind on stairs the four feet often stand on one tread for
-        a moment, and the four last points then fit a level plane while the trunk still
-        spans two risers (in 16 of 38 traced falls three or four feet stood on one tread
-        0.3 s before the fall, and the trunk's front hit the next nose as the plane went
-        level). Two per leg lost on the blind climb (docs/stairs.md, round 31).
     lowest_base_above_feet [m]: that limit never takes the base origin lower than this
     above the highest stance foot's sole (the trunk must stay clear of the tread the front
     feet stand on)."""
@@ -85,7 +78,6 @@ class BodyReferenceParams:
     plane_max_pitch: float = 0.6
     plane_max_roll: float = 0.1
     max_leg_extension: float = 0.0
-    plane_contacts_per_leg: int = 1
     lowest_base_above_feet: float = 0.15
     period: float = 0.002
 
@@ -102,10 +94,6 @@ class BodyReferenceParams:
             raise ValueError("controller.body.max_acceleration: must be > 0")
         if self.rise_duration <= 0:
             raise ValueError("controller.body.rise_duration: must be > 0")
-        if (not isinstance(self.plane_contacts_per_leg, int)
-                or not 1 <= self.plane_contacts_per_leg <= 4):
-            raise ValueError("controller.body.plane_contacts_per_leg: must be an integer in "
-                             f"[1, 4], got {self.plane_contacts_per_leg!r}")
         if not 0 <= self.max_leg_extension <= 1:
             raise ValueError("controller.body.max_leg_extension: must be in [0, 1] "
                              "(a fraction of the leg's reach; 0 = off)")
@@ -196,11 +184,6 @@ class BodyReference(LeafSystem):
         # stance feet height (1), each leg's last contact point in W (12), and the walking
         # plane's COM height, pitch and roll references (3).
         self._desired = self.DeclareDiscreteState(_STATE_SIZE)
-        # With older contact points: each leg's stance at the last tick (4), then its
-        # earlier contact points, newest first (12 per contact).
-        self._older = params.plane_contacts_per_leg - 1
-        self._history = (self.DeclareDiscreteState(4 + 12 * self._older) if self._older
-                         else None)
         self.DeclareInitializationDiscreteUpdateEvent(self._calc_initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(
             params.period, 0.0, timed("body_reference")(self._calc_update))
@@ -214,11 +197,9 @@ class BodyReference(LeafSystem):
             "desired_state", 12, self._calc_desired_state,
             prerequisites_of_calc={self.discrete_state_ticket(self._desired),
                                    self.time_ticket()})
-        plane_state = {self.discrete_state_ticket(self._desired)}
-        if self._history is not None:
-            plane_state.add(self.discrete_state_ticket(self._history))
         self.walking_plane_output = self.DeclareVectorOutputPort(
-            "walking_plane", 4, self._calc_walking_plane, prerequisites_of_calc=plane_state)
+            "walking_plane", 4, self._calc_walking_plane,
+            prerequisites_of_calc={self.discrete_state_ticket(self._desired)})
 
     def _calc_initialize(self, context, state):
         x0 = mpc_state_from_base_state(self.base_state_input.Eval(context), self._p_BC)
@@ -227,29 +208,6 @@ class BodyReference(LeafSystem):
         state.get_mutable_vector(self._desired).SetFromVector(np.concatenate([
             x0[3:5], [x0[2]], np.zeros(3), [x0[5]], [feet[:, 2].mean()], feet.reshape(12),
             [target, 0.0, 0.0]]))
-        if self._history is not None:
-            state.get_mutable_vector(self._history).SetFromVector(np.concatenate(
-                [np.ones(4), np.tile(feet.reshape(12), self._older)]))
-
-    @staticmethod
-    def _plane_points(points, older) -> np.ndarray:
-        """The points the walking plane is fitted to: each leg's last contact point (4x3)
-        and its earlier ones (None without: plane_contacts_per_leg 1)."""
-        points = np.asarray(points).reshape(4, 3)
-        return points if older is None else np.vstack([points, older.reshape(-1, 3)])
-
-    def _shift_history(self, context, state, points, stance):
-        """At a leg's touchdown its last contact point (where its stance ended) becomes
-        the newest of its earlier ones. Returns the earlier points (older x 4 x 3)."""
-        history = context.get_discrete_state(self._history).get_value()
-        older = history[4:].reshape(self._older, 4, 3).copy()
-        touchdown = stance & ~(history[0:4] > 0.5)
-        if touchdown.any():
-            older[1:, touchdown] = older[:-1, touchdown]
-            older[0, touchdown] = points[touchdown]
-        state.get_mutable_vector(self._history).SetFromVector(
-            np.concatenate([stance.astype(float), older.reshape(-1)]))
-        return older
 
     def _calc_update(self, context, state):
         params = self._params
@@ -276,16 +234,12 @@ class BodyReference(LeafSystem):
         feet = self.foot_positions_input.Eval(context).reshape(4, 3)
         if stance.any():
             feet_height = feet[stance, 2].mean()
-        last_points = desired[_CONTACT_POINTS].reshape(4, 3)
-        older = (self._shift_history(context, state, last_points, stance)
-                 if self._history is not None else None)
-        points = update_contact_points(last_points, feet, stance)
-        fitted = self._plane_points(points, older)
+        points = update_contact_points(desired[_CONTACT_POINTS].reshape(4, 3), feet, stance)
         plane = desired[_PLANE_HEIGHT:_STATE_SIZE]
         if self._plane_reference:
             target = np.array([feet_height + self._leg_height + self._p_BC[2], 0.0, 0.0])
             if self._walking_plane:
-                reference = walking_plane_reference(fitted, xy, yaw, self._leg_height)
+                reference = walking_plane_reference(points, xy, yaw, self._leg_height)
                 target = np.array([
                     reference.height + self._p_BC[2],
                     np.clip(reference.pitch, -params.plane_max_pitch, params.plane_max_pitch),
@@ -313,9 +267,7 @@ class BodyReference(LeafSystem):
 
     def _calc_walking_plane(self, context, output: BasicVector):
         points = context.get_discrete_state(self._desired).get_value()[_CONTACT_POINTS]
-        older = (context.get_discrete_state(self._history).get_value()[4:]
-                 if self._history is not None else None)
-        fit = fit_walking_plane(self._plane_points(points, older))
+        fit = fit_walking_plane(points.reshape(4, 3))
         output.SetFromVector(np.concatenate([fit.normal, [fit.offset]]))
 
     def _calc_mpc_state(self, context, output: BasicVector):

@@ -29,7 +29,7 @@ from quad_drake.control.whole_body_controller import (
 from quad_drake.robot.drake_plant import add_robot_to_plant
 from quad_drake.robot.index_maps import IndexMaps
 from quad_drake.robot.leg_kinematics import foot_positions_in_base
-from quad_drake.robot.model import LEG_NAMES, Robot, RobotConfig
+from quad_drake.robot.model import Robot, RobotConfig
 from tests.mirror import (MIRROR_STATE, MIRROR_VECTOR, MIRRORED_LEGS, mirror_joints,
                           mirror_legs)
 

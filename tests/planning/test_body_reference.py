@@ -12,7 +12,6 @@ from quad_drake.planning.body_reference import (
     BodyReferenceParams,
     reach_limited_height,
 )
-from quad_drake.planning.walking_plane import walking_plane_reference
 from quad_drake.robot.model import Robot, RobotConfig
 from quad_drake.common.rotations import rotation_from_roll_pitch_yaw
 
@@ -145,46 +144,3 @@ class TestBodyReferenceLead(unittest.TestCase):
 if __name__ == "__main__":
     unittest.main()
 
-
-class TestBodyReferencePlaneHistory(unittest.TestCase):
-    """plane_contacts_per_leg: the four feet stand on a flight's slope, lift off and land
-    together on one level tread. The paper's four last contacts then fit a level plane;
-    with two per leg the plane is fitted to the eight points, the four lift-off points
-    kept, and the pitch reference stays nose up."""
-
-    def _pitch(self, contacts_per_leg):
-        robot = Robot(RobotConfig("a1"))
-        params = BodyReferenceParams(plane_time_constant=0.0,
-                                     plane_contacts_per_leg=contacts_per_leg)
-        dut = BodyReference(robot=robot, params=params, horizon_steps=4, mpc_dt=0.03,
-                            walking_plane=True)
-        simulator = Simulator(dut)
-        context = simulator.get_mutable_context()
-        on_slope = robot.nominal_p_BF.copy()
-        on_slope[:, 2] = 0.5 * on_slope[:, 0]  # 15 cm rise per 30 cm tread
-        on_tread = robot.nominal_p_BF.copy()
-        on_tread[:, 0] = 0.5 * on_tread[:, 0] + 0.1   # bunched up on the tread ahead
-        on_tread[:, 2] = 0.12
-        dut.base_state_input.FixValue(
-            context, np.concatenate([[1, 0, 0, 0], [0.0, 0.0, 0.3], np.zeros(6)]))
-        dut.command_input.FixValue(context, np.zeros(3))
-        for feet, contact, time in ((on_slope, 1.0, 1.0), (on_slope, 0.0, 1.1),
-                                    (on_tread, 1.0, 1.2)):
-            dut.foot_positions_input.FixValue(context, feet.reshape(12))
-            dut.contact_input.FixValue(context, np.full(4, contact))
-            simulator.AdvanceTo(time)
-        return dut.desired_state_output.Eval(context)[1], on_slope, on_tread
-
-    def test_older_contacts_keep_the_flight_s_pitch(self):
-        pitch_four, _, _ = self._pitch(1)
-        assert_allclose(pitch_four, 0.0, atol=1e-12)
-        pitch_eight, on_slope, on_tread = self._pitch(2)
-        expected = walking_plane_reference(np.vstack([on_tread, on_slope]), [0.0, 0.0],
-                                           0.0, 0.3)
-        assert_allclose(pitch_eight, expected.pitch, atol=1e-9)
-        self.assertLess(pitch_eight, -0.2)   # nose up
-
-    def test_contacts_per_leg_must_be_1_to_4(self):
-        for value in (0, 5, 1.5):
-            with self.assertRaisesRegex(ValueError, "controller.body.plane_contacts_per_leg"):
-                BodyReferenceParams(plane_contacts_per_leg=value).validate()
