@@ -156,7 +156,7 @@ class ControllerConfig:
     def resolved(self) -> "ControllerConfig":
         """The configuration that runs: itself, or with `baseline` every modification off
         (the paper's four, and ours: follow-the-leader footholds at lift-off height, blocked
-        swings, footholds moved along the body, the stumble reflex, the stairs swing profile, the slip gate, the terrain speed limit,
+        swings, footholds moved along the body, the stumble reflex, the stairs swing profile, the terrain speed limit,
         the weighing; the lift-off wait goes with early
         contact)."""
         if not self.baseline:
@@ -167,7 +167,6 @@ class ControllerConfig:
             footstep=dataclasses.replace(self.footstep, follow_the_leader=False,
                                          foothold_height="stance_mean", blocked_distance=0.0,
                                          longitudinal_inset=0.0),
-            kalman=dataclasses.replace(self.kalman, slip_speed=0.0),
             speed_limit=dataclasses.replace(self.speed_limit, max_speed=0.0),
             mass=dataclasses.replace(self.mass, enabled=False),
             whole_body=dataclasses.replace(self.whole_body, stub_distance=0.0,

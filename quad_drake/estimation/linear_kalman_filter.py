@@ -43,10 +43,7 @@ leg's velocity and height measurements are replaced by the filter's own predicti
 their variances and the foot's process noise are multiplied by
 (1 + (1 - trust) high_suspicion_factor), so a swing foot follows the kinematics freely (its
 position measurement, kept at full weight as on the Cheetah, moves the foot, not the base)
-and is pinned again after touchdown. With slip_speed > 0 (ours) a stance foot whose implied
-base velocity disagrees with the prediction by more than slip_speed gets trust 0 for that
-tick: a foot sliding off a step's nose would otherwise carry the base estimate with it
-(seen on the perceptive stairs: 2-3 cm of forward error per slip, 9 cm after three).
+and is pinned again after touchdown.
 
 Everything stays in the Context's discrete state; the outputs are views of it (they do not
 depend on the inputs, so they are not recomputed at every plant step).
@@ -104,9 +101,6 @@ class LinearKalmanFilterParams:
     initial_position_std [m], initial_velocity_std [m/s]: initial covariance of the base
         and feet positions and of the base velocity (initial velocity 0: at rest).
     rolling_feet: planted feet roll (see the module docstring); false = still (Cheetah).
-    slip_speed [m/s]: a stance foot whose implied base velocity differs from the predicted
-        one by more than this is slipping and, for that tick, untrusted (0 = off, the
-        Cheetah's filter; ours).
     """
 
     period: float = 0.002
@@ -124,7 +118,6 @@ class LinearKalmanFilterParams:
     initial_position_std: float = 0.01
     initial_velocity_std: float = 0.1
     rolling_feet: bool = True
-    slip_speed: float = 0.0
 
     def validate(self):
         if not 0 < self.period <= 0.02:
@@ -140,8 +133,6 @@ class LinearKalmanFilterParams:
             raise ValueError("controller.estimator.high_suspicion_factor: must be >= 0")
         if not 0 <= self.trust_window <= 0.5:
             raise ValueError("controller.estimator.trust_window: must be in [0, 0.5]")
-        if not (np.isfinite(self.slip_speed) and self.slip_speed >= 0):
-            raise ValueError("controller.estimator.slip_speed: must be >= 0 m/s")
         for key in ("initial_x", "initial_y", "initial_ground_height"):
             if not np.isfinite(getattr(self, key)):
                 raise ValueError(f"controller.estimator.{key}: must be finite")
@@ -386,17 +377,6 @@ class LinearKalmanFilter(LeafSystem):
         settling = contact & (inputs["progress"] < self._params.trust_window)
         heights = np.where(touchdown | settling, x[2] + p_rel_W[:, 2], heights)
         v_base_W = v_roll_W - v_rel_B @ R_WB.T
-        if params.slip_speed > 0:
-            # A stance foot whose implied base velocity disagrees with the prediction by
-            # more than slip_speed is slipping (off a step's nose, down a riser): for this
-            # tick it is no anchor, its state follows its kinematics.
-            slipping = np.linalg.norm(v_base_W - x[3:6], axis=1) > params.slip_speed
-            if np.any(slipping & (trust > 0)):
-                trust = np.where(slipping, 0.0, trust)
-                suspicion = 1.0 + (1.0 - trust) * params.high_suspicion_factor
-                P[self._diagonal] += np.concatenate(
-                    [np.zeros(self._Q_base.size),
-                     np.repeat(self._Q_foot * (suspicion - 1.0) * slipping, 3)])
         weight = trust[:, None]
         velocity_measured = (1.0 - weight) * x[3:6] + weight * v_base_W
         height_measured = (1.0 - trust) * x[8::3] + trust * heights

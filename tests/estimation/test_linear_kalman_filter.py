@@ -218,7 +218,7 @@ class TestLinearKalmanFilter(unittest.TestCase):
     def test_invalid_params(self):
         for key, value in (("period", 0.0), ("process_noise_velocity", -1.0),
                            ("measurement_noise_foot_height", 0.0), ("trust_window", 0.7),
-                           ("high_suspicion_factor", -1.0), ("slip_speed", -0.1)):
+                           ("high_suspicion_factor", -1.0)):
             with self.assertRaisesRegex(ValueError, f"controller.estimator.{key}:"):
                 LinearKalmanFilterParams(**{key: value}).validate()
 
@@ -273,36 +273,6 @@ class TestLinearKalmanFilter(unittest.TestCase):
         p_WB_true = p_WB_0 + velocity * num_ticks * PERIOD
         self.assertLess(np.linalg.norm(base_state[4:7] - p_WB_true), 0.01)
         assert_allclose(outputs["foot_positions"].reshape(4, 3), p_WF, atol=0.01)
-
-    def test_slipping_foot_is_no_anchor(self):
-        """The base stands still on four planted feet; the front right foot slides 6 cm
-        backwards at 0.6 m/s (off a step's nose). The Cheetah's filter takes the slide for
-        the base moving forwards; with slip_speed the slide is recognised and the estimate
-        stays within 1 cm."""
-        robot = self.robot
-        p_WB = np.array([0.0, 0.0, robot.nominal_base_height])
-        p_WF_0 = p_WB + robot.nominal_p_BF
-        slide_speed, slide_start, slide_end = 0.6, 0.2, 0.3
-
-        def signals(t):
-            p_WF = p_WF_0.copy()
-            v_WF = np.zeros((4, 3))
-            moving = slide_start <= t < slide_end
-            p_WF[0, 0] -= slide_speed * (np.clip(t, slide_start, slide_end) - slide_start)
-            v_WF[0, 0] = -slide_speed if moving else 0.0
-            return _sensor_signals(
-                robot, p_WB=p_WB, v_WB=np.zeros(3), a_WB=np.zeros(3), R_WB=np.eye(3),
-                w_B=np.zeros(3), p_WF=p_WF, v_WF=v_WF, contact=np.ones(4),
-                progress=np.full(4, 0.5))
-
-        errors = {}
-        for slip_speed in (0.0, 0.3):
-            harness = _Harness(self._make(slip_speed=slip_speed), signals(0.0))
-            for tick in range(1, int(round(0.6 / PERIOD)) + 1):
-                outputs = harness.step(tick, signals(tick * PERIOD))
-            errors[slip_speed] = np.linalg.norm(outputs["base_state"][4:7] - p_WB)
-        self.assertGreater(errors[0.0], 0.01)
-        self.assertLess(errors[0.3], 0.01)
 
     def _trot_errors(self, motion):
         """Runs 3 s of `motion` with sensor noise; RMS velocity and height errors, last 2 s."""

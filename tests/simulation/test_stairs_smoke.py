@@ -58,7 +58,6 @@ class TestBaselineSwitch(unittest.TestCase):
         self.assertEqual(resolved.footstep.foothold_height, "stance_mean")
         self.assertEqual(resolved.whole_body.stub_distance, 0.0)
         self.assertEqual(resolved.whole_body.rise_fraction, 0.5)
-        self.assertEqual(resolved.kalman.slip_speed, 0.0)
         balance = load_scenario(scenario_name="balance_step",
                                 scenario_text="controller: {baseline: true}")
         self.assertGreater(load_scenario(scenario_name="balance_step")
