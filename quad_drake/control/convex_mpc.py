@@ -20,8 +20,7 @@ exponential is I + M dt + M^2 dt^2 / 2 in closed form). The condensed QP over th
 the N steps, U (12 N), is
 
     min_U  sum_k ||x_k - x_ref,k||^2_Q + alpha ||u_k||^2     X = A_qp x0 + B_qp U
-    s.t.   |f_x| <= mu f_z, |f_y| <= mu f_z                 (friction pyramid, world axes;
-                                                             or the octagon inside the cone)
+    s.t.   |f_x| <= mu f_z, |f_y| <= mu f_z                 (friction pyramid, world axes)
            f_z in [fz_min, fz_max] for stance legs, f = 0 for swing legs.
 
 `ConvexMpcProblem` is that QP alone (numpy + MathematicalProgram, built once and updated in
@@ -45,7 +44,6 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from quad_drake.common.rotations import rotation_from_roll_pitch_yaw
 from quad_drake.common.timing import timed
 from quad_drake.control.friction_cone import (
-    check_friction_cone,
     clip_into_cone,
     foot_constraint_rows,
     friction_rows,
@@ -87,8 +85,6 @@ class ConvexMpcParams:
         vy, vz (SI units, world frame; the gravity state is not weighted).
     force_weight: alpha, the weight of ||u||^2 [1/N^2].
     friction_coefficient: mu of the friction cone |f_t| <= mu fz (world axes).
-    friction_cone: its linear approximation (control/friction_cone.py): "pyramid" (MIT's
-        |fx|, |fy| <= mu fz, 41 % past the cone at its corners) or "octagon" (inside it).
     fz_min, fz_max [N]: bounds on a stance foot's vertical force.
     solver: "clarabel" or "osqp" (Drake's ClarabelSolver / OsqpSolver on the program built
         once), or "clarabel_direct" (the clarabel package on the stance-force QP, without
@@ -113,7 +109,6 @@ class ConvexMpcParams:
         default_factory=lambda: list(DEFAULT_STATE_WEIGHTS))
     force_weight: float = 1e-5
     friction_coefficient: float = 0.6
-    friction_cone: str = "pyramid"
     fz_min: float = 0.0
     fz_max: float = 150.0
     solver: str = "clarabel"
@@ -141,7 +136,6 @@ class ConvexMpcParams:
         if not (math.isfinite(self.friction_coefficient) and self.friction_coefficient > 0):
             raise ValueError(f"{prefix}friction_coefficient: must be > 0, "
                              f"got {self.friction_coefficient!r}")
-        check_friction_cone(self.friction_cone, prefix)
         if not (math.isfinite(self.fz_min) and self.fz_min >= 0):
             raise ValueError(f"{prefix}fz_min: must be >= 0 N, got {self.fz_min!r}")
         if not (math.isfinite(self.fz_max) and self.fz_max > self.fz_min):
@@ -216,7 +210,7 @@ class ConvexMpcProblem:
         mu = params.friction_coefficient
 
         # Friction cone approximation, per leg: rows a with a f <= 0.
-        self._cone_leg = friction_rows(mu, params.friction_cone)
+        self._cone_leg = friction_rows(mu)
         self._cone = scipy.sparse.kron(
             scipy.sparse.identity(NUM_LEGS * n), self._cone_leg, format="csc")
 

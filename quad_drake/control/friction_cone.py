@@ -1,43 +1,15 @@
-"""Linear approximations of the friction cone |f_t| <= mu f_z (world axes), shared by the
-convex MPC and the whole-body controller.
-
-pyramid: |fx| <= mu fz and |fy| <= mu fz (MIT Cheetah's). It circumscribes the cone: a force
-    at one of its corners is mu sqrt(2) fz tangential, 41 % past the cone.
-octagon: the regular octagon inscribed in the cone's section, n_k . f_t <= mu cos(pi/8) fz
-    for the 8 unit normals n_k at k pi/4. No force it admits leaves the cone, and along the
-    axes it gives up only 8 % (cos(pi/8) = 0.924) of the pyramid's reach.
+"""The friction pyramid |fx| <= mu fz, |fy| <= mu fz (world axes, MIT Cheetah's linear
+approximation of the cone |f_t| <= mu fz), shared by the convex MPC and the whole-body
+controller. It circumscribes the cone: a force at one of its corners is mu sqrt(2) fz
+tangential, 41 % past the cone.
 """
-
-import math
 
 import numpy as np
 
-FRICTION_CONES = ("pyramid", "octagon")
 
-
-def check_friction_cone(cone: str, prefix: str):
-    """Raises ValueError naming `prefix`friction_cone unless `cone` is one of FRICTION_CONES
-    (the parameter dataclasses' validation)."""
-    if cone not in FRICTION_CONES:
-        raise ValueError(f"{prefix}friction_cone: must be one of {', '.join(FRICTION_CONES)}, "
-                         f"got {cone!r}")
-
-
-def _normals(cone: str) -> tuple:
-    """(unit normals K x 2 of the faces, the face distance as a fraction of mu)."""
-    if cone == "pyramid":
-        return np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]]), 1.0
-    if cone == "octagon":
-        angles = np.arange(8) * (math.pi / 4)
-        return np.stack([np.cos(angles), np.sin(angles)], axis=1), math.cos(math.pi / 8)
-    raise ValueError(f"friction_cone: unknown {cone!r} (choose one of "
-                     f"{', '.join(FRICTION_CONES)})")
-
-
-def friction_rows(mu: float, cone: str) -> np.ndarray:
-    """Rows A (K x 3) of A f <= 0 for one foot's force f = (fx, fy, fz)."""
-    normals, reach = _normals(cone)
-    return np.column_stack([normals, np.full(len(normals), -mu * reach)])
+def friction_rows(mu: float) -> np.ndarray:
+    """Rows A (4 x 3) of A f <= 0 for one foot's force f = (fx, fy, fz)."""
+    return np.array([[1.0, 0.0, -mu], [-1.0, 0.0, -mu], [0.0, 1.0, -mu], [0.0, -1.0, -mu]])
 
 
 def foot_constraint_rows(rows, fz_min: float, fz_max: float):

@@ -26,7 +26,7 @@ the body reference. Each tick:
        min delta_a^T Q1 delta_a + delta_f^T Q2 delta_f
        s.t. S_f (M (qddot_cmd + [delta_a; 0]) + h) = S_f J_c^T (f_MPC + delta_f)
             |f_x| <= mu f_z, |f_y| <= mu f_z, fz_min <= f_z <= fz_max   (f = f_MPC + delta_f,
-            world axes, the MPC's pyramid or octagon: controller.*.friction_cone).
+            world axes, the MPC's friction pyramid).
    The equality gives delta_a = b + A delta_f (M_ff is 6x6 and positive definite), which
    leaves a small QP in delta_f; its unconstrained minimum (one linear solve) is the answer
    whenever it satisfies the inequalities, else the QP is solved (clarabel). Any failure or
@@ -57,7 +57,6 @@ from quad_drake.common.rotations import (
 from quad_drake.common.timing import timed
 from quad_drake.control import motor_command
 from quad_drake.control.friction_cone import (
-    check_friction_cone,
     clip_into_cone,
     foot_constraint_rows,
     friction_rows,
@@ -110,7 +109,6 @@ class WholeBodyControllerParams:
         model) left the swing feet 1 cm off their reference at touchdown and tracked pitch
         7x worse in the trot_flat scenario.
     friction_coefficient: mu of the friction cone |f_t| <= mu fz (world axes);
-    friction_cone: its linear approximation, "pyramid" or "octagon" (as ConvexMpcParams).
     fz_min, fz_max [N]: bounds on a stance foot's vertical force.
     kp_joint_swing [N m/rad], kd_joint_swing [N m s/rad]: motor PD of swing legs around the
         task hierarchy's joint targets; kp_joint_stance, kd_joint_stance: the same in stance.
@@ -152,7 +150,6 @@ class WholeBodyControllerParams:
     weight_delta_a: list[float] = dataclasses.field(default_factory=lambda: [10.0] * 6)
     weight_delta_f: list[float] = dataclasses.field(default_factory=lambda: [0.01] * 3)
     friction_coefficient: float = 0.6
-    friction_cone: str = "pyramid"
     fz_min: float = 0.0
     fz_max: float = 150.0
     kp_joint_swing: float = 20.0
@@ -209,7 +206,6 @@ class WholeBodyControllerParams:
         if finite("friction_coefficient") <= 0:
             raise ValueError(f"{prefix}friction_coefficient: must be > 0, "
                              f"got {self.friction_coefficient!r}")
-        check_friction_cone(self.friction_cone, prefix)
         if finite("fz_min") < 0:
             raise ValueError(f"{prefix}fz_min: must be >= 0 N, got {self.fz_min!r}")
         if finite("fz_max") <= self.fz_min:
@@ -387,7 +383,7 @@ class WholeBodyController(LeafSystem):
         self._q2_tiled = np.tile(self._q2, 4)
         self._damping = params.pseudo_inverse_damping
         # Constant rows a f <= 0 of the friction cone's approximation, per stance foot.
-        self._cone_rows = friction_rows(params.friction_coefficient, params.friction_cone)
+        self._cone_rows = friction_rows(params.friction_coefficient)
         self._qp_cache = {}  # per stance count: solver objects (scratch, data overwritten)
         self._index_cache = {}  # per contact pattern: index arrays (constant)
         self._bits = np.array([1, 2, 4, 8])

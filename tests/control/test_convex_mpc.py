@@ -5,7 +5,6 @@ states are [roll, pitch, yaw, p_WCom, w_WB, v_WCom] (world), as in quad_drake.co
 """
 
 import dataclasses
-import math
 import unittest
 
 import numpy as np
@@ -90,7 +89,7 @@ class TestParams(unittest.TestCase):
         cases = {
             "horizon_steps": 0, "dt": -0.01, "state_weights": [1.0] * 11,
             "force_weight": 0.0, "friction_coefficient": 0.0, "fz_min": -1.0,
-            "fz_max": 0.0, "solver": "gurobi", "friction_cone": "circle",
+            "fz_max": 0.0, "solver": "gurobi",
         }
         for key, value in cases.items():
             with self.subTest(key=key):
@@ -264,25 +263,6 @@ class TestConvexMpcProblem(_StandingSetup, unittest.TestCase):
                 total = solution.forces[0].reshape(4, 3).sum(axis=0)
                 self.assertLess(total[0], -10.0)
                 self.assertGreater(total[1], 5.0)
-
-    def test_octagon_keeps_the_forces_inside_the_cone(self):
-        """The same diagonal slide (1, -0.6 m/s): the pyramid's plan leaves the cone
-        |f_t| <= mu f_z (its corners reach mu sqrt(2)); the octagon's stays inside it and
-        still binds, every solver."""
-        x0 = self.x_standing.copy()
-        x0[9:11] = [1.0, -0.6]
-        pyramid = self.solve(self.make_problem(friction_coefficient=0.3), x0=x0)
-        f = pyramid.forces.reshape(-1, 3)
-        self.assertGreater((np.hypot(f[:, 0], f[:, 1]) / f[:, 2]).max(), 0.3 * 1.1)
-        for solver in ("clarabel", "osqp", "clarabel_direct"):
-            with self.subTest(solver=solver):
-                problem = self.make_problem(solver=solver, friction_coefficient=0.3,
-                                            friction_cone="octagon")
-                f = self.solve(problem, x0=x0).forces.reshape(-1, 3)
-                ratio = np.hypot(f[:, 0], f[:, 1]) / f[:, 2]
-                self.assertLessEqual(ratio.max(), 0.3 + 1e-4)
-                # Binding: at least the inscribed octagon's face distance.
-                self.assertGreater(ratio.max(), 0.3 * math.cos(math.pi / 8) - 1e-3)
 
     def test_fz_min_binds_when_the_body_must_fall(self):
         """A body 4 cm too high and rising would like to pull on the ground; stance legs

@@ -607,28 +607,6 @@ class TestWholeBodyController(unittest.TestCase):
                 assert_allclose(solution.liftoff[[1, 2]], p_WF0[[1, 2]], atol=1e-12)
                 assert_array_less(p_WF0[[1, 2], 0] + 0.05, solution.p_ref[[1, 2], 0])
 
-    def test_octagon_keeps_the_forces_inside_the_cone(self):
-        """With friction_cone octagon every solved stance force lies inside the cone
-        |f_t| <= mu f_z, through the closed form and the QP (clarabel and OSQP)."""
-        rng = np.random.default_rng(5)
-        params = WholeBodyControllerParams(friction_cone="octagon")
-        duts = {solver: self.make_dut(solver=solver, friction_cone="octagon")
-                for solver in ("closed_form_then_clarabel", "osqp")}
-        statuses = set()
-        for _ in range(30):
-            inputs = self.random_inputs(rng)
-            for solver, (dut, context) in duts.items():
-                self.fix(dut, context, inputs)
-                solution = dut.calc_solution(context)
-                self.assertTrue(solution.ok, solution.status)
-                statuses.add(solution.status)
-                self.assert_dynamics_hold(inputs, solution)
-                f = solution.forces_W[inputs.contact > 0.5]
-                self.assertTrue(np.all(np.hypot(f[:, 0], f[:, 1])
-                                       <= params.friction_coefficient * f[:, 2]
-                                       + CONSTRAINT_SLACK), (solver, f))
-        self.assertTrue({"closed_form", "clarabel", "osqp"} <= statuses, statuses)
-
     def test_solvers_agree(self):
         """Where the closed-form minimum is infeasible, clarabel and Drake's OSQP find the
         same optimum; where it is feasible, the closed form is the QP's optimum."""
