@@ -64,8 +64,6 @@ from quad_drake.control.friction_cone import (
 )
 from quad_drake.control.swing_trajectory import latch_liftoff, reach_down, swing_reference
 
-SOLVERS = ("closed_form_then_clarabel", "clarabel", "osqp")
-
 BODY_REFERENCE_SIZE = 12
 """[roll, pitch, yaw, p_WC (3), w_WB in W (3), v_WC in W (3)] (planning/body_reference.py)."""
 
@@ -130,9 +128,6 @@ class WholeBodyControllerParams:
         Cheetah uses 3 mm), so a foot that tracks its reference closely is on the ground
         when its stance begins (a foot still in the air then, latched by the Kalman filter
         as planted, makes the height estimate drift: measured 2 cm/s at 0 here).
-    solver: "closed_form_then_clarabel" (the unconstrained minimum when it is feasible, else
-        the clarabel package), "clarabel" (always the clarabel package) or "osqp" (always
-        Drake's OsqpSolver on a MathematicalProgram per stance count; ~1 ms a solve).
     pseudo_inverse_damping: the task pseudo-inverses invert J W J^T + lambda I with lambda
         this times the mean of its diagonal (a regulariser for exactly singular tasks).
     singularity_threshold: near-singular tasks (Gram eigenvalue ratio s_min / s_max below
@@ -164,7 +159,6 @@ class WholeBodyControllerParams:
     stub_distance: float = 0.0
     stub_lift_fraction: float = 0.4
     stub_backoff: float = 0.01
-    solver: str = "closed_form_then_clarabel"
     pseudo_inverse_damping: float = 1e-8
     singularity_threshold: float = 1e-3
 
@@ -229,9 +223,6 @@ class WholeBodyControllerParams:
         if not 0 <= finite("touchdown_depth") < self.swing_height:
             raise ValueError(f"{prefix}touchdown_depth: must be in [0, swing_height), "
                              f"got {self.touchdown_depth!r}")
-        if self.solver not in SOLVERS:
-            raise ValueError(f"{prefix}solver: unknown solver '{self.solver}' (choose one of "
-                             f"{', '.join(SOLVERS)})")
 
     def q1(self) -> np.ndarray:
         """Q1's diagonal (6)."""
@@ -250,7 +241,7 @@ class WholeBodyControllerSolution:
     18-vectors (v: [v_WB in B, w_WB in B, joints in Pinocchio order]); project order (FR,
     FL, RR, RL; hip, thigh, calf) for the 12-vectors.
 
-    status: "closed_form", "clarabel", "osqp", "no_contact" (no stance foot: delta_a is
+    status: "closed_form", "clarabel", "no_contact" (no stance foot: delta_a is
         fixed by the equality), "fallback: <why>" (f = f_MPC, delta_a = 0) or
         "hold: <why>" (nothing computed: non-finite input or result; the previous command
         is kept). ok: not a fallback and not a hold.
@@ -427,8 +418,7 @@ class WholeBodyController(LeafSystem):
     # ----- public helpers ------------------------------------------------------------------
 
     def qp_solve_count(self, context) -> int:
-        """Ticks whose closed-form minimum was infeasible (or solver != closed form), so the
-        QP was solved."""
+        """Ticks whose closed-form minimum was infeasible, so the QP was solved."""
         return int(context.get_discrete_state(self._qp_solves).GetAtIndex(0))
 
     def calc_solution(self, context) -> WholeBodyControllerSolution:
@@ -471,8 +461,7 @@ class WholeBodyController(LeafSystem):
         statistics[0] += 1
         if not solution.ok:
             statistics[1] += 1
-        if solution.status.startswith(("clarabel", "osqp", "fallback: clarabel",
-                                       "fallback: osqp")):
+        if solution.status.startswith(("clarabel", "fallback: clarabel")):
             state.get_mutable_vector(self._qp_solves).SetAtIndex(
                 0, self.qp_solve_count(context) + 1)
         if solution.tau is not None:
@@ -770,24 +759,14 @@ class WholeBodyController(LeafSystem):
         hessian = A.T @ Q1A
         hessian.flat[::n + 1] += self._q2_tiled[:n]
         gradient = Q1A.T @ b
-        solver = self._params.solver
-        status = solver
-        delta_f = None
-        if solver == "closed_form_then_clarabel":
-            _, delta_f, info = lapack.dposv(hessian, -gradient)
-            if info == 0 and self._feasible(f_mpc + delta_f, FEASIBILITY_TOLERANCE):
-                status = "closed_form"
-            else:
-                delta_f = None
-                status = "clarabel"
-        if delta_f is None:
+        status = "closed_form"
+        _, delta_f, info = lapack.dposv(hessian, -gradient)
+        if info != 0 or not self._feasible(f_mpc + delta_f, FEASIBILITY_TOLERANCE):
+            status = "clarabel"
             # Same minimiser, Hessian diagonal ~ 1: the solvers' tolerances are relative to
             # the cost's scale, which the weights otherwise set (1e-8 gaps ~ 1e-3 N).
             scale = n / float(hessian.trace())
-            if status == "clarabel":
-                delta_f, why = self._solve_clarabel(hessian * scale, gradient * scale, f_mpc)
-            else:
-                delta_f, why = self._solve_osqp(hessian * scale, gradient * scale, f_mpc)
+            delta_f, why = self._solve_clarabel(hessian * scale, gradient * scale, f_mpc)
             if delta_f is None or not np.all(np.isfinite(delta_f)):
                 return np.zeros(6), np.zeros(n), f"fallback: {status}: {why}"
             projected = self._project(f_mpc + delta_f)
@@ -854,33 +833,3 @@ class WholeBodyController(LeafSystem):
                                  clarabel.SolverStatus.AlmostSolved):
             return None, str(result.status)
         return np.asarray(result.x), str(result.status)
-
-    def _solve_osqp(self, hessian, gradient, f_mpc):
-        """The same QP through Drake's OsqpSolver, on a MathematicalProgram built once per
-        stance count and updated in place."""
-        from pydrake.solvers import MathematicalProgram, OsqpSolver, SolverOptions
-
-        n = hessian.shape[0]
-        key = ("osqp", n)
-        if key not in self._qp_cache:
-            G, g0 = self._constraint_rows(n)
-            prog = MathematicalProgram()
-            x = prog.NewContinuousVariables(n, "delta_f")
-            cost = prog.AddQuadraticCost(np.eye(n), np.zeros(n), x, is_convex=True)
-            constraint = prog.AddLinearConstraint(G, np.full(G.shape[0], -np.inf),
-                                                  np.zeros(G.shape[0]), x)
-            options = SolverOptions()
-            for name, value in (("eps_abs", 1e-7), ("eps_rel", 1e-7), ("polishing", 0),
-                                ("max_iter", 4000)):
-                options.SetOption(OsqpSolver.id(), name, value)
-            self._qp_cache[key] = (prog, cost, constraint, G, g0, OsqpSolver(), options)
-        prog, cost, constraint, G, g0, solver, options = self._qp_cache[key]
-        cost.evaluator().UpdateCoefficients(hessian, gradient, 0.0, is_convex=True)
-        constraint.evaluator().set_bounds(np.full(G.shape[0], -np.inf), g0 - G @ f_mpc)
-        try:
-            result = solver.Solve(prog, None, options)
-        except RuntimeError as error:
-            return None, str(error)
-        if not result.is_success():
-            return None, str(result.get_solution_result())
-        return result.get_x_val(), str(result.get_solution_result())

@@ -246,12 +246,12 @@ class TestWholeBodyController(unittest.TestCase):
     def test_params(self):
         WholeBodyControllerParams().validate()
         params = load_typed(schema=WholeBodyControllerParams,
-                            data="kp_swing: 250\nweight_delta_a: [0.5]\nsolver: clarabel\n")
+                            data="kp_swing: 250\nweight_delta_a: [0.5]\n")
         self.assertEqual(params.kp_swing, 250.0)
         assert_array_equal(params.q1(), np.full(6, 0.5))
         for key, value in (("fz_max", -1.0), ("friction_coefficient", 0.0),
                            ("weight_delta_a", [1.0, 2.0]), ("weight_delta_f", [0.0]),
-                           ("solver", "qpoases"), ("period", 0.0), ("kp_swing", -1.0),
+                           ("period", 0.0), ("kp_swing", -1.0),
                            ("swing_height", 0.0), ("touchdown_depth", -0.01)):
             with self.assertRaisesRegex(ValueError, f"controller.whole_body.{key}"):
                 WholeBodyControllerParams(**{key: value}).validate()
@@ -273,19 +273,15 @@ class TestWholeBodyController(unittest.TestCase):
         inputs = self.standing_inputs()
         # The static forces carry the weight (a check on the test's f_MPC).
         self.assertAlmostEqual(inputs.foot_forces[2::3].sum(), self.weight, delta=1e-9)
-        for solver in ("closed_form_then_clarabel", "clarabel"):
-            dut, context = self.make_dut(solver=solver)
-            self.fix(dut, context, inputs)
-            solution = dut.calc_solution(context)
-            self.assertEqual(solution.status,
-                             "closed_form" if solver != "clarabel" else "clarabel")
-            tolerance = 1e-9 if solver != "clarabel" else 1e-6
-            assert_allclose(solution.qddot_cmd, np.zeros(18), atol=1e-9)
-            assert_allclose(solution.delta_a, np.zeros(6), atol=tolerance)
-            assert_allclose(solution.delta_f, np.zeros(12), atol=tolerance)
-            assert_allclose(solution.forces_W.reshape(12), inputs.foot_forces,
-                            atol=tolerance)
-            self.assert_dynamics_hold(inputs, solution)
+        dut, context = self.make_dut()
+        self.fix(dut, context, inputs)
+        solution = dut.calc_solution(context)
+        self.assertEqual(solution.status, "closed_form")
+        assert_allclose(solution.qddot_cmd, np.zeros(18), atol=1e-9)
+        assert_allclose(solution.delta_a, np.zeros(6), atol=1e-9)
+        assert_allclose(solution.delta_f, np.zeros(12), atol=1e-9)
+        assert_allclose(solution.forces_W.reshape(12), inputs.foot_forces, atol=1e-9)
+        self.assert_dynamics_hold(inputs, solution)
         # Standing torques are the static ones: g_j - J_j^T f (Drake).
         command = self.update(dut, context)
         q_des, v_des, kp, kd, tau = motor_command.unpack(command)
@@ -607,27 +603,26 @@ class TestWholeBodyController(unittest.TestCase):
                 assert_allclose(solution.liftoff[[1, 2]], p_WF0[[1, 2]], atol=1e-12)
                 assert_array_less(p_WF0[[1, 2], 0] + 0.05, solution.p_ref[[1, 2], 0])
 
-    def test_solvers_agree(self):
-        """Where the closed-form minimum is infeasible, clarabel and Drake's OSQP find the
-        same optimum; where it is feasible, the closed form is the QP's optimum."""
+    def test_closed_form_is_the_qp_optimum(self):
+        """Where the closed-form minimum is feasible it is the QP's optimum: the QP solved
+        by clarabel (the closed form refused by a test-only injection) finds it too."""
         rng = np.random.default_rng(11)
-        duts = {solver: self.make_dut(solver=solver)
-                for solver in ("closed_form_then_clarabel", "clarabel", "osqp")}
-        cases = {"closed_form": 0, "clarabel": 0}
-        while min(cases.values()) < 3:
+        dut, context = self.make_dut()
+        forced, forced_context = self.make_dut()
+        forced._feasible = lambda *args: False  # test-only injection: always solve the QP
+        cases = 0
+        while cases < 3:
             inputs = self.random_inputs(rng)
-            solutions = {}
-            for solver, (dut, context) in duts.items():
-                self.fix(dut, context, inputs)
-                solutions[solver] = dut.calc_solution(context)
-            reference = solutions["closed_form_then_clarabel"]
-            cases[reference.status] += 1
-            self.assertEqual(solutions["clarabel"].status, "clarabel")
-            self.assertEqual(solutions["osqp"].status, "osqp")
-            assert_allclose(solutions["clarabel"].forces_W, reference.forces_W, atol=1e-5)
-            assert_allclose(solutions["clarabel"].delta_a, reference.delta_a, atol=1e-5)
-            # ADMM (OSQP) converges to ~1e-2 N here; the interior point to ~1e-6 N.
-            assert_allclose(solutions["osqp"].forces_W, reference.forces_W, atol=5e-2)
+            self.fix(dut, context, inputs)
+            self.fix(forced, forced_context, inputs)
+            reference = dut.calc_solution(context)
+            if reference.status != "closed_form":
+                continue
+            cases += 1
+            solution = forced.calc_solution(forced_context)
+            self.assertEqual(solution.status, "clarabel")
+            assert_allclose(solution.forces_W, reference.forces_W, atol=1e-5)
+            assert_allclose(solution.delta_a, reference.delta_a, atol=1e-5)
 
     # ----- corrective action ---------------------------------------------------------------
 
@@ -719,9 +714,14 @@ class TestWholeBodyController(unittest.TestCase):
 
     def test_qp_failure_falls_back_to_mpc_forces(self):
         rng = np.random.default_rng(5)
-        dut, context = self.make_dut(solver="clarabel")
+        dut, context = self.make_dut()
         dut._solve_clarabel = lambda *args: (None, "forced failure")  # test-only injection
         inputs = self.random_inputs(rng)
+        # Inputs whose closed-form minimum is infeasible, so the QP is solved (and fails).
+        self.fix(dut, context, inputs)
+        while dut.calc_solution(context).status != "fallback: clarabel: forced failure":
+            inputs = self.random_inputs(rng)
+            self.fix(dut, context, inputs)
         self.fix(dut, context, inputs)
         solution = dut.calc_solution(context)
         self.assertTrue(solution.status.startswith("fallback"), solution.status)
