@@ -1,47 +1,5 @@
-"""Drive the robot live from the browser: the paper's operator joystick.
+"""See quad_drake/apps/teleop.py (also the command quad-teleop)."""
+from quad_drake.apps.teleop import main
 
-Opens the Meshcat page (prints its URL). With a gamepad connected to the browser: left
-stick forward/sideways, right stick yaw. Or the keys (buttons on the page): W/S forward and
-back, A/D left and right, Q/E turn, space stops. Simulates at real time until the duration
-ends or Ctrl-C, then writes the report if asked.
-
-    python apps/teleop.py [--scenario teleop] [--duration S] [--report PATH]
-"""
-
-import argparse
-import sys
-
-from quad_drake.cli import add_scenario_arguments, fail, scenario_from_arguments
-from quad_drake.planning.commands import Teleop
-from quad_drake.simulation.report import verdict
-from quad_drake.simulation.runner import RunOptions, run_scenario
-from quad_drake.visualization.meshcat_server import start_meshcat
-
-
-def run(*, scenario, name, options: RunOptions) -> dict:
-    return run_scenario(scenario, name, options)
-
-
-def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    add_scenario_arguments(parser, default_scenario="teleop", meshcat_default=True)
-    args = parser.parse_args(argv)
-    scenario = scenario_from_arguments(args)
-    if not isinstance(scenario.command, Teleop):
-        fail(f"--scenario: '{args.scenario}' is not driven from the browser "
-             "(its command must be !Teleop)")
-    meshcat = start_meshcat(announce=True)
-    print("Keys: W/S forward/back, A/D left/right, Q/E turn, space stop (or a gamepad).",
-          flush=True)
-    options = RunOptions(meshcat=meshcat, html_path=args.html, report_path=args.report, logs_path=args.logs,
-                         realtime_rate=1.0, progress=not args.quiet and sys.stderr.isatty())
-    try:
-        report = run(scenario=scenario, name=args.scenario, options=options)
-        print(verdict(report))
-    except KeyboardInterrupt:
-        print("\nstopped")
-
-
-if __name__ == "__main__":
-    main()
+if __name__ == "__main__":  # not in the 'spawn' workers, which import this file
+    raise SystemExit(main())

@@ -1,4 +1,5 @@
-"""apps/identify_heuristics.py: the least-squares fit, the written YAML and the CLI contract."""
+"""apps/identify_heuristics.py (quad_drake.analysis.heuristics_fit): the least-squares fit,
+the written YAML and the CLI contract."""
 
 import json
 import math
@@ -8,9 +9,10 @@ from pathlib import Path
 
 import numpy as np
 
-from tests.apps import load_app, run_app
-
-app = load_app("identify_heuristics")
+from quad_drake.analysis.heuristics_fit import heuristics_yaml_text, identify_heuristics
+from quad_drake.analysis.statistics import fit_line
+from quad_drake.apps.identify_heuristics import join_negative_lists
+from tests.apps import run_app
 
 
 def _app(*args, timeout=60):
@@ -29,14 +31,14 @@ class TestFitLine(unittest.TestCase):
         rng = np.random.default_rng(3)
         x = np.repeat(np.linspace(0.0, 0.8, 5), 4)
         y = 0.072 * x + 0.047 + rng.normal(0.0, 0.001, x.size)
-        slope, intercept, r_squared = app.fit_line(x, y)
+        slope, intercept, r_squared = fit_line(x, y)
         self.assertAlmostEqual(slope, 0.072, delta=0.003)
         self.assertAlmostEqual(intercept, 0.047, delta=0.0015)
         self.assertGreater(r_squared, 0.98)
         self.assertLessEqual(r_squared, 1.0)
 
     def test_exact_line(self):
-        slope, intercept, r_squared = app.fit_line([-0.3, 0.0, 0.3], [0.099, 0.0, -0.099])
+        slope, intercept, r_squared = fit_line([-0.3, 0.0, 0.3], [0.099, 0.0, -0.099])
         self.assertAlmostEqual(slope, -0.33)
         self.assertAlmostEqual(intercept, 0.0)
         self.assertAlmostEqual(r_squared, 1.0)
@@ -44,14 +46,14 @@ class TestFitLine(unittest.TestCase):
     def test_pure_noise_has_low_r_squared(self):
         rng = np.random.default_rng(4)
         x = np.linspace(-0.3, 0.3, 200)
-        _, _, r_squared = app.fit_line(x, rng.normal(0.0, 0.01, x.size))
+        _, _, r_squared = fit_line(x, rng.normal(0.0, 0.01, x.size))
         self.assertLess(r_squared, 0.1)
 
     def test_needs_two_distinct_speeds(self):
         with self.assertRaises(ValueError):
-            app.fit_line([0.2, 0.2], [0.01, 0.02])
+            fit_line([0.2, 0.2], [0.01, 0.02])
         with self.assertRaises(ValueError):
-            app.fit_line([0.0, 0.2], [0.01, math.nan])
+            fit_line([0.0, 0.2], [0.01, math.nan])
 
 
 class TestIdentify(unittest.TestCase):
@@ -63,7 +65,7 @@ class TestIdentify(unittest.TestCase):
                    + _samples("x", [1.0], [1.0], fell=(1.0,))
                    + _samples("y", vy + [0.45], [-0.33 * v + 0.00027 for v in vy] + [0.9],
                               fell=(0.45,)))
-        fit = app.identify(samples)
+        fit = identify_heuristics(samples)
         # The fit recovers the drift; the coefficients written are the correction that
         # cancels it (its negative).
         self.assertAlmostEqual(fit["x"]["slope"], 0.072)
@@ -81,7 +83,7 @@ class TestIdentify(unittest.TestCase):
     def test_an_experiment_without_two_usable_speeds_is_not_identified(self):
         samples = (_samples("x", [0.0, 0.4], [0.0, 0.02])
                    + _samples("y", [0.0, 0.3], [0.0, 0.5], fell=(0.3,)))
-        fit = app.identify(samples)
+        fit = identify_heuristics(samples)
         self.assertTrue(fit["x"]["identified"])
         self.assertFalse(fit["y"]["identified"])
         self.assertIn("two distinct speeds", fit["y"]["reason"])
@@ -95,13 +97,13 @@ class TestIdentify(unittest.TestCase):
         from quad_drake.scenario import load_heuristics
 
         vx, vy = [0.0, 0.4, 0.8], [-0.3, 0.0, 0.3]
-        fit = app.identify(_samples("x", vx, [0.16 * v + 0.01 for v in vx])
-                           + _samples("y", vy, [-0.56 * v - 0.004 for v in vy]))
+        fit = identify_heuristics(_samples("x", vx, [0.16 * v + 0.01 for v in vx])
+                                  + _samples("y", vy, [-0.56 * v - 0.004 for v in vy]))
         with tempfile.TemporaryDirectory() as folder:
             path = Path(folder) / "h.yaml"
-            path.write_text(app._yaml_text(
-                fit=fit, path=path, scenario_name="trot_flat", robot="a1", vx_speeds=vx,
-                vy_speeds=vy, skipped=[], command="python apps/identify_heuristics.py",
+            path.write_text(heuristics_yaml_text(
+                fit=fit, scenario_name="trot_flat", robot="a1", vx_speeds=vx, vy_speeds=vy,
+                skipped=[], command="python apps/identify_heuristics.py",
                 controller_note="WBIC"))
             self.assertIn("R^2", path.read_text())
             heuristics = load_heuristics(str(path), robot_name="a1")
@@ -128,9 +130,9 @@ class TestCli(unittest.TestCase):
                 self.assertEqual(len(result.stderr.strip().splitlines()), 1, result.stderr)
 
     def test_negative_speed_lists_are_values_not_options(self):
-        self.assertEqual(app._join_negative_lists(["--vy", "-0.3,0.3", "--vx", "0,1"]),
+        self.assertEqual(join_negative_lists(["--vy", "-0.3,0.3", "--vx", "0,1"]),
                          ["--vy=-0.3,0.3", "--vx", "0,1"])
-        self.assertEqual(app._join_negative_lists(["--vy", "", "--out", "f"]),
+        self.assertEqual(join_negative_lists(["--vy", "", "--out", "f"]),
                          ["--vy", "", "--out", "f"])
 
     def test_short_real_run(self):

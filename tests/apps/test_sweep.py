@@ -1,4 +1,5 @@
-"""apps/sweep.py: the paired, seeded plan; the per-config scenarios; the summary; the CLI."""
+"""apps/sweep.py (quad_drake.analysis.sweep_*): the paired, seeded plan; the per-config
+scenarios; the summary; the CLI."""
 
 import csv
 import json
@@ -9,9 +10,13 @@ from pathlib import Path
 import numpy as np
 from numpy.testing import assert_allclose
 
-from tests.apps import load_app, run_app
-
-app = load_app("sweep")
+from quad_drake.analysis.statistics import wilson_interval
+from quad_drake.analysis.sweep_outputs import trial_file_name
+from quad_drake.analysis.sweep_plan import (DEFAULT_STAIRS_DURATION, MODIFICATION_KEYS,
+                                            height_key, prepare_base, trial_plan,
+                                            trial_scenario_text)
+from quad_drake.analysis.sweep_summary import markdown_table, summarize
+from tests.apps import run_app
 
 
 def _app(*args, timeout=60):
@@ -23,7 +28,7 @@ class TestTrialPlan(unittest.TestCase):
         kwargs = dict(seed=3, trials=4, step_heights=[0.10, 0.15],
                       configs=["baseline", "modified"])
         kwargs.update(overrides)
-        return app.trial_plan(**kwargs)
+        return trial_plan(**kwargs)
 
     def test_deterministic(self):
         self.assertEqual(self.plan(), self.plan())
@@ -71,14 +76,14 @@ class TestTrialScenario(unittest.TestCase):
         from quad_drake.scenario import load_scenario
 
         cls.loaded = load_scenario(scenario_name="stairs_blind_15cm")
-        cls.base_yaml = dump_typed(app.prepare_base(cls.loaded, duration=12.0))
-        cls.rows = app.trial_plan(seed=0, trials=1, step_heights=[0.12],
+        cls.base_yaml = dump_typed(prepare_base(cls.loaded, duration=12.0))
+        cls.rows = trial_plan(seed=0, trials=1, step_heights=[0.12],
                                   configs=["baseline", "modified"])
 
     def scenario(self, row):
         from quad_drake.scenario import load_scenario
 
-        text = app.trial_scenario_text(row, self.base_yaml)
+        text = trial_scenario_text(row, self.base_yaml)
         return load_scenario(scenario_name="stairs_blind_15cm", scenario_text=text)
 
     def test_controller_keys(self):
@@ -89,7 +94,7 @@ class TestTrialScenario(unittest.TestCase):
             resolved = scenario.controller.resolved()
             if row["config"] == "baseline":
                 self.assertTrue(scenario.controller.baseline)
-                for key in app.MODIFICATION_KEYS:
+                for key in MODIFICATION_KEYS:
                     self.assertIs(getattr(resolved, key), False, key)
                 # MIT's footholds: under the shoulders, at the stance feet's mean height.
                 self.assertEqual(resolved.footstep.longitudinal_inset, 0.0)
@@ -120,7 +125,7 @@ class TestTrialScenario(unittest.TestCase):
         self.assertTrue(scenario.stop_on_fall)
 
     def test_default_duration_for_forced_locomotion(self):
-        self.assertEqual(app.prepare_base(self.loaded).duration, app.DEFAULT_STAIRS_DURATION)
+        self.assertEqual(prepare_base(self.loaded).duration, DEFAULT_STAIRS_DURATION)
 
 
 class TestSummarize(unittest.TestCase):
@@ -133,7 +138,7 @@ class TestSummarize(unittest.TestCase):
                 row("baseline", 0.1, False, False, 1), row("baseline", 0.1, True, False, 5),
                 row("modified", 0.1, True, False, 5), row("modified", 0.15, False, False, 0,
                                                          error="boom")]
-        summary = app.summarize(rows)
+        summary = summarize(rows)
         cell = summary["baseline"]["0.10"]
         self.assertEqual((cell["trials"], cell["successes"], cell["falls"], cell["errors"]),
                          (4, 2, 1, 0))
@@ -142,7 +147,7 @@ class TestSummarize(unittest.TestCase):
         self.assertEqual(summary["modified"]["0.10"]["success_rate"], 1.0)
         self.assertEqual(summary["modified"]["0.15"]["errors"], 1)
         self.assertEqual(summary["modified"]["0.15"]["success_rate"], 0.0)
-        table = app.markdown_table(summary)
+        table = markdown_table(summary)
         assert_allclose(cell["success_rate_ci95"], [0.150, 0.850], atol=1e-3)
         self.assertIn("| 0.10 | 2/4 = 50 % [15-85 %] (1 falls) | 1/1 = 100 % [21-100 %] "
                       "(0 falls) |", table)
@@ -157,33 +162,33 @@ class TestSummarize(unittest.TestCase):
                 for reason in reasons]
         rows.append({"config": "modified", "step_height": 0.18, "success": True,
                      "fell": False, "fall_reason": None, "steps_climbed": 4, "error": None})
-        cell = app.summarize(rows)["modified"]["0.18"]
+        cell = summarize(rows)["modified"]["0.18"]
         self.assertEqual(cell["falls"], 6)
         self.assertEqual(cell["fall_causes"], {"FR leg": 2, "FL leg": 1, "base too low": 1,
                                                "roll": 1, "trunk": 1})
         self.assertEqual(sum(cell["fall_causes"].values()), cell["falls"])
         self.assertIn("Falls by cause, modified: FR leg 2, FL leg 1, base too low 1, roll 1, "
-                      "trunk 1.", app.markdown_table(app.summarize(rows)))
+                      "trunk 1.", markdown_table(summarize(rows)))
         from quad_drake.simulation.fall_monitor import fall_cause
         self.assertEqual(fall_cause("pitch -61 deg beyond +-60"), "pitch")
         self.assertEqual(fall_cause("something new"), "something new")
 
     def test_wilson_interval(self):
         # 0/10: the textbook 95 % Wilson interval is [0, 0.278] (the normal one is empty).
-        assert_allclose(app.wilson_interval(0, 10), [0.0, 0.2775], atol=1e-4)
+        assert_allclose(wilson_interval(0, 10), [0.0, 0.2775], atol=1e-4)
         for successes, trials in ((3, 20), (16, 20), (23, 40), (40, 40)):
-            low, high = app.wilson_interval(successes, trials)
+            low, high = wilson_interval(successes, trials)
             self.assertLessEqual(low, successes / trials)
             self.assertGreaterEqual(high, successes / trials)
             # Symmetric in successes and failures.
-            assert_allclose(app.wilson_interval(trials - successes, trials),
+            assert_allclose(wilson_interval(trials - successes, trials),
                             [1.0 - high, 1.0 - low], atol=1e-12)
         # Twice the trials at the same rate: a narrower interval.
-        self.assertLess(np.diff(app.wilson_interval(20, 40)), np.diff(app.wilson_interval(10, 20)))
+        self.assertLess(np.diff(wilson_interval(20, 40)), np.diff(wilson_interval(10, 20)))
 
     def test_height_key(self):
-        self.assertEqual(app.height_key(0.1), "0.10")
-        self.assertEqual(app.height_key(0.125), "0.125")
+        self.assertEqual(height_key(0.1), "0.10")
+        self.assertEqual(height_key(0.125), "0.125")
 
 
 class TestCli(unittest.TestCase):
@@ -226,7 +231,7 @@ class TestCli(unittest.TestCase):
             from quad_drake.scenario import load_scenario
             for row in rows:
                 trial = load_scenario(scenario_name="trial", scenario_file=str(
-                    out / "trials" / app.trial_file_name(row)))
+                    out / "trials" / trial_file_name(row)))
                 self.assertAlmostEqual(trial.command.vx, float(row["vx"]))
                 self.assertAlmostEqual(trial.friction, float(row["friction"]))
                 self.assertAlmostEqual(trial.terrain.step_height, 0.10)

@@ -1,0 +1,220 @@
+"""The benchmarks of apps/bench.py: the plant-only baseline, the convex MPC's solve times,
+WBIC against the J^T f leg controller and a scenario's closed loop, each in its own
+process."""
+
+import multiprocessing
+import resource
+import time
+
+import numpy as np
+
+
+def peak_rss_mb() -> float:
+    """This process's peak resident memory [MB]."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def plant_only(sim_seconds: float, repeats: int) -> dict:
+    """The plant-only baseline: the A1 standing on the stairs terrain, held by Drake's
+    implicit actuator PD, simulated for sim_seconds [s], `repeats` times; time per 1 ms
+    plant step [ms] and real-time factor."""
+    from pydrake.multibody.plant import AddMultibodyPlant
+    from pydrake.multibody.tree import PdControllerGains
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    from quad_drake.robot.drake_plant import add_robot_to_plant
+    from quad_drake.robot.index_maps import IndexMaps
+    from quad_drake.robot.model import Robot
+    from quad_drake.scenario import load_scenario
+    from quad_drake.simulation.initial_state import initial_configuration
+
+    scenario = load_scenario(scenario_name="stairs_blind_15cm",
+                             scenario_text="initial_state: {crouch_fraction: 1.0}")
+    step_times, factors = [], []
+    for _ in range(repeats):
+        builder = DiagramBuilder()
+        plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
+        robot = Robot(scenario.robot)
+        instance = add_robot_to_plant(plant, scene_graph, robot, friction=scenario.friction)
+        for joint_name in robot.joint_names:
+            plant.GetJointActuatorByName(f"{joint_name}_motor", instance).set_controller_gains(
+                PdControllerGains(p=60.0, d=2.0))
+        scenario.terrain.add_to_plant(plant, scenario.friction)
+        plant.Finalize()
+        maps = IndexMaps(robot=robot, plant=plant, model_instance=instance)
+        posture = robot.nominal_joint_positions[maps.actuator_from_project]
+        desired = builder.AddSystem(ConstantVectorSource(np.concatenate([posture, np.zeros(12)])))
+        builder.Connect(desired.get_output_port(), plant.get_desired_state_input_port(instance))
+        zero = builder.AddSystem(ConstantVectorSource(np.zeros(12)))
+        builder.Connect(zero.get_output_port(), plant.get_actuation_input_port(instance))
+        diagram = builder.Build()
+        simulator = Simulator(diagram)
+        plant_context = plant.GetMyMutableContextFromRoot(simulator.get_mutable_context())
+        X_WB, joints = initial_configuration(robot, scenario.terrain, scenario.initial_state)
+        plant.SetFreeBodyPose(plant_context, plant.GetBodyByName(robot.floating_body_name), X_WB)
+        q = plant.GetPositions(plant_context)
+        q[maps.drake_q_joints] = joints
+        plant.SetPositions(plant_context, q)
+        simulator.Initialize()
+        start = time.perf_counter()
+        simulator.AdvanceTo(sim_seconds)
+        wall = time.perf_counter() - start
+        factors.append(sim_seconds / wall)
+        step_times.append(wall / (sim_seconds / scenario.plant_config.time_step))
+    return {
+        "median_ms": float(np.median(step_times) * 1e3),
+        "p99_ms": float(np.percentile(step_times, 99) * 1e3),
+        "count": repeats,
+        "realtime_factor": float(np.median(factors)),
+        "realtime_factor_all": [float(f) for f in factors],
+        "what": "plant-only 1 ms step (A1 standing on stairs, implicit PD), per step",
+        "peak_rss_mb": peak_rss_mb(),
+    }
+
+
+def closed_loop(sim_seconds: float, repeats: int, scenario_name: str) -> dict:
+    """The closed-loop real-time factor of a scenario's whole Diagram over sim_seconds [s],
+    `repeats` times, with its wall time per 1 ms plant step [ms] and its timing."""
+    from quad_drake.scenario import load_scenario
+    from quad_drake.simulation.runner import RunOptions, run_scenario
+
+    scenario = load_scenario(scenario_name=scenario_name)
+    factors, reports = [], []
+    for _ in range(repeats):
+        report = run_scenario(scenario, scenario_name, RunOptions(duration=sim_seconds))
+        factors.append(report["realtime_factor"])
+        reports.append(report)
+    step_ms = [1e3 * sim_seconds / f / (sim_seconds / scenario.plant_config.time_step)
+               for f in factors]
+    return {
+        "median_ms": float(np.median(step_ms)),
+        "p99_ms": float(np.percentile(step_ms, 99)),
+        "count": repeats,
+        "realtime_factor": float(np.median(factors)),
+        "realtime_factor_all": [float(f) for f in factors],
+        "scenario": scenario_name,
+        "what": f"closed loop '{scenario_name}', wall time per 1 ms plant step",
+        "fell": any(report["fell"] for report in reports),
+        "timing": reports[-1]["timing"],
+        "peak_rss_mb": peak_rss_mb(),
+    }
+
+
+def record_mpc_inputs(seconds: float) -> tuple:
+    """(scenario, robot, the MPC's inputs at each of its periodic solves) over `seconds`
+    [s] of a trot_flat run."""
+    from quad_drake.scenario import load_scenario, make_diagram
+    from quad_drake.simulation.runner import prepare_simulator
+
+    scenario = load_scenario(scenario_name="trot_flat")
+    sim = make_diagram(scenario)
+    simulator = prepare_simulator(scenario, sim)
+    mpc = sim.controller.GetSubsystemByName("convex_mpc")
+    context = mpc.GetMyContextFromRoot(simulator.get_mutable_context())
+    simulator.Initialize()
+    records = []
+    dt = scenario.controller.mpc.dt
+    for k in range(1, int(seconds / dt)):
+        simulator.AdvanceTo(k * dt)
+        records.append(tuple(port.Eval(context).copy() for port in (
+            mpc.base_state_input, mpc.reference_trajectory_input, mpc.foot_positions_input,
+            mpc.contact_table_input)))
+    return scenario, sim.robot, records
+
+
+def mpc_replay(sim_seconds: float, repeats: int) -> dict:
+    """The convex MPC's update + solve times [ms] per solver over at least 1000 solves
+    replayed from a recorded trot (trot_flat's MPC inputs, max(sim_seconds, 10) s)."""
+    import dataclasses
+
+    from quad_drake.control.convex_mpc import ConvexMpcProblem
+
+    scenario, robot, records = record_mpc_inputs(max(sim_seconds, 10.0))
+    params = scenario.controller.mpc
+    inertia = params.inertia_scale * robot.trunk_inertia_B
+    n = params.horizon_steps
+    rounds = max(repeats, int(np.ceil(1000 / len(records))))
+    results = {}
+    for solver in ("clarabel", "osqp", "clarabel_direct"):
+        problem = ConvexMpcProblem(mass=robot.mass, inertia_B=inertia,
+                                   params=dataclasses.replace(params, solver=solver))
+        times, failures = [], 0
+        for _ in range(rounds):
+            for x0, reference, feet, table in records:
+                start = time.perf_counter()
+                solution = problem.solve(x0, reference.reshape(n, 12),
+                                         feet.reshape(4, 3) - x0[3:6], table.reshape(n, 4),
+                                         float(x0[2]))
+                times.append(time.perf_counter() - start)
+                failures += not solution.success
+        results[f"mpc_{solver}"] = {
+            "median_ms": float(np.median(times) * 1e3),
+            "p99_ms": float(np.percentile(times, 99) * 1e3),
+            "count": len(times), "failures": failures,
+            "realtime_factor": float("nan"),
+            "what": f"MPC update+solve, {solver}, {len(records)} recorded trot states",
+            "peak_rss_mb": peak_rss_mb(),
+        }
+    return results
+
+
+def wbic_compare(sim_seconds: float, repeats: int, scenario_name: str) -> dict:
+    """The scenario with WBIC and with the J^T f leg controller, in one process."""
+    from quad_drake.scenario import load_scenario
+    from quad_drake.simulation.runner import RunOptions, run_scenario
+
+    results = {}
+    for wbic in (True, False):
+        scenario = load_scenario(scenario_name=scenario_name,
+                                 scenario_text=f"controller: {{wbic: {str(wbic).lower()}}}")
+        report = run_scenario(scenario, scenario_name, RunOptions(duration=sim_seconds))
+        name = "wbic" if wbic else "legs_jtf"
+        row = {
+            "count": 1, "realtime_factor": report["realtime_factor"],
+            "median_ms": float("nan"), "p99_ms": float("nan"),
+            "pitch_rms_error_rad": report["pitch_rms_error_rad"],
+            "roll_rms_error_rad": report["roll_rms_error_rad"],
+            "base_height_rms_error_m": report["base_height_rms_error_m"],
+            "velocity_tracking_rms_mps": report["velocity_tracking_rms_mps"],
+            "fell": report["fell"],
+            "what": f"'{scenario_name}' {sim_seconds:.0f} s, "
+                    + ("WBIC" if wbic else "swing impedance + stance J^T f"),
+            "peak_rss_mb": peak_rss_mb(),
+        }
+        if wbic:
+            timing = report["timing"]
+            row["median_ms"] = timing["whole_body_controller"]["median_ms"]
+            row["p99_ms"] = timing["whole_body_controller"]["p99_ms"]
+            row["dynamics_plus_qp_median_ms"] = (timing["wbic_dynamics"]["median_ms"]
+                                                 + timing["wbic_qp"]["median_ms"])
+            row["tasks_median_ms"] = timing["wbic_tasks"]["median_ms"]
+        else:
+            row["median_ms"] = report["timing"]["leg_controller"]["median_ms"]
+            row["p99_ms"] = report["timing"]["leg_controller"]["p99_ms"]
+        results[name] = row
+    return results
+
+
+def _worker(queue, kind, kwargs):
+    try:
+        result = {"plant": plant_only, "loop": closed_loop, "mpc": mpc_replay,
+                  "wbic": wbic_compare}[kind](**kwargs)
+        queue.put((kind, result, None))
+    except Exception as error:  # noqa: BLE001 (reported in the table)
+        queue.put((kind, None, repr(error)))
+
+
+def run_isolated(kind: str, **kwargs) -> dict:
+    """The benchmark `kind` (plant, loop, mpc or wbic) with kwargs, run in its own 'spawn'
+    process so that its peak memory is its own; raises RuntimeError when it failed."""
+    context = multiprocessing.get_context("spawn")
+    queue = context.Queue()
+    process = context.Process(target=_worker, args=(queue, kind, kwargs))
+    process.start()
+    _, result, error = queue.get()
+    process.join()
+    if error:
+        raise RuntimeError(f"benchmark {kind} failed: {error}")
+    return result

@@ -1,0 +1,98 @@
+"""Benchmarks: medians over repeats, and ratios to a baseline measured in the same run.
+
+    python apps/bench.py [plant|mpc|wbic|loop|map|all] [--repeats N] [--sim-seconds S]
+                         [--json PATH]
+
+plant: the plant-only real-time factor -- the A1 standing on the stairs terrain, 1 ms, point
+    contact, held by Drake's implicit actuator PD towards a constant posture, no Python
+    systems.
+    This is the baseline every later performance ratio divides by.
+mpc: convex MPC solve times (program update + solve) over >= 1000 solves replayed from a
+    recorded trot (trot_flat's MPC inputs every 30 ms), per solver: Drake's Clarabel, Drake's
+    OSQP, and the clarabel package directly.
+map: perception (F5): the terrain mapper's time per depth frame and the closed-loop
+    real-time factor of stairs_perceptive_15cm (camera rendered by VTK), with its ratio.
+wbic: the loop scenario with WBIC and with the J^T f leg controller: body orientation,
+    height and velocity errors of both (WBIC must not be worse), the WBIC tick (Pinocchio
+    terms + QP, and the whole tick), and each one's real-time factor over plant-only.
+loop: the closed-loop real-time factor of a scenario's whole Diagram (default trot_flat),
+    reported as a ratio to `plant` from the same run.
+
+Each benchmark runs in its own process (so peak memory is its own); the table and the JSON
+give {name: {median_ms, p99_ms, count, ...}} and loop: {realtime_factor,
+ratio_to_plant_only, peak_rss_mb}.
+"""
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from quad_drake.analysis.benchmarks import run_isolated
+
+
+def main(argv: list[str] | None = None) -> int:
+    """python apps/bench.py (quad-bench): 0, or 2 on bad input."""
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("which", nargs="?", default="all",
+                        choices=["plant", "mpc", "wbic", "loop", "map", "all"])
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--sim-seconds", type=float, default=3.0)
+    parser.add_argument("--loop-scenario", default="trot_flat")
+    parser.add_argument("--json", type=Path, default=None)
+    args = parser.parse_args(argv)
+    if args.repeats < 1 or args.sim_seconds <= 0:
+        print("error: --repeats must be >= 1 and --sim-seconds > 0", file=sys.stderr)
+        return 2
+    results = {}
+    # The baseline is always measured, so every ratio divides by this run's number.
+    results["plant"] = run_isolated("plant", sim_seconds=args.sim_seconds, repeats=args.repeats)
+    if args.which in ("mpc", "all"):
+        results.update(run_isolated("mpc", sim_seconds=args.sim_seconds, repeats=args.repeats))
+    if args.which in ("wbic", "all"):
+        rows = run_isolated("wbic", sim_seconds=max(args.sim_seconds, 5.0), repeats=1,
+                             scenario_name=args.loop_scenario)
+        for row in rows.values():
+            row["ratio_to_plant_only"] = (row["realtime_factor"]
+                                          / results["plant"]["realtime_factor"])
+        results.update(rows)
+    if args.which in ("map", "all"):
+        # Perception (F5): the mapper's time per depth frame, and the closed loop with the
+        # camera rendering (VTK) and the map in it.
+        loop = run_isolated("loop", sim_seconds=args.sim_seconds, repeats=args.repeats,
+                             scenario_name="stairs_perceptive_15cm")
+        loop["ratio_to_plant_only"] = loop["realtime_factor"] / results["plant"]["realtime_factor"]
+        mapper = loop["timing"]["terrain_mapper"]
+        results["map"] = {
+            "median_ms": mapper["median_ms"], "p99_ms": mapper["p99_ms"],
+            "count": mapper["count"], "realtime_factor": float("nan"),
+            "peak_rss_mb": loop["peak_rss_mb"],
+            "what": "terrain_mapper update per depth frame (64x48 px, 2 m x 2 m at 2 cm)"}
+        loop["what"] += " (perception on)"
+        results["loop_perception"] = loop
+    if args.which in ("loop", "all"):
+        loop = run_isolated("loop", sim_seconds=args.sim_seconds, repeats=args.repeats,
+                             scenario_name=args.loop_scenario)
+        loop["ratio_to_plant_only"] = loop["realtime_factor"] / results["plant"]["realtime_factor"]
+        results["loop"] = loop
+    print(f"{'benchmark':<20} {'median_ms':>10} {'p99_ms':>8} {'count':>6} {'RTF':>6} "
+          f"{'ratio':>6} {'peak MB':>8}  what")
+    for name, row in results.items():
+        ratio = row.get("ratio_to_plant_only", 1.0 if name == "plant" else float("nan"))
+        if "pitch_rms_error_rad" in row:
+            extra = (f" | pitch {row['pitch_rms_error_rad']:.3f} roll "
+                     f"{row['roll_rms_error_rad']:.3f} rad rms, height "
+                     f"{row['base_height_rms_error_m'] * 100:.1f} cm, velocity "
+                     f"{row['velocity_tracking_rms_mps']:.3f} m/s")
+            if "dynamics_plus_qp_median_ms" in row:
+                extra += f", Pinocchio+QP {row['dynamics_plus_qp_median_ms']:.3f} ms"
+            row["what"] += extra
+        print(f"{name:<20} {row['median_ms']:>10.4f} {row['p99_ms']:>8.4f} {row['count']:>6d} "
+              f"{row['realtime_factor']:>6.2f} {ratio:>6.2f} {row['peak_rss_mb']:>8.0f}  "
+              f"{row['what']}")
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(results, indent=2) + "\n")
+        print(f"wrote {args.json}")
+    return 0
