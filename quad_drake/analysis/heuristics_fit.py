@@ -84,10 +84,12 @@ def paper_comparison(heuristics: dict) -> str:
 
 
 def heuristics_yaml_text(*, fit: dict, scenario_name: str, robot: str, vx_speeds, vy_speeds,
-                         skipped, command: str, controller_note: str) -> str:
+                         skipped, command: str, controller_note: str,
+                         plant_note: str = "") -> str:
     """The heuristics file: {k_vx, k_ox, k_vy, k_oy} as identify_heuristics fitted them
     (loadable as controller.heuristics), with comments giving R^2, the speeds [m/s], the
-    scenario, the robot and the command that identified them."""
+    scenario, the robot, the plant (plant_note, when given) and the command that identified
+    them."""
     heuristics = fit["heuristics"]
     lines = [
         "# Pitch/roll velocity heuristics (paper section 3.3), identified by",
@@ -96,6 +98,8 @@ def heuristics_yaml_text(*, fit: dict, scenario_name: str, robot: str, vx_speeds
         "# heuristics and walking plane off during the runs; Drake RollPitchYaw signs",
         "# (pitch > 0 nose down, roll > 0 left side up), angles in rad, speeds in m/s.",
     ]
+    if plant_note:
+        lines.append(f"# plant: {plant_note} (the drift depends on the contact model)")
     for names, speeds in zip(EXPERIMENTS, (vx_speeds, vy_speeds)):
         entry = fit[names.axis]
         if entry["identified"]:

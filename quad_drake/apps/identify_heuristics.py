@@ -2,7 +2,7 @@
 
     python apps/identify_heuristics.py [--scenario trot_flat] [--scenario-text YAML]
         [--vx 0.0,0.2,0.4,0.6,0.8] [--vy -0.3,-0.15,0.0,0.15,0.3] [--duration 6]
-        [--settle 2] [--workers N] [--out models/<robot>/heuristics.yaml]
+        [--settle 2] [--workers N] [--out FILE | --write-model]
 
 The paper's experiment: linear motion on a flat horizontal surface at several constant
 speeds, first along X, then along Y, with the heuristics off; the body's mean pitch (X runs)
@@ -28,10 +28,13 @@ correction, +0.229 with the fit added as is, -0.011 with the negated fit; vy 0.3
 -0.173, -0.414, +0.070. (The paper's text fits k to the inclination and adds it; taken
 literally that doubles the tilt, so this tool writes the correction.)
 
-Writes FILE (default models/<robot>/heuristics.yaml, which the controller loads when
-controller.pitch_roll_heuristics is on: {k_vx, k_ox, k_vy, k_oy}; comments give R^2, the
-speeds, the scenario, the robot and the command) and FILE's stem + .samples.json (every
-run's numbers).
+Writes FILE (default out/heuristics/<robot>/heuristics.yaml: {k_vx, k_ox, k_vy, k_oy};
+comments give R^2, the speeds, the scenario, the robot and the command) and FILE's stem +
+.samples.json (every run's numbers). The controller loads models/<robot>/heuristics.yaml
+when controller.pitch_roll_heuristics is on (controller.heuristics_file: robot), and every
+stairs rate was measured with the committed one: --write-model writes the fit there (the
+samples then go to out/heuristics/<robot>/), changing every later run with the heuristics;
+or try a fit with controller: {heuristics_file: FILE}.
 """
 
 import argparse
@@ -68,6 +71,24 @@ def parse_speeds(text: str, flag: str) -> list[float]:
     return values
 
 
+def output_paths(robot: str, *, out: Path | None = None,
+                 write_model: bool = False) -> tuple[Path, Path]:
+    """(the heuristics YAML, its samples JSON) to write: next to each other at `out`; by
+    default under out/heuristics/<robot>/ (relative to the working directory, never the
+    checkout's tracked files); with write_model, the YAML is the controller's
+    models/<robot>/heuristics.yaml and the samples stay under out/heuristics/<robot>/."""
+    from quad_drake import MODELS_DIR
+
+    if out is not None:
+        out = Path(out)
+        return out, out.with_name(out.stem + ".samples.json")
+    folder = Path("out") / "heuristics" / robot
+    samples = folder / "heuristics.samples.json"
+    if write_model:
+        return MODELS_DIR / robot / "heuristics.yaml", samples
+    return folder / "heuristics.yaml", samples
+
+
 def _format(value, digits=4):
     return "n/a" if value is None or (isinstance(value, float) and not math.isfinite(value)) \
         else f"{value:+.{digits}f}"
@@ -93,9 +114,10 @@ def run(*, scenario_name: str = "trot_flat", scenario_file: Path | None = None,
         scenario_text: str = "", vx_speeds: list[float] | None = None,
         vy_speeds: list[float] | None = None, duration: float = 6.0,
         start_time: float = 1.5, settle: float = 2.0, workers: int | None = None,
-        out: Path | None = None, command_line: str = "python apps/identify_heuristics.py") -> dict:
-    """Runs the experiments, fits, prints the table and writes FILE and its samples JSON
-    (times in s; exits 2 on bad input). Returns
+        out: Path | None = None, write_model: bool = False,
+        command_line: str = "python apps/identify_heuristics.py") -> dict:
+    """Runs the experiments, fits, prints the table and writes the YAML and its samples
+    JSON where output_paths says (times in s; exits 2 on bad input). Returns
     {"fit": identify_heuristics(...), "runs": [...], "out": Path, "samples": Path}."""
     from quad_drake.cli import fail
     from quad_drake.common.config_loading import ConfigError, dump_typed
@@ -118,6 +140,8 @@ def run(*, scenario_name: str = "trot_flat", scenario_file: Path | None = None,
              f"{start_time} + --settle {settle} s")
     if workers is not None and workers < 1:
         fail(f"--workers: must be >= 1, got {workers}")
+    if write_model and out is not None:
+        fail("--write-model: writes models/<robot>/heuristics.yaml; give it or --out, not both")
     try:
         base = load_scenario(scenario_name=scenario_name, scenario_file=scenario_file,
                              scenario_text=scenario_text)
@@ -130,14 +154,7 @@ def run(*, scenario_name: str = "trot_flat", scenario_file: Path | None = None,
         fail(f"--scenario: {scenario_name} has terrain !{type(base.terrain).__name__}; the "
              "identification is defined on !Flat ground")
     robot = base.robot.name
-    from quad_drake import MODELS_DIR
-
-    if out is None:
-        out = MODELS_DIR / robot / "heuristics.yaml"
-        samples_path = Path("out") / f"heuristics_{robot}.samples.json"
-    else:
-        out = Path(out)
-        samples_path = out.with_name(out.stem + ".samples.json")
+    out, samples_path = output_paths(robot, out=out, write_model=write_model)
 
     keys = [(v, 0.0) for v in vx_speeds] + [(0.0, v) for v in vy_speeds]
     keys = list(dict.fromkeys(keys))  # (0, 0) serves both experiments
@@ -199,18 +216,30 @@ def run(*, scenario_name: str = "trot_flat", scenario_file: Path | None = None,
 
     controller_note = ("WBIC" if base.controller.wbic else "leg controller (no WBIC)") + \
         f", estimator {base.controller.estimator}"
+    plant = base.plant_config
+    plant_note = (f"{1e3 * plant.time_step:g} ms step, {plant.contact_model} contact, "
+                  f"{plant.discrete_contact_approximation} approximation")
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(heuristics_yaml_text(
         fit=fit, scenario_name=scenario_name, robot=robot, vx_speeds=vx_speeds,
         vy_speeds=vy_speeds, skipped=skipped, command=command_line,
-        controller_note=controller_note))
+        controller_note=controller_note, plant_note=plant_note))
     samples_path.parent.mkdir(parents=True, exist_ok=True)
     samples_path.write_text(json.dumps(json_clean({
         "command": command_line, "scenario": scenario_name, "scenario_text": scenario_text,
-        "robot": robot, "wbic": base.controller.wbic, "duration_s": duration,
-        "start_time_s": start_time, "measure_from_s": start_time + settle,
+        "robot": robot, "wbic": base.controller.wbic, "plant": plant_note,
+        "duration_s": duration, "start_time_s": start_time,
+        "measure_from_s": start_time + settle,
         "wall_time_s": wall_time, "fit": fit, "samples": samples}), indent=2) + "\n")
     print(f"wrote {out} and {samples_path} ({wall_time:.0f} s wall)")
+    if write_model:
+        print(f"the controller loads {out} (controller.heuristics_file: robot) when "
+              "controller.pitch_roll_heuristics is on: every later run with the heuristics "
+              "uses these coefficients")
+    else:
+        print(f"models/{robot}/heuristics.yaml, the controller's, is unchanged: try this fit "
+              f"with --scenario-text 'controller: {{pitch_roll_heuristics: true, "
+              f"heuristics_file: {out}}}', or write it there with --write-model")
     return {"fit": fit, "runs": results, "out": out, "samples": samples_path}
 
 
@@ -257,15 +286,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--workers", type=int, default=None,
                         help="parallel runs (default: os.cpu_count())")
     parser.add_argument("--out", type=Path, default=None,
-                        help="YAML to write (default models/<robot>/heuristics.yaml, the "
-                             "controller's default source); the "
-                             "samples go next to it as <stem>.samples.json")
+                        help="YAML to write (default out/heuristics/<robot>/heuristics.yaml); "
+                             "the samples go next to it as <stem>.samples.json")
+    parser.add_argument("--write-model", action="store_true",
+                        help="write models/<robot>/heuristics.yaml, the file the controller "
+                             "loads (a tracked file: every later run with the heuristics "
+                             "changes)")
     args = parser.parse_args(join_negative_lists(argv))
     vx_speeds = parse_speeds(args.vx, "--vx")
     vy_speeds = parse_speeds(args.vy, "--vy")
     run(scenario_name=args.scenario, scenario_file=args.scenario_file,
         scenario_text=args.scenario_text, vx_speeds=vx_speeds, vy_speeds=vy_speeds,
         duration=args.duration, start_time=args.start_time, settle=args.settle,
-        workers=args.workers, out=args.out,
+        workers=args.workers, out=args.out, write_model=args.write_model,
         command_line=shlex.join(["python", "apps/identify_heuristics.py", *argv]))
     return 0

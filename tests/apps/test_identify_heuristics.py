@@ -11,7 +11,7 @@ import numpy as np
 
 from quad_drake.analysis.heuristics_fit import heuristics_yaml_text, identify_heuristics
 from quad_drake.analysis.statistics import fit_line
-from quad_drake.apps.identify_heuristics import join_negative_lists
+from quad_drake.apps.identify_heuristics import join_negative_lists, output_paths
 from tests.apps import run_app
 
 
@@ -104,8 +104,11 @@ class TestIdentify(unittest.TestCase):
             path.write_text(heuristics_yaml_text(
                 fit=fit, scenario_name="trot_flat", robot="a1", vx_speeds=vx, vy_speeds=vy,
                 skipped=[], command="python apps/identify_heuristics.py",
-                controller_note="WBIC"))
+                controller_note="WBIC", plant_note="1 ms step, point contact, similar "
+                "approximation"))
             self.assertIn("R^2", path.read_text())
+            self.assertIn("# plant: 1 ms step, point contact, similar approximation",
+                          path.read_text())
             heuristics = load_heuristics(str(path), robot_name="a1")
         self.assertAlmostEqual(heuristics.k_vx, -0.16, places=5)
         self.assertAlmostEqual(heuristics.k_ox, -0.01, places=5)
@@ -121,13 +124,29 @@ class TestCli(unittest.TestCase):
                            (["--duration", "3", "--settle", "2"], "--duration"),
                            (["--scenario", "stairs_blind_15cm"], "--scenario"),
                            (["--scenario-text", "controller: {wbic: maybe}"],
-                            "controller.wbic")):
+                            "controller.wbic"),
+                           (["--write-model"], "--write-model")):
             with self.subTest(args=args):
                 result = _app(*args, "--out", "/tmp/identify_heuristics_never_written.yaml")
                 self.assertEqual(result.returncode, 2, result.stderr)
                 self.assertIn(flag, result.stderr)
                 self.assertNotIn("Traceback", result.stderr)
                 self.assertEqual(len(result.stderr.strip().splitlines()), 1, result.stderr)
+
+    def test_default_output_is_outside_the_tracked_files(self):
+        """By default the fit goes under out/ (gitignored); only --write-model writes the
+        controller's models/<robot>/heuristics.yaml."""
+        from quad_drake import MODELS_DIR
+
+        yaml_path, samples_path = output_paths("go1")
+        self.assertEqual(yaml_path, Path("out/heuristics/go1/heuristics.yaml"))
+        self.assertEqual(samples_path, Path("out/heuristics/go1/heuristics.samples.json"))
+        yaml_path, samples_path = output_paths("go1", write_model=True)
+        self.assertEqual(yaml_path, MODELS_DIR / "go1" / "heuristics.yaml")
+        self.assertEqual(samples_path, Path("out/heuristics/go1/heuristics.samples.json"))
+        yaml_path, samples_path = output_paths("go1", out=Path("/tmp/h.yaml"))
+        self.assertEqual((yaml_path, samples_path),
+                         (Path("/tmp/h.yaml"), Path("/tmp/h.samples.json")))
 
     def test_negative_speed_lists_are_values_not_options(self):
         self.assertEqual(join_negative_lists(["--vy", "-0.3,0.3", "--vx", "0,1"]),
