@@ -1,9 +1,9 @@
 """Convex MPC of the single rigid body (paper section 2.1, eq. 1-4; Di Carlo et al. 2018).
 
 The robot is one rigid body of the robot's total mass m and rotational inertia I_B (both read
-from the model; by default the trunk link's inertia: in stance the torque-controlled legs do
-not rotate with the trunk, and the whole-robot composite inertia made the closed loop
-unstable in simulation, see params.inertia). Newton (eq. 1) and Euler (eq. 2) for that
+from the model: the trunk link's inertia, scaled by params.inertia_scale; in stance the
+torque-controlled legs do not rotate with the trunk, and the whole-robot composite inertia
+made the closed loop unstable in simulation). Newton (eq. 1) and Euler (eq. 2) for that
 body, with the orientation kinematics (eq. 3) linearised about roll = pitch = 0 and
 w x (I w) ~ 0, give the linear model of eq. 4 with the gravity state x13 = g:
 
@@ -41,13 +41,9 @@ from pydrake.solvers import (
 )
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from quad_drake.common.rotations import rotation_from_roll_pitch_yaw
+from quad_drake.common.parameters import parameter, validate_fields
 from quad_drake.common.timing import timed
-from quad_drake.control.friction_cone import (
-    clip_into_cone,
-    foot_constraint_rows,
-    friction_rows,
-)
+from quad_drake.control.contact_force_limits import ContactForceLimits, clip_into_cone
 
 GRAVITY = 9.81
 """Gravitational acceleration [m/s^2]; the value of the 13th (gravity) state."""
@@ -60,6 +56,8 @@ FORCE_SIZE = 3 * NUM_LEGS
 """[f_FR, f_FL, f_RR, f_RL], each (fx, fy, fz) in W."""
 
 SOLVERS = ("clarabel", "osqp", "clarabel_direct")
+"""ConvexMpcProblem's solvers: Drake's ClarabelSolver (the controller's) or OsqpSolver on the
+MathematicalProgram, or the clarabel package directly (apps/bench.py compares them)."""
 
 MAX_CONSTRAINT_CORRECTION = 1e-2
 """[N] A solution violating a constraint by more than this is treated as a failure."""
@@ -83,73 +81,27 @@ class ConvexMpcParams:
     dt [s]: length of one horizon step; the LeafSystem also re-solves every dt.
     state_weights: diagonal of Q, 12 values for roll, pitch, yaw, x, y, z, wx, wy, wz, vx,
         vy, vz (SI units, world frame; the gravity state is not weighted).
-    force_weight: alpha, the weight of ||u||^2 [1/N^2].
-    friction_coefficient: mu of the friction cone |f_t| <= mu fz (world axes).
-    fz_min, fz_max [N]: bounds on a stance foot's vertical force.
-    solver: "clarabel" or "osqp" (Drake's ClarabelSolver / OsqpSolver on the program built
-        once), or "clarabel_direct" (the clarabel package on the stance-force QP, without
-        Drake's per-solve overhead).
-    inertia: the single rigid body's rotational inertia: "trunk" (the trunk link, as MIT's
-        A1 ports) or "composite" (the whole robot at the nominal stance).
-    full_attitude: linearise the angular dynamics at the body's roll and pitch too (exact
-        Euler-rate map and world inertia), not about yaw alone as MIT's model does (which
-        assumes a level body; on 15 cm stairs the A1 pitches up to 30 deg).
-    inertia_scale: factor on that inertia. Measured on the A1 (J^T f legs, 0.5 m/s trot,
-        6 s): 1.0 left 0.26 rad rms pitch error and trot_fast fell; 2.5 gives 0.09 rad and
-        trot_fast walks; from 4 on (and with the composite inertia, ~9x) roll diverges
+    force_weight: alpha, the weight of ||u||^2 [1/N^2] (> 0: the QP is strictly convex).
+    inertia_scale: factor on the trunk's inertia. Measured on the A1 (J^T f legs, 0.5 m/s
+        trot, 6 s): 1.0 left 0.26 rad rms pitch error and trot_fast fell; 2.5 gives 0.09 rad
+        and trot_fast walks; from 4 on (and with the composite inertia, ~9x) roll diverges
         while standing. The trunk-only model under-estimates the moment the stance legs
         must make against the heavy legs' dynamics; F3's WBIC addresses the cause.
-    replan_check_period [s]: how often the system checks whether the gait's contact has
-        changed from what the plan assumed, to re-plan at once (the controller's rate).
     """
 
-    horizon_steps: int = 10
-    dt: float = 0.03
-    state_weights: list[float] = dataclasses.field(
-        default_factory=lambda: list(DEFAULT_STATE_WEIGHTS))
-    force_weight: float = 1e-5
-    friction_coefficient: float = 0.6
-    fz_min: float = 0.0
-    fz_max: float = 150.0
-    solver: str = "clarabel"
-    inertia: str = "trunk"
-    inertia_scale: float = 2.5
-    full_attitude: bool = False
-    replan_check_period: float = 0.002
+    horizon_steps: int = parameter(10, minimum=1, integer=True)
+    dt: float = parameter(0.03, greater_than=0.0, maximum=0.2, unit="s")
+    state_weights: list[float] = parameter(
+        default_factory=lambda: list(DEFAULT_STATE_WEIGHTS), minimum=0.0)
+    force_weight: float = parameter(1e-5, greater_than=0.0, unit="1/N^2")
+    inertia_scale: float = parameter(2.5, greater_than=0.0)
 
     def validate(self):
         prefix = "controller.mpc."
-        if not isinstance(self.horizon_steps, int) or self.horizon_steps < 1:
-            raise ValueError(f"{prefix}horizon_steps: must be an integer >= 1, "
-                             f"got {self.horizon_steps!r}")
-        if not (math.isfinite(self.dt) and 0 < self.dt <= 0.2):
-            raise ValueError(f"{prefix}dt: must be in (0, 0.2] s, got {self.dt!r}")
-        weights = np.asarray(self.state_weights, dtype=float)
-        if weights.shape != (STATE_SIZE,):
+        validate_fields(self, prefix)
+        if len(self.state_weights) != STATE_SIZE:
             raise ValueError(f"{prefix}state_weights: must have 12 values (roll, pitch, yaw, "
-                             f"x, y, z, wx, wy, wz, vx, vy, vz), got {weights.size}")
-        if not np.all(np.isfinite(weights)) or np.any(weights < 0):
-            raise ValueError(f"{prefix}state_weights: must be finite and >= 0")
-        if not (math.isfinite(self.force_weight) and self.force_weight > 0):
-            raise ValueError(f"{prefix}force_weight: must be > 0 (it makes the QP strictly "
-                             f"convex), got {self.force_weight!r}")
-        if not (math.isfinite(self.friction_coefficient) and self.friction_coefficient > 0):
-            raise ValueError(f"{prefix}friction_coefficient: must be > 0, "
-                             f"got {self.friction_coefficient!r}")
-        if not (math.isfinite(self.fz_min) and self.fz_min >= 0):
-            raise ValueError(f"{prefix}fz_min: must be >= 0 N, got {self.fz_min!r}")
-        if not (math.isfinite(self.fz_max) and self.fz_max > self.fz_min):
-            raise ValueError(f"{prefix}fz_max: must be > fz_min ({self.fz_min}), "
-                             f"got {self.fz_max!r}")
-        if self.inertia not in ("trunk", "composite"):
-            raise ValueError(f"{prefix}inertia: must be trunk or composite, got {self.inertia!r}")
-        if not (math.isfinite(self.inertia_scale) and self.inertia_scale > 0):
-            raise ValueError(f"{prefix}inertia_scale: must be > 0, got {self.inertia_scale!r}")
-        if not 0 < self.replan_check_period <= self.dt:
-            raise ValueError(f"{prefix}replan_check_period: must be in (0, dt]")
-        if self.solver not in SOLVERS:
-            raise ValueError(f"{prefix}solver: unknown solver '{self.solver}' (choose one of "
-                             f"{', '.join(SOLVERS)})")
+                             f"x, y, z, wx, wy, wz, vx, vy, vz), got {len(self.state_weights)}")
 
 
 @dataclasses.dataclass
@@ -194,9 +146,18 @@ class ConvexMpcProblem:
     `solve` only calls UpdateCoefficients and set_bounds on them.
     """
 
-    def __init__(self, *, mass: float, inertia_B, params: ConvexMpcParams):
+    def __init__(self, *, mass: float, inertia_B, params: ConvexMpcParams,
+                 force_limits: ContactForceLimits, solver: str = "clarabel"):
+        """mass [kg], inertia_B [kg m^2] (3x3, about the COM in the body frame); solver: one
+        of SOLVERS."""
         params.validate()
+        force_limits.validate()
+        if solver not in SOLVERS:
+            raise ValueError(f"solver: unknown solver '{solver}' (choose one of "
+                             f"{', '.join(SOLVERS)})")
         self.params = params
+        self.force_limits = force_limits
+        self.solver = solver
         self.mass = float(mass)
         self.inertia_B = np.array(inertia_B, dtype=float).reshape(3, 3)
         self.horizon_steps = params.horizon_steps
@@ -207,10 +168,8 @@ class ConvexMpcProblem:
         self._k_index, self._j_index = np.tril_indices(n)      # pairs k >= j
         self._j_upper, self._l_upper = np.triu_indices(n)      # pairs j <= l
         self._alpha = params.force_weight
-        mu = params.friction_coefficient
-
-        # Friction cone approximation, per leg: rows a with a f <= 0.
-        self._cone_leg = friction_rows(mu)
+        # Friction pyramid, per leg: rows a with a f <= 0.
+        self._cone_leg = force_limits.friction_rows()
         self._cone = scipy.sparse.kron(
             scipy.sparse.identity(NUM_LEGS * n), self._cone_leg, format="csc")
 
@@ -229,7 +188,7 @@ class ConvexMpcProblem:
                               (self._bounds, "force_bounds")):
             binding.evaluator().set_description(name)
 
-        if params.solver == "osqp":
+        if solver == "osqp":
             self._solver = OsqpSolver()
             self._solver_options = SolverOptions()
             # Tighter than OSQP's 1e-3 defaults: the forces must carry m g to ~1e-4.
@@ -241,7 +200,7 @@ class ConvexMpcProblem:
         else:
             self._solver = ClarabelSolver()
             self._solver_options = SolverOptions()
-        if params.solver == "clarabel_direct":
+        if solver == "clarabel_direct":
             import clarabel
 
             self._clarabel = clarabel
@@ -249,30 +208,22 @@ class ConvexMpcProblem:
             self._clarabel_settings.verbose = False
             self._clarabel_settings.presolve_enable = False
             self._clarabel_cache = {}
-        if params.solver != "clarabel_direct" and not self._solver.available():
-            raise ValueError(f"controller.mpc.solver: {params.solver} is not available in "
-                             "this Drake build")
+        if solver != "clarabel_direct" and not self._solver.available():
+            raise ValueError(f"solver: {solver} is not available in this Drake build")
 
     # ----- model ---------------------------------------------------------------------------
 
-    def attitude_maps(self, yaw: float, roll: float = 0.0, pitch: float = 0.0):
+    @staticmethod
+    def attitude_maps(yaw: float):
         """(E_inv, R): the map from w_WB (W) to Euler-angle rates and the rotation that
-        turns I_B into I_W. MIT's model (params.full_attitude false): R_z(yaw) for both,
-        exact for a level body. With full_attitude, the exact ones at (roll, pitch, yaw):
-        on stairs the body pitches 20-30 deg, where R_z^T mixes roll rate into yaw rate."""
-        if not self.params.full_attitude:
-            rotation = _rotation_z(yaw)
-            return rotation.T, rotation
-        cy, sy = math.cos(yaw), math.sin(yaw)
-        cp, sp = math.cos(pitch), math.sin(pitch)
-        # w_W = E [roll_dot, pitch_dot, yaw_dot] for R = Rz(yaw) Ry(pitch) Rx(roll).
-        euler = np.array([[cy * cp, -sy, 0.0], [sy * cp, cy, 0.0], [-sp, 0.0, 1.0]])
-        return np.linalg.inv(euler), rotation_from_roll_pitch_yaw(roll, pitch, yaw)
+        turns I_B into I_W; MIT's model, linearised about a level body: R_z(yaw) for both."""
+        rotation = _rotation_z(yaw)
+        return rotation.T, rotation
 
-    def continuous_dynamics(self, r_feet, yaw: float, roll: float = 0.0, pitch: float = 0.0):
+    def continuous_dynamics(self, r_feet, yaw: float):
         """A (13x13) and B (13x12) of eq. 4 for COM-to-foot vectors r_feet (4x3, world)."""
         r_feet = np.asarray(r_feet, dtype=float).reshape(NUM_LEGS, 3)
-        euler_inv, rotation = self.attitude_maps(yaw, roll, pitch)
+        euler_inv, rotation = self.attitude_maps(yaw)
         A = np.zeros((13, 13))
         A[0:3, 6:9] = euler_inv
         A[3:6, 9:12] = np.eye(3)
@@ -297,7 +248,7 @@ class ConvexMpcProblem:
         B_d = B * dt + (A @ B) * (dt * dt / 2)
         return A_d, B_d
 
-    def _prediction_blocks(self, x0, r_feet, yaw, roll=0.0, pitch=0.0, mass_scale=1.0):
+    def _prediction_blocks(self, x0, r_feet, yaw, mass_scale=1.0):
         """The condensed model in blocks (gravity row dropped), without forming B_qp.
 
         Returns free (N x 12: x_1..x_N with zero forces, i.e. A_qp x0) and D
@@ -306,14 +257,14 @@ class ConvexMpcProblem:
         """
         n = self.horizon_steps
         dt = self.dt
-        A, _ = self.continuous_dynamics(np.zeros((NUM_LEGS, 3)), yaw, roll, pitch)
+        A, _ = self.continuous_dynamics(np.zeros((NUM_LEGS, 3)), yaw)
         # A^3 = 0, so A_d^j = expm(A j dt) = I + A j dt + A^2 (j dt)^2 / 2.
         steps = dt * np.arange(n + 1)
         A2 = A @ A
         powers = (np.eye(13)[None] + steps[:, None, None] * A[None]
                   + (steps[:, None, None] ** 2 / 2) * A2[None])          # (N+1, 13, 13)
         # B_d per step (r may vary along the horizon).
-        _, rotation = self.attitude_maps(yaw, roll, pitch)
+        _, rotation = self.attitude_maps(yaw)
         # (mass_scale: the weighed robot's mass and inertia relative to the model's.)
         inertia_W_inv = np.linalg.inv(rotation @ self.inertia_B @ rotation.T) / mass_scale
         B = np.zeros((n, 13, FORCE_SIZE))
@@ -351,7 +302,7 @@ class ConvexMpcProblem:
                 self.horizon_steps, STATE_SIZE), self._r_feet_per_step(r_feet), yaw)
         return hessian, gradient
 
-    def _qp(self, x0, x_reference, r_feet, yaw, roll=0.0, pitch=0.0, mass_scale=1.0):
+    def _qp(self, x0, x_reference, r_feet, yaw, mass_scale=1.0):
         """H, g of `qp_matrices` plus the blocks to predict the states afterwards.
 
         Uses only 12x12 products (no large BLAS calls: OpenBLAS threads those, and under
@@ -360,7 +311,7 @@ class ConvexMpcProblem:
         H_jl = (P^(l-j) B_j)^T G_(N-1-l) B_l for j <= l.
         """
         n = self.horizon_steps
-        free, D, powers = self._prediction_blocks(x0, r_feet, yaw, roll, pitch, mass_scale)
+        free, D, powers = self._prediction_blocks(x0, r_feet, yaw, mass_scale)
         weights = self._weights[:STATE_SIZE]
         weighted_powers = powers * weights[None, :, None]
         G = np.cumsum(powers.transpose(0, 2, 1) @ weighted_powers, axis=0)   # (N, 12, 12)
@@ -399,8 +350,8 @@ class ConvexMpcProblem:
 
     # ----- solve ---------------------------------------------------------------------------
 
-    def solve(self, x0, x_reference, r_feet, contact_table, yaw: float, *, roll: float = 0.0,
-              pitch: float = 0.0, mass_scale: float = 1.0) -> ConvexMpcSolution:
+    def solve(self, x0, x_reference, r_feet, contact_table, yaw: float, *,
+              mass_scale: float = 1.0) -> ConvexMpcSolution:
         """Solves the QP for the current state (see class and module docstrings).
 
         x0: 12-state [roll, pitch, yaw, p_WCom, w_WB (W), v_WCom (W)].
@@ -408,8 +359,7 @@ class ConvexMpcProblem:
             to within pi of x0's yaw).
         r_feet: N x 4 x 3 (or 4 x 3, constant) COM-to-foot vectors in W, legs FR, FL, RR, RL.
         contact_table: N x 4, 1 = stance (force allowed) at step k, 0 = swing (force zero).
-        yaw: yaw about which I_W and R_z are formed (usually x0's yaw); roll, pitch: the
-            rest of the attitude the model is linearised at (used with params.full_attitude).
+        yaw: yaw about which I_W and R_z are formed (usually x0's yaw).
         mass_scale: the robot's mass (and inertia) relative to the model's
             (estimation/mass_estimator.py).
         """
@@ -429,16 +379,15 @@ class ConvexMpcProblem:
         x_reference[:, 2] = x0[2] + np.remainder(x_reference[:, 2] - x0[2] + np.pi,
                                                  2 * np.pi) - np.pi
 
-        hessian, gradient, free, D = self._qp(x0, x_reference, r_feet, yaw, roll, pitch,
-                                              mass_scale)
+        hessian, gradient, free, D = self._qp(x0, x_reference, r_feet, yaw, mass_scale)
 
         stance_variables = np.repeat(stance.reshape(-1), 3)
         lower = np.where(stance_variables, -np.inf, 0.0)
         upper = np.where(stance_variables, np.inf, 0.0)
-        lower[2::3] = np.where(stance.reshape(-1), self.params.fz_min, 0.0)
-        upper[2::3] = np.where(stance.reshape(-1), self.params.fz_max, 0.0)
+        lower[2::3] = np.where(stance.reshape(-1), self.force_limits.fz_min, 0.0)
+        upper[2::3] = np.where(stance.reshape(-1), self.force_limits.fz_max, 0.0)
 
-        if self.params.solver == "clarabel_direct":
+        if self.solver == "clarabel_direct":
             forces, status = self._solve_clarabel_direct(hessian, gradient, stance_variables)
         else:
             # Swing-leg forces are fixed at zero by their bounds, so their rows and columns
@@ -464,8 +413,8 @@ class ConvexMpcProblem:
                 result = self._solver.Solve(self.prog, None, self._solver_options)
             except RuntimeError as error:  # e.g. the solver rejecting numerical data
                 return ConvexMpcSolution(False, None, None, time.perf_counter() - start,
-                                         f"{self.params.solver}: {error}")
-            status = f"{self.params.solver}: {result.get_solution_result()}"
+                                         f"{self.solver}: {error}")
+            status = f"{self.solver}: {result.get_solution_result()}"
             forces = result.get_x_val() if result.is_success() else None
         if forces is None or not np.all(np.isfinite(forces)):
             return ConvexMpcSolution(False, None, None, time.perf_counter() - start,
@@ -488,7 +437,8 @@ class ConvexMpcProblem:
         approximation."""
         f = np.where(stance_variables, forces, 0.0).reshape(-1, 3)
         stance = stance_variables[2::3]
-        f[stance, 2] = np.clip(f[stance, 2], self.params.fz_min, self.params.fz_max)
+        limits = self.force_limits
+        f[stance, 2] = np.clip(f[stance, 2], limits.fz_min, limits.fz_max)
         f = clip_into_cone(f, self._cone_leg)
         return f.reshape(-1)
 
@@ -518,8 +468,7 @@ class ConvexMpcProblem:
         """Constraint data and the P sparsity pattern for `num_stance` stance leg-steps."""
         if num_stance not in self._clarabel_cache:
             # Per stance leg-step: the cone's rows, fz <= fz_max and -fz <= -fz_min.
-            leg_rows, leg_bounds = foot_constraint_rows(
-                self._cone_leg, self.params.fz_min, self.params.fz_max)
+            leg_rows, leg_bounds = self.force_limits.foot_constraint_rows()
             A = scipy.sparse.kron(scipy.sparse.identity(num_stance), leg_rows, format="csc")
             b = np.tile(leg_bounds, num_stance)
             size = 3 * num_stance
@@ -572,15 +521,18 @@ class ConvexMpc(LeafSystem):
     m g / 4 upward on each foot.
     """
 
-    def __init__(self, *, robot, params: ConvexMpcParams):
+    def __init__(self, *, robot, params: ConvexMpcParams, force_limits: ContactForceLimits,
+                 period: float):
+        """period [s]: the controller's rate, at which a change of the gait's contact is
+        checked for (to re-plan at once)."""
         super().__init__()
         params.validate()
         self.set_name("convex_mpc")
         self._params = params
         self._n = n = params.horizon_steps
         self.problem = ConvexMpcProblem(
-            mass=robot.mass, inertia_B=params.inertia_scale * (robot.trunk_inertia_B if params.inertia == "trunk"
-                                          else robot.composite_inertia_B), params=params)
+            mass=robot.mass, inertia_B=params.inertia_scale * robot.trunk_inertia_B,
+            params=params, force_limits=force_limits)
 
         self.base_state_input = self.DeclareVectorInputPort("base_state", STATE_SIZE)
         self.reference_trajectory_input = self.DeclareVectorInputPort(
@@ -602,8 +554,7 @@ class ConvexMpc(LeafSystem):
         # Re-plan every dt, and at once when a leg's planned contact changes from what the
         # plan assumed (a touchdown off the dt grid, early contact): a stale plan would give
         # a freshly landed leg no force for up to dt.
-        self.DeclarePeriodicDiscreteUpdateEvent(params.replan_check_period, 0.0,
-                                                self._calc_maybe_replan)
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._calc_maybe_replan)
 
         self.foot_forces_output = self.DeclareVectorOutputPort(
             "foot_forces", FORCE_SIZE, self._calc_foot_forces,
@@ -635,8 +586,6 @@ class ConvexMpc(LeafSystem):
         solution = self.problem.solve(
             x0, x_reference, p_WF - x0[3:6], contact_table,
             float(x0[2]) if np.isfinite(x0[2]) else 0.0,
-            roll=float(x0[0]) if np.isfinite(x0[0]) else 0.0,
-            pitch=float(x0[1]) if np.isfinite(x0[1]) else 0.0,
             mass_scale=(float(self.mass_scale_input.Eval(context)[0])
                         if self.mass_scale_input.HasValue(context) else 1.0))
 

@@ -19,10 +19,12 @@ from quad_drake.control.convex_mpc import (
     ConvexMpcProblem,
     ConvexMpcSolution,
 )
+from quad_drake.control.contact_force_limits import ContactForceLimits
 from quad_drake.robot.model import Robot, RobotConfig
 from tests.mirror import MIRROR_STATE, MIRROR_VECTOR, MIRRORED_LEGS, mirror_legs
 
 BASE_HEIGHT = 0.27
+CONTROL_PERIOD = 0.002  # [s] the controller's rate (ConvexMpc's contact-change check)
 # Solver-accuracy slack for inequality constraints (interior-point / ADMM residuals).
 CONSTRAINT_SLACK = 1e-6
 # Trot over the 10-step horizon: FR + RL in stance for 5 steps, then FL + RR.
@@ -49,10 +51,16 @@ class _StandingSetup:
         cls.x_standing = np.zeros(12)
         cls.x_standing[3:6] = cls.p_WCom
 
-    def make_problem(self, **param_overrides):
-        params = ConvexMpcParams(**param_overrides)
-        return ConvexMpcProblem(mass=self.mass, inertia_B=self.robot.composite_inertia_B,
-                                params=params)
+    def make_problem(self, *, solver="clarabel", inertia_B=None, **overrides):
+        """The problem with the composite inertia (a plain test body; or inertia_B), and
+        overrides of the force limits' or the MPC's parameters."""
+        limits = {key: overrides.pop(key) for key in list(overrides)
+                  if key in ("friction_coefficient", "fz_min", "fz_max")}
+        return ConvexMpcProblem(
+            mass=self.mass,
+            inertia_B=self.robot.composite_inertia_B if inertia_B is None else inertia_B,
+            params=ConvexMpcParams(**overrides), force_limits=ContactForceLimits(**limits),
+            solver=solver)
 
     def solve(self, problem, x0=None, contact_table=None, r_feet=None):
         n = problem.horizon_steps
@@ -65,18 +73,18 @@ class _StandingSetup:
         # The solver itself met the constraints (before the final projection) to within
         # its tolerance: OSQP (ADMM, eps 1e-6) ~1e-5 N, interior point ~1e-9 N.
         self.assertLess(solution.constraint_correction,
-                        1e-4 if problem.params.solver == "osqp" else 1e-6)
+                        1e-4 if problem.solver == "osqp" else 1e-6)
         return solution
 
-    def assert_pyramid_and_bounds(self, forces, contact_table, params):
+    def assert_pyramid_and_bounds(self, forces, contact_table, limits):
         f = forces.reshape(-1, 4, 3)
         stance = contact_table.reshape(-1, 4) > 0.5
-        mu = params.friction_coefficient
+        mu = limits.friction_coefficient
         fz = f[..., 2]
         self.assertTrue(np.all(np.abs(f[..., 0]) <= mu * fz + CONSTRAINT_SLACK))
         self.assertTrue(np.all(np.abs(f[..., 1]) <= mu * fz + CONSTRAINT_SLACK))
-        self.assertTrue(np.all(fz[stance] >= params.fz_min - CONSTRAINT_SLACK))
-        self.assertTrue(np.all(fz[stance] <= params.fz_max + CONSTRAINT_SLACK))
+        self.assertTrue(np.all(fz[stance] >= limits.fz_min - CONSTRAINT_SLACK))
+        self.assertTrue(np.all(fz[stance] <= limits.fz_max + CONSTRAINT_SLACK))
 
 
 class TestParams(unittest.TestCase):
@@ -88,8 +96,7 @@ class TestParams(unittest.TestCase):
     def test_bad_values_name_the_key(self):
         cases = {
             "horizon_steps": 0, "dt": -0.01, "state_weights": [1.0] * 11,
-            "force_weight": 0.0, "friction_coefficient": 0.0, "fz_min": -1.0,
-            "fz_max": 0.0, "solver": "gurobi",
+            "force_weight": 0.0, "inertia_scale": float("nan"),
         }
         for key, value in cases.items():
             with self.subTest(key=key):
@@ -134,7 +141,7 @@ class TestDiscretisation(_StandingSetup, unittest.TestCase):
         assert_allclose(A[0:3, 6:9], R_z.T, atol=1e-15)
         assert_allclose(A[3:6, 9:12], np.eye(3))
         self.assertEqual(A[11, 12], -1.0)  # gravity state pulls v_z down
-        inertia_W = R_z @ self.robot.composite_inertia_B @ R_z.T
+        inertia_W = R_z @ problem.inertia_B @ R_z.T
         for leg in range(4):
             assert_allclose(B[6:9, 3 * leg:3 * leg + 3],
                             np.linalg.solve(inertia_W, _skew(self.r_feet[leg])), atol=1e-12)
@@ -204,7 +211,7 @@ class TestConvexMpcProblem(_StandingSetup, unittest.TestCase):
                 assert_allclose(moment, np.zeros(3), atol=1e-3)
                 assert_allclose(total[:2], np.zeros(2), atol=1e-2)
                 self.assert_pyramid_and_bounds(solution.forces, np.ones((10, 4)),
-                                               problem.params)
+                                               problem.force_limits)
                 # The body stays where it is (to 0.5 mm: the last steps' forces cost more
                 # than their small effect on the horizon's end, so it sags ~0.1 mm there).
                 assert_allclose(solution.predicted_states[:, 3:6],
@@ -221,7 +228,7 @@ class TestConvexMpcProblem(_StandingSetup, unittest.TestCase):
                 # The two stance legs carry the weight (first step).
                 assert_allclose(f[0].sum(axis=0)[2], self.weight, rtol=0.05)
                 self.assertTrue(np.all(f[~swing][:, 2] > 1.0))
-                self.assert_pyramid_and_bounds(solution.forces, TROT_TABLE, problem.params)
+                self.assert_pyramid_and_bounds(solution.forces, TROT_TABLE, problem.force_limits)
 
     def test_solvers_agree(self):
         """Clarabel (Drake), OSQP (Drake) and clarabel_direct solve the same QP.
@@ -255,7 +262,7 @@ class TestConvexMpcProblem(_StandingSetup, unittest.TestCase):
                 x0[9:11] = [1.0, -0.6]
                 solution = self.solve(problem, x0=x0)
                 self.assert_pyramid_and_bounds(solution.forces, np.ones((10, 4)),
-                                               problem.params)
+                                               problem.force_limits)
                 f = solution.forces.reshape(-1, 3)
                 ratio = np.abs(f[:, :2]).max(axis=1) / f[:, 2]
                 self.assertAlmostEqual(ratio.max(), 0.3, delta=1e-3)
@@ -275,7 +282,7 @@ class TestConvexMpcProblem(_StandingSetup, unittest.TestCase):
                 x0[11] = 0.5
                 solution = self.solve(problem, x0=x0)
                 self.assert_pyramid_and_bounds(solution.forces, np.ones((10, 4)),
-                                               problem.params)
+                                               problem.force_limits)
                 fz = solution.forces.reshape(10, 4, 3)[..., 2]
                 assert_allclose(fz[0], np.full(4, 5.0), atol=1e-3)
 
@@ -380,7 +387,8 @@ class TestMirrorSymmetry(_StandingSetup, unittest.TestCase):
         for solver in ("clarabel", "clarabel_direct"):
             with self.subTest(solver=solver):
                 problem = ConvexMpcProblem(mass=self.mass, inertia_B=inertia,
-                                           params=ConvexMpcParams(solver=solver))
+                                           params=ConvexMpcParams(),
+                                           force_limits=ContactForceLimits(), solver=solver)
                 plain = problem.solve(x0, reference, r_feet, TROT_TABLE, yaw=float(x0[2]))
                 mirrored = problem.solve(
                     MIRROR_STATE * x0, MIRROR_STATE * reference, mirror_legs(r_feet),
@@ -398,10 +406,8 @@ class TestMirrorSymmetry(_StandingSetup, unittest.TestCase):
 
 class TestConvexMpcSystem(_StandingSetup, unittest.TestCase):
     def make_system(self, **param_overrides):
-        # The same inertia as make_problem, so plans can be compared.
-        param_overrides.setdefault("inertia", "composite")
-        param_overrides.setdefault("inertia_scale", 1.0)
-        dut = ConvexMpc(robot=self.robot, params=ConvexMpcParams(**param_overrides))
+        dut = ConvexMpc(robot=self.robot, params=ConvexMpcParams(**param_overrides),
+                        force_limits=ContactForceLimits(), period=CONTROL_PERIOD)
         context = dut.CreateDefaultContext()
         n = dut.problem.horizon_steps
         dut.base_state_input.FixValue(context, self.x_standing)
@@ -465,7 +471,7 @@ class TestConvexMpcSystem(_StandingSetup, unittest.TestCase):
         simulator = Simulator(dut, context)
         simulator.Initialize()
         simulator.AdvanceTo(0.015)  # the solve at initialization (t = 0) has run
-        plan = self.make_problem().solve(
+        plan = self.make_problem(inertia_B=dut.problem.inertia_B).solve(
             self.x_standing, np.tile(self.x_standing, (10, 1)), self.r_feet, TROT_TABLE,
             yaw=0.0)
         assert_allclose(dut.foot_forces_output.Eval(context), plan.forces[0], atol=1e-9)
@@ -531,7 +537,8 @@ class TestReplanOnContactChange(unittest.TestCase):
         """A touchdown between two dt-periodic solves re-plans at once, so the freshly
         landed leg gets a force before the next periodic solve."""
         robot = Robot(RobotConfig("a1"))
-        dut = ConvexMpc(robot=robot, params=ConvexMpcParams())
+        dut = ConvexMpc(robot=robot, params=ConvexMpcParams(),
+                        force_limits=ContactForceLimits(), period=CONTROL_PERIOD)
         context = dut.CreateDefaultContext()
         p_WCom = np.array([0.0, 0.0, 0.27]) + robot.p_BCom_nominal
         x0 = np.concatenate([np.zeros(3), p_WCom, np.zeros(6)])
