@@ -19,9 +19,12 @@ from pydrake.systems.primitives import LogVectorOutput
 
 from quad_drake import MODELS_DIR
 from quad_drake.common.config_loading import ConfigError, dump_typed, load_typed
-from quad_drake.control.controller_diagram import ControllerConfig, make_controller_diagram
+from quad_drake.common.parameters import require_finite
+from quad_drake.control.controller_config import ControllerConfig
+from quad_drake.control.controller_diagram import make_controller_diagram
 from quad_drake.control.motor_drivers import MotorDriverConfig, MotorDrivers
 from quad_drake.estimation.ground_truth import GroundTruthEstimator
+from quad_drake.estimation.linear_kalman_filter import StartOnMap
 from quad_drake.planning.commands import CommandVariant, ScriptedCommandSource, Stand, Teleop
 from quad_drake.planning.global_height import fit_global_height_line
 from quad_drake.planning.walking_plane import PitchRollHeuristics
@@ -100,8 +103,8 @@ class Scenario:
 
     def validate(self):
         """Raises ConfigError naming the key of the first impossible value."""
-        checks = [self.robot.validate, self.terrain.validate, self.initial_state.validate,
-                  self.command.validate, self.controller.validate,
+        checks = [lambda: require_finite(self, ""), self.robot.validate,
+                  self.terrain.validate, self.initial_state.validate, self.command.validate, self.controller.validate,
                   self.sensors.encoders.validate, self.sensors.imu.validate,
                   self.sensors.foot_force.validate, self.sensors.depth_camera.validate,
                   self.actuators.validate]
@@ -200,17 +203,20 @@ def load_heuristics(heuristics_file: str, *, robot_name: str) -> PitchRollHeuris
     return heuristics
 
 
-def _resolved_controller(scenario: Scenario, robot) -> ControllerConfig:
-    """The controller config that runs: baseline resolved, the estimator told where the
-    robot starts (the one thing a real robot is told too: its start pose on the map), the
-    identified heuristics loaded and the global height line fitted to a known flight."""
+def _start_on_map(scenario: Scenario, robot) -> StartOnMap:
+    """Where the robot starts (the one thing a real robot is told too: its start pose on the
+    map): the scenario's initial x, y and the terrain under its lowest foot."""
     X_WB, _ = initial_configuration(robot, scenario.terrain, scenario.initial_state)
     p_WF = X_WB.multiply(robot.nominal_p_BF.T).T
     ground = scenario.terrain.height_at(p_WF[:, 0], p_WF[:, 1])
-    kalman = dataclasses.replace(
-        scenario.controller.kalman, initial_x=scenario.initial_state.x,
-        initial_y=scenario.initial_state.y, initial_ground_height=float(ground.min()))
-    config = dataclasses.replace(scenario.controller.resolved(), kalman=kalman)
+    return StartOnMap(x=scenario.initial_state.x, y=scenario.initial_state.y,
+                      ground_height=float(ground.min()))
+
+
+def _resolved_controller(scenario: Scenario) -> ControllerConfig:
+    """The controller config that runs: baseline resolved, the identified heuristics loaded
+    and the global height line fitted to a known flight."""
+    config = scenario.controller.resolved()
     if config.pitch_roll_heuristics and config.heuristics_file:
         config = dataclasses.replace(config, heuristics=load_heuristics(
             config.heuristics_file, robot_name=scenario.robot.name))
@@ -251,13 +257,13 @@ def make_diagram(scenario: Scenario, *, meshcat: typing.Optional[Meshcat] = None
     else:
         command = builder.AddSystem(ScriptedCommandSource(command=scenario.command))
 
-    controller_config = _resolved_controller(scenario, robot)
+    controller_config = _resolved_controller(scenario)
     ground_truth = None
     if controller_config.estimator == "ground_truth":
         ground_truth = GroundTruthEstimator(plant=plant, model_instance=instance, robot=robot)
     controller = builder.AddSystem(make_controller_diagram(
-        robot=robot, config=controller_config, ground_truth_estimator=ground_truth,
-        camera=scenario.sensors.depth_camera))
+        robot=robot, config=controller_config, start=_start_on_map(scenario, robot),
+        ground_truth_estimator=ground_truth, camera=scenario.sensors.depth_camera))
     sources = {
         "joint_positions": encoders.joint_positions_output,
         "joint_velocities": encoders.joint_velocities_output,

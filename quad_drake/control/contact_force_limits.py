@@ -1,10 +1,39 @@
-"""The friction pyramid |fx| <= mu fz, |fy| <= mu fz (world axes, MIT Cheetah's linear
-approximation of the cone |f_t| <= mu fz), shared by the convex MPC and the whole-body
-controller. It circumscribes the cone: a force at one of its corners is mu sqrt(2) fz
+"""The limits on a stance foot's ground reaction force, shared by the convex MPC and the
+whole-body controller: the friction pyramid |fx| <= mu fz, |fy| <= mu fz (world axes, MIT
+Cheetah's linear approximation of the cone |f_t| <= mu fz) and fz_min <= fz <= fz_max.
+The pyramid circumscribes the cone: a force at one of its corners is mu sqrt(2) fz
 tangential, 41 % past the cone.
 """
 
+import dataclasses
+
 import numpy as np
+
+from quad_drake.common.parameters import parameter, validate_fields
+
+
+@dataclasses.dataclass
+class ContactForceLimits:
+    """friction_coefficient: mu of the pyramid (world axes); fz_min, fz_max [N]: bounds on a
+    stance foot's vertical force (YAML key controller.force_limits)."""
+
+    friction_coefficient: float = parameter(0.6, greater_than=0.0)
+    fz_min: float = parameter(0.0, minimum=0.0, unit="N")
+    fz_max: float = parameter(150.0, greater_than=0.0, unit="N")
+
+    def validate(self, prefix: str = "controller.force_limits."):
+        validate_fields(self, prefix)
+        if self.fz_max <= self.fz_min:
+            raise ValueError(f"{prefix}fz_max: must be > fz_min ({self.fz_min}), "
+                             f"got {self.fz_max!r}")
+
+    def friction_rows(self) -> np.ndarray:
+        """The pyramid's rows A (4 x 3) of A f <= 0 for one foot's force."""
+        return friction_rows(self.friction_coefficient)
+
+    def foot_constraint_rows(self):
+        """(A, b) with A f <= b for one stance foot (foot_constraint_rows)."""
+        return foot_constraint_rows(self.friction_rows(), self.fz_min, self.fz_max)
 
 
 def friction_rows(mu: float) -> np.ndarray:

@@ -1,9 +1,9 @@
 """Leg control without WBIC (the MIT baseline, F2): swing impedance and stance J^T f.
 
-Swing legs follow the Bezier trajectory (control/swing_trajectory.py) from where they lifted
-off to the footstep planner's foothold: the motor command's joint targets are the leg
-inverse kinematics of the reference (the motors' PD tracks it), and the feed-forward torque
-is a Cartesian impedance tau = J^T R_BW (Kp (p_ref - p) + Kd (v_ref - v)).
+Swing legs follow the swing controller's references (control/swing_controller.py, the same
+the WBIC follows): the motor command's joint targets are the leg inverse kinematics of the
+reference (the motors' PD tracks it), and the feed-forward torque is a Cartesian impedance
+tau = J^T R_BW (Kp (p_ref - p) + Kd (v_ref - v)).
 Stance legs apply the MPC's ground reaction force: tau = -J^T R_BW f (J the foot Jacobian in
 the base frame, f in world), with joint targets at the measured state so the motor PD adds
 only damping. Every leg also gets the gravity torque of its own links, g_j(q) (Pinocchio):
@@ -17,10 +17,11 @@ import numpy as np
 import pinocchio
 from pydrake.systems.framework import LeafSystem
 
+from quad_drake.common.rates import CONTROL_PERIOD
+from quad_drake.common.parameters import parameter, validate_fields
 from quad_drake.common.rotations import cross_rows, rotation_from_quaternion
 from quad_drake.common.timing import timed
 from quad_drake.control import motor_command
-from quad_drake.control.swing_trajectory import latch_liftoff, swing_reference
 from quad_drake.robot.leg_kinematics import (
     damped_inverse_apply,
     foot_positions_in_base,
@@ -31,24 +32,20 @@ from quad_drake.robot.leg_kinematics import (
 
 @dataclasses.dataclass
 class LegControllerParams:
-    """swing_height [m]: apex above the higher end point. kp_swing [N/m], kd_swing [N s/m]:
-    Cartesian impedance in swing. kp_joint_swing, kd_joint_swing: the motors' joint PD in
-    swing, around the reference's inverse kinematics. kd_joint_stance: joint damping in
-    stance (no stiffness: the force comes from the MPC). period [s]: control period."""
+    """Gains of MIT's leg control (YAML key controller.legs). kp_swing [N/m], kd_swing
+    [N s/m]: Cartesian impedance in swing. kp_joint_swing [N m/rad], kd_joint_swing
+    [N m s/rad]: the motors' joint PD in swing, around the reference's inverse kinematics.
+    kd_joint_stance [N m s/rad]: joint damping in stance (no stiffness: the force comes from
+    the MPC)."""
 
-    swing_height: float = 0.08
-    kp_swing: float = 500.0
-    kd_swing: float = 10.0
-    kp_joint_swing: float = 20.0
-    kd_joint_swing: float = 0.8
-    kd_joint_stance: float = 0.0
-    period: float = 0.002
+    kp_swing: float = parameter(500.0, minimum=0.0, unit="N/m")
+    kd_swing: float = parameter(10.0, minimum=0.0, unit="N s/m")
+    kp_joint_swing: float = parameter(20.0, minimum=0.0, unit="N m/rad")
+    kd_joint_swing: float = parameter(0.8, minimum=0.0, unit="N m s/rad")
+    kd_joint_stance: float = parameter(0.0, minimum=0.0, unit="N m s/rad")
 
-    def validate(self):
-        if self.swing_height <= 0:
-            raise ValueError("controller.legs.swing_height: must be > 0")
-        if self.kp_swing < 0 or self.kd_swing < 0:
-            raise ValueError("controller.legs.kp_swing/kd_swing: must be >= 0")
+    def validate(self, prefix: str = "controller.legs."):
+        validate_fields(self, prefix)
 
 
 class LegController(LeafSystem):
@@ -62,20 +59,19 @@ class LegController(LeafSystem):
         - joint_positions
         - joint_velocities
         - contact
-        - swing_progress
-        - swing_duration
-        - footholds
+        - foot_references
         - foot_forces
         output_ports:
         - motor_command
-        - swing_reference
 
-    foot_forces: MPC ground reaction forces (12, world). swing_reference: p_WF reference
-    of every leg (12; a stance leg's is its foot).
+    foot_references (36): [p_ref, v_ref, a_ref] of the feet (world; the swing controller's).
+    foot_forces: MPC ground reaction forces (12, world).
     """
 
-    def __init__(self, *, robot, params: LegControllerParams):
+    def __init__(self, *, robot, params: LegControllerParams,
+                 period: float = CONTROL_PERIOD):
         super().__init__()
+        params.validate()
         self.set_name("leg_controller")
         self._robot = robot
         self._params = params
@@ -88,21 +84,13 @@ class LegController(LeafSystem):
         self.joint_positions_input = self.DeclareVectorInputPort("joint_positions", 12)
         self.joint_velocities_input = self.DeclareVectorInputPort("joint_velocities", 12)
         self.contact_input = self.DeclareVectorInputPort("contact", 4)
-        self.swing_progress_input = self.DeclareVectorInputPort("swing_progress", 4)
-        self.swing_duration_input = self.DeclareVectorInputPort("swing_duration", 4)
-        self.footholds_input = self.DeclareVectorInputPort("footholds", 12)
+        self.foot_references_input = self.DeclareVectorInputPort("foot_references", 36)
         self.foot_forces_input = self.DeclareVectorInputPort("foot_forces", 12)
-        # State: lift-off points (12), previous contact flags (4), command (36), reference (12).
-        self._liftoff = self.DeclareDiscreteState(12)
-        self._previous_contact = self.DeclareDiscreteState(np.ones(4))
         self._command = self.DeclareDiscreteState(motor_command.MOTOR_COMMAND_SIZE)
-        self._reference = self.DeclareDiscreteState(12)
         self.DeclareInitializationDiscreteUpdateEvent(self._calc_update)
         self.DeclarePeriodicDiscreteUpdateEvent(
-            params.period, 0.0, timed("leg_controller")(self._calc_update))
+            period, 0.0, timed("leg_controller")(self._calc_update))
         self.motor_command_output = self.DeclareStateOutputPort("motor_command", self._command)
-        self.swing_reference_output = self.DeclareStateOutputPort(
-            "swing_reference", self._reference)
 
     def _calc_update(self, context, state):
         robot = self._robot
@@ -119,16 +107,8 @@ class LegController(LeafSystem):
         # Foot velocity in world: v_B + w x r + R (J qdot).
         v_WF = v_W + cross_rows(w_W, p_WF - p_WB) + v_BF_rel @ R_WB.T
 
-        was_stance = context.get_discrete_state(self._previous_contact).get_value() > 0.5
-        liftoff = latch_liftoff(
-            context.get_discrete_state(self._liftoff).get_value().reshape(4, 3), p_WF,
-            contact, was_stance)
-
-        progress = self.swing_progress_input.Eval(context)
-        duration = np.maximum(self.swing_duration_input.Eval(context), 1e-3)
-        footholds = self.footholds_input.Eval(context).reshape(4, 3)
-        p_ref, v_ref, _ = swing_reference(liftoff, footholds, self._params.swing_height,
-                                          progress, duration)
+        references = self.foot_references_input.Eval(context).reshape(3, 4, 3)
+        p_ref, v_ref = references[0], references[1]
         forces_W = self.foot_forces_input.Eval(context).reshape(4, 3)
         swing_force_W = (self._params.kp_swing * (p_ref - p_WF)
                          + self._params.kd_swing * (v_ref - v_WF))
@@ -145,15 +125,11 @@ class LegController(LeafSystem):
         stance_joints = np.repeat(contact, 3)
         q_desired = np.where(stance_joints, q, q_swing)
         v_desired = np.where(stance_joints, 0.0, qdot_swing)
-        state.get_mutable_vector(self._liftoff).SetFromVector(liftoff.reshape(12))
-        state.get_mutable_vector(self._previous_contact).SetFromVector(contact.astype(float))
         params = self._params
         kp = np.where(stance_joints, 0.0, params.kp_joint_swing)
         kd = np.where(stance_joints, params.kd_joint_stance, params.kd_joint_swing)
         state.get_mutable_vector(self._command).SetFromVector(
             motor_command.pack(q_desired, v_desired, kp, kd, tau))
-        reference = np.where(contact[:, None], p_WF, p_ref)
-        state.get_mutable_vector(self._reference).SetFromVector(reference.reshape(12))
 
     def _leg_gravity_torques(self, quaternion_wxyz, joint_positions) -> np.ndarray:
         """g_j(q): the joint rows of the generalized gravity at this attitude."""

@@ -18,6 +18,7 @@ import dataclasses
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
+from quad_drake.common.rates import CONTROL_PERIOD
 from quad_drake.common.timing import timed
 from quad_drake.control import motor_command
 from quad_drake.robot.leg_kinematics import (
@@ -33,12 +34,10 @@ GRAVITY = 9.81
 @dataclasses.dataclass
 class StandControllerParams:
     """rise_duration [s]: time to go from the start crouch to the nominal stance.
-    period [s]: control period (500 Hz, as the paper's low-level loop).
     height_offset [m]: added to the model's nominal base height.
     kp [N m/rad], kd [N m s/rad]: the joint PD gains sent to the motors."""
 
     rise_duration: float = 1.0
-    period: float = 0.002
     height_offset: float = 0.0
     kp: float = 60.0
     kd: float = 2.0
@@ -46,8 +45,6 @@ class StandControllerParams:
     def validate(self):
         if self.rise_duration <= 0:
             raise ValueError("controller.stand.rise_duration: must be > 0")
-        if not 0 < self.period <= 0.02:
-            raise ValueError("controller.stand.period: must be in (0, 0.02] s")
         if self.kp < 0 or self.kd < 0:
             raise ValueError("controller.stand.kp/kd: must be >= 0")
 
@@ -74,8 +71,10 @@ class StandController(LeafSystem):
     `period`.
     """
 
-    def __init__(self, *, robot, params: StandControllerParams):
+    def __init__(self, *, robot, params: StandControllerParams,
+                 period: float = CONTROL_PERIOD):
         super().__init__()
+        self._period = period
         self.set_name("stand_controller")
         self._robot = robot
         self._params = params
@@ -87,7 +86,7 @@ class StandController(LeafSystem):
         self._command = self.DeclareDiscreteState(motor_command.MOTOR_COMMAND_SIZE)
         self.DeclareInitializationDiscreteUpdateEvent(self._calc_initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(
-            params.period, 0.0, timed("stand_controller")(self._calc_update))
+            self._period, 0.0, timed("stand_controller")(self._calc_update))
         self.motor_command_output = self.DeclareStateOutputPort("motor_command", self._command)
 
     def _calc_initialize(self, context, state):

@@ -44,6 +44,7 @@ import math
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
+from quad_drake.common.rates import CONTROL_PERIOD
 from quad_drake.common.rotations import rotation_from_quaternion
 from quad_drake.common.timing import timed
 
@@ -70,7 +71,6 @@ class ContactDetectorParams:
         (0: none).
     observer_gain [1/s]: K of the momentum observer (mode "momentum"); 1 / K is its time
         constant; observer_gain * period must be <= 1.
-    period [s]: detector tick (500 Hz, as the paper's low-level loop).
     """
 
     mode: str = "force"
@@ -80,15 +80,11 @@ class ContactDetectorParams:
     debounce_off_ticks: int = 2
     filter_time_constant: float = 0.0
     observer_gain: float = 100.0
-    period: float = 0.002
 
     def validate(self):
         if self.mode not in MODES:
             raise ValueError(f"controller.contact.mode: unknown mode {self.mode!r} "
                              f"(choose one of {', '.join(MODES)})")
-        if not 0 < self.period <= 0.02:
-            raise ValueError(f"controller.contact.period: must be in (0, 0.02] s, "
-                             f"got {self.period}")
         if not (math.isfinite(self.on_threshold) and self.on_threshold > 0):
             raise ValueError(f"controller.contact.on_threshold: must be > 0 N, "
                              f"got {self.on_threshold}")
@@ -110,11 +106,6 @@ class ContactDetectorParams:
         if not (math.isfinite(self.observer_gain) and self.observer_gain > 0):
             raise ValueError(f"controller.contact.observer_gain: must be > 0 1/s, "
                              f"got {self.observer_gain}")
-        if self.observer_gain * self.period > 1.0:
-            raise ValueError(
-                f"controller.contact.observer_gain: observer_gain * period must be <= 1 "
-                f"(gain <= {1.0 / self.period:g} 1/s at period {self.period}), "
-                f"got {self.observer_gain}")
 
 
 # Layout of the momentum observer's discrete state.
@@ -163,15 +154,22 @@ class ContactDetector(LeafSystem):
     and contact is 0 until then.
     """
 
-    def __init__(self, *, robot, params: ContactDetectorParams):
+    def __init__(self, *, robot, params: ContactDetectorParams,
+                 period: float = CONTROL_PERIOD):
         super().__init__()
+        self._period = period
+        if params.observer_gain * period > 1.0:
+            raise ValueError(
+                f"controller.contact.observer_gain: observer_gain * controller.period must be "
+                f"<= 1 (gain <= {1.0 / period:g} 1/s at period {period}), "
+                f"got {params.observer_gain}")
         params.validate()
         self.set_name("contact_detector")
         self._robot = robot
         self._params = params
         self._momentum = params.mode == "momentum"
         tau = params.filter_time_constant
-        self._filter_alpha = 1.0 if tau == 0 else params.period / (tau + params.period)
+        self._filter_alpha = 1.0 if tau == 0 else self._period / (tau + self._period)
         if self._momentum:
             self._setup_momentum_model(robot)
 
@@ -192,7 +190,7 @@ class ContactDetector(LeafSystem):
         if not self._momentum:
             self.DeclareInitializationDiscreteUpdateEvent(self._calc_initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(
-            params.period, 0.0, timed("contact_detector")(self._calc_update))
+            self._period, 0.0, timed("contact_detector")(self._calc_update))
 
         self.contact_output = self.DeclareStateOutputPort("contact", self._contact_index)
         self.contact_force_filtered_output = self.DeclareStateOutputPort(
@@ -261,7 +259,7 @@ class ContactDetector(LeafSystem):
         p = momentum[rows]
 
         x = context.get_discrete_state(self._observer_index).get_value()
-        dt = self._params.period
+        dt = self._period
         gain = self._params.observer_gain
         if x[_STARTED] < 0.5:
             residual = -(tau + h)  # at rest: dp/dt = 0

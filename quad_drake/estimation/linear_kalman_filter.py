@@ -21,8 +21,8 @@ The second is the base velocity implied by a planted foot; the third holds a sta
 height.
 
 A planted foot is a sphere (radius r, from the model) that rolls as its calf turns: its
-centre moves at v_roll = w_calf,W x (r z_W) (the Cheetah takes it as still: rolling_feet
-false). Ignoring it, the A1's estimate fell 4 cm behind the true base within 1.5 s of
+centre moves at v_roll = w_calf,W x (r z_W) (the Cheetah takes it as still: the constructor's
+rolling_feet false). Ignoring it, the A1's estimate fell 4 cm behind the true base within 1.5 s of
 trotting (the centre moves r times the calf's swing angle, about 1 cm, every stance), which
 an elevation map fused through the estimate smears across treads.
 
@@ -54,6 +54,8 @@ import dataclasses
 import numpy as np
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
+from quad_drake.common.parameters import parameter, validate_fields
+from quad_drake.common.rates import CONTROL_PERIOD
 from quad_drake.common.rotations import cross_rows, rotation_from_quaternion
 from quad_drake.common.timing import timed
 from quad_drake.robot.leg_kinematics import foot_positions_in_base, leg_jacobians_in_base
@@ -78,7 +80,6 @@ class LinearKalmanFilterParams:
     on the synthetic trot of the tests: about 0.25 cm/s of height drift at 100, under
     0.05 cm/s at 1000).
 
-    period [s]: update period (500 Hz, as the paper's low-level loop).
     process_noise_position [m/sqrt(s)]: random walk of p_WB beyond v dt (Q = sigma^2 dt).
     process_noise_velocity [m/s/sqrt(s)]: accelerometer noise and bias, and gravity leaking
         through orientation error (Q = sigma^2 dt).
@@ -94,48 +95,35 @@ class LinearKalmanFilterParams:
         foot is free, its measurements effectively ignored).
     trust_window [-]: stance-progress fraction over which trust ramps up after touchdown and
         down before lift-off; 0 trusts every stance leg fully.
-    initial_x, initial_y [m]: base position in W at start (the scenario's initial_state).
-    initial_ground_height [m]: terrain height under the lowest foot at start; the base's
-        initial height is computed from the leg kinematics with that foot's sphere resting
-        on it.
     initial_position_std [m], initial_velocity_std [m/s]: initial covariance of the base
         and feet positions and of the base velocity (initial velocity 0: at rest).
-    rolling_feet: planted feet roll (see the module docstring); false = still (Cheetah).
     """
 
-    period: float = 0.002
-    process_noise_position: float = 0.03
-    process_noise_velocity: float = 0.1
-    process_noise_foot: float = 0.045
-    measurement_noise_kinematic_position: float = 0.03
-    measurement_noise_kinematic_velocity: float = 0.3
-    measurement_noise_foot_height: float = 0.03
-    high_suspicion_factor: float = 1000.0
-    trust_window: float = 0.2
-    initial_x: float = 0.0
-    initial_y: float = 0.0
-    initial_ground_height: float = 0.0
-    initial_position_std: float = 0.01
-    initial_velocity_std: float = 0.1
-    rolling_feet: bool = True
+    process_noise_position: float = parameter(0.03, greater_than=0.0, unit="m/sqrt(s)")
+    process_noise_velocity: float = parameter(0.1, greater_than=0.0, unit="m/s/sqrt(s)")
+    process_noise_foot: float = parameter(0.045, greater_than=0.0, unit="m/sqrt(s)")
+    measurement_noise_kinematic_position: float = parameter(0.03, greater_than=0.0, unit="m")
+    measurement_noise_kinematic_velocity: float = parameter(0.3, greater_than=0.0,
+                                                            unit="m/s")
+    measurement_noise_foot_height: float = parameter(0.03, greater_than=0.0, unit="m")
+    high_suspicion_factor: float = parameter(1000.0, minimum=0.0)
+    trust_window: float = parameter(0.2, minimum=0.0, maximum=0.5)
+    initial_position_std: float = parameter(0.01, greater_than=0.0, unit="m")
+    initial_velocity_std: float = parameter(0.1, greater_than=0.0, unit="m/s")
 
-    def validate(self):
-        if not 0 < self.period <= 0.02:
-            raise ValueError("controller.estimator.period: must be in (0, 0.02] s")
-        for key in ("process_noise_position", "process_noise_velocity", "process_noise_foot",
-                    "measurement_noise_kinematic_position",
-                    "measurement_noise_kinematic_velocity", "measurement_noise_foot_height",
-                    "initial_position_std", "initial_velocity_std"):
-            value = getattr(self, key)
-            if not (np.isfinite(value) and value > 0):
-                raise ValueError(f"controller.estimator.{key}: must be > 0")
-        if not (np.isfinite(self.high_suspicion_factor) and self.high_suspicion_factor >= 0):
-            raise ValueError("controller.estimator.high_suspicion_factor: must be >= 0")
-        if not 0 <= self.trust_window <= 0.5:
-            raise ValueError("controller.estimator.trust_window: must be in [0, 0.5]")
-        for key in ("initial_x", "initial_y", "initial_ground_height"):
-            if not np.isfinite(getattr(self, key)):
-                raise ValueError(f"controller.estimator.{key}: must be finite")
+    def validate(self, prefix: str = "controller.kalman."):
+        validate_fields(self, prefix)
+
+
+@dataclasses.dataclass
+class StartOnMap:
+    """Where the robot starts, as a real robot is told its start pose on the map: the base
+    origin's x, y [m] in W, and the terrain height [m] under its lowest foot (the base's
+    initial height follows from the leg kinematics with that foot's sphere resting on it)."""
+
+    x: float = 0.0
+    y: float = 0.0
+    ground_height: float = 0.0
 
 
 def stance_trust(contact, stance_progress, trust_window: float) -> np.ndarray:
@@ -189,14 +177,21 @@ class LinearKalmanFilter(LeafSystem):
     t = k period, k >= 1, each update fusing the inputs at that instant.
     """
 
-    def __init__(self, *, robot, params: LinearKalmanFilterParams):
+    def __init__(self, *, robot, params: LinearKalmanFilterParams,
+                 start: StartOnMap | None = None, rolling_feet: bool = True,
+                 period: float = CONTROL_PERIOD):
+        """start: where the robot starts (default: the origin on ground at 0 m);
+        rolling_feet: planted feet roll (module docstring; false: still, the Cheetah's)."""
         super().__init__()
+        self._period = period
+        self._start = StartOnMap() if start is None else start
+        self._rolling_feet = rolling_feet
         params.validate()
         self.set_name("state_estimator")
         self._robot = robot
         self._foot_radius = robot.foot_radius
         self._params = params
-        dt = params.period
+        dt = self._period
 
         self.imu_orientation_input = self.DeclareVectorInputPort("imu_orientation", 4)
         self.imu_angular_velocity_input = self.DeclareVectorInputPort("imu_angular_velocity", 3)
@@ -300,12 +295,12 @@ class LinearKalmanFilter(LeafSystem):
         discrete_state.get_mutable_vector(self._initialized).SetFromVector([1.0])
 
     def _initial_estimate(self, R_WB, joint_positions):
-        """(x, P): base at (initial_x, initial_y) with the lowest foot on the ground, at rest."""
+        """(x, P): the base at the start's x, y with the lowest foot on the ground, at rest."""
         params = self._params
         p_rel_W = foot_positions_in_base(self._robot, joint_positions) @ R_WB.T
-        base_z = (params.initial_ground_height + self._robot.foot_radius
-                  - float(p_rel_W[:, 2].min()))
-        p_WB = np.array([params.initial_x, params.initial_y, base_z])
+        start = self._start
+        base_z = start.ground_height + self._robot.foot_radius - float(p_rel_W[:, 2].min())
+        p_WB = np.array([start.x, start.y, base_z])
         x = np.concatenate([p_WB, np.zeros(3), (p_WB + p_rel_W).reshape(-1)])
         P = np.diag(np.concatenate([
             np.full(3, params.initial_position_std**2),
@@ -354,7 +349,7 @@ class LinearKalmanFilter(LeafSystem):
         x = self._A @ x + self._B @ a_W
         trust = stance_trust(inputs["contact"], inputs["progress"], params.trust_window)
         v_roll_W = self._rolling_velocity(R_WB, inputs)
-        x[6:18] += (trust[:, None] * v_roll_W).reshape(-1) * params.period
+        x[6:18] += (trust[:, None] * v_roll_W).reshape(-1) * self._period
         suspicion = 1.0 + (1.0 - trust) * params.high_suspicion_factor
         Q = np.concatenate([self._Q_base, np.repeat(self._Q_foot * suspicion, 3)])
         P = self._A @ P @ self._A.T
@@ -404,7 +399,7 @@ class LinearKalmanFilter(LeafSystem):
     def _rolling_velocity(self, R_WB, inputs) -> np.ndarray:
         """v_roll (4x3, W) of each foot's centre if it rolls on a level surface: w_calf x r z_W,
         w_calf = w_B + qdot_hip x_B + (qdot_thigh + qdot_calf) R_x(q_hip) y_B."""
-        if not self._params.rolling_feet:
+        if not self._rolling_feet:
             return np.zeros((NUM_LEGS, 3))
         q = inputs["q"].reshape(NUM_LEGS, 3)
         dq = inputs["dq"].reshape(NUM_LEGS, 3)

@@ -28,6 +28,7 @@ import dataclasses
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
+from quad_drake.common.rates import CONTROL_PERIOD
 from quad_drake.common.config_loading import require_non_negative
 from quad_drake.common.timing import timed
 
@@ -44,27 +45,23 @@ class MassEstimatorParams:
         controller's schedule).
     max_deviation: the scale's clamp around 1 (a reading far off is a sensor fault, not a
         payload).
-    period [s]: sampling period (the foot sensors' and the IMU's 500 Hz).
     """
 
     enabled: bool = False
     window_start: float = 0.5
     window_end: float = 1.0
     max_deviation: float = 0.3
-    period: float = 0.002
 
     def validate(self):
         prefix = "controller.mass."
         require_non_negative(self, prefix,
-                             ("window_start", "window_end", "max_deviation", "period"))
+                             ("window_start", "window_end", "max_deviation"))
         if not self.window_end > self.window_start:
             raise ValueError(f"{prefix}window_end: must be after window_start "
                              f"({self.window_start} s), got {self.window_end}")
         if not 0 < self.max_deviation < 1:
             raise ValueError(f"{prefix}max_deviation: must be in (0, 1), "
                              f"got {self.max_deviation}")
-        if not self.period > 0:
-            raise ValueError(f"{prefix}period: must be > 0 s, got {self.period}")
 
 
 class MassEstimator(LeafSystem):
@@ -85,8 +82,10 @@ class MassEstimator(LeafSystem):
     mass_scale (1): m_hat / m_model, 1 until the window ends.
     """
 
-    def __init__(self, *, robot, params: MassEstimatorParams):
+    def __init__(self, *, robot, params: MassEstimatorParams,
+                 period: float = CONTROL_PERIOD):
         super().__init__()
+        self._period = period
         params.validate()
         self.set_name("mass_estimator")
         self._params = params
@@ -99,7 +98,7 @@ class MassEstimator(LeafSystem):
         self._scale = self.DeclareDiscreteState(np.ones(1))
         if params.enabled:
             self.DeclarePeriodicDiscreteUpdateEvent(
-                params.period, 0.0, timed("mass_estimator")(self._calc_update))
+                self._period, 0.0, timed("mass_estimator")(self._calc_update))
         self.mass_scale_output = self.DeclareStateOutputPort("mass_scale", self._scale)
 
     def _calc_update(self, context, state):

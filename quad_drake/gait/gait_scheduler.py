@@ -118,7 +118,7 @@ class GaitSchedulerParams:
             raise ValueError(f"controller.gait: unknown gait {self.gait!r} "
                              f"(choose one of {', '.join(gait_names)})")
         if not 0 < self.period <= 0.02:
-            raise ValueError(f"controller.schedule.period: must be in (0, 0.02] s, got {self.period}")
+            raise ValueError(f"controller.period: must be in (0, 0.02] s, got {self.period}")
         if not self.cycle_duration > 0:
             raise ValueError(
                 f"controller.schedule.cycle_duration: must be > 0, got {self.cycle_duration}")

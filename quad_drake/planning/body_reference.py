@@ -23,6 +23,7 @@ import math
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from quad_drake.common.rates import CONTROL_PERIOD
 from quad_drake.common.config_loading import require_non_negative
 from quad_drake.common.rotations import (
     cross,
@@ -79,7 +80,6 @@ class BodyReferenceParams:
     plane_max_roll: float = 0.1
     max_leg_extension: float = 0.0
     lowest_base_above_feet: float = 0.15
-    period: float = 0.002
 
     def validate(self):
         if self.plane_time_constant < 0:
@@ -152,12 +152,14 @@ class BodyReference(LeafSystem):
     def __init__(self, *, robot, params: BodyReferenceParams, horizon_steps: int,
                  mpc_dt: float, walking_plane: bool = False,
                  heuristics: PitchRollHeuristics = None,
-                 global_height: GlobalHeightLine = None):
+                 global_height: GlobalHeightLine = None,
+                 period: float = CONTROL_PERIOD):
         """walking_plane: height, pitch and roll from the walking plane (eq. 6-8).
         heuristics: the velocity heuristics' coefficients, or None for none.
         global_height: the known obstacle's ground line (Fig. 4), or None: height and
         pitch from it instead (roll still from the walking plane when that is on)."""
         super().__init__()
+        self._period = period
         self.set_name("body_reference")
         self._params = params
         # The height, pitch and roll come from the plane state (filtered) when either the
@@ -186,7 +188,7 @@ class BodyReference(LeafSystem):
         self._desired = self.DeclareDiscreteState(_STATE_SIZE)
         self.DeclareInitializationDiscreteUpdateEvent(self._calc_initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(
-            params.period, 0.0, timed("body_reference")(self._calc_update))
+            self._period, 0.0, timed("body_reference")(self._calc_update))
         self.mpc_state_output = self.DeclareVectorOutputPort(
             "mpc_state", 12, self._calc_mpc_state)
         self.reference_trajectory_output = self.DeclareVectorOutputPort(
@@ -211,7 +213,7 @@ class BodyReference(LeafSystem):
 
     def _calc_update(self, context, state):
         params = self._params
-        dt = params.period
+        dt = self._period
         desired = context.get_discrete_state(self._desired).get_value().copy()
         x0 = mpc_state_from_base_state(self.base_state_input.Eval(context), self._p_BC)
         command = self.command_input.Eval(context)

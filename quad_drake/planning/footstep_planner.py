@@ -37,6 +37,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from quad_drake.common.rates import CONTROL_PERIOD
 from quad_drake.common.rotations import roll_pitch_yaw
 from quad_drake.common.timing import timed
 from quad_drake.terrain.terrain_map import (
@@ -96,7 +97,6 @@ class FootstepPlannerParams:
     touchdown_tolerance: float = 0.05
     search_radius: float = 0.15
     leader_history: int = 4
-    period: float = 0.002
     longitudinal_inset: float = 0.0
 
     def validate(self):
@@ -132,8 +132,6 @@ class FootstepPlannerParams:
             raise ValueError("controller.footstep.snap_radius: must be > 0 m")
         if not isinstance(self.leader_history, int) or self.leader_history < 1:
             raise ValueError("controller.footstep.leader_history: must be an integer >= 1")
-        if not self.period > 0:
-            raise ValueError("controller.footstep.period: must be > 0 s")
         if not 0 <= self.longitudinal_inset < 0.15:
             raise ValueError("controller.footstep.longitudinal_inset: must be in [0, 0.15) m")
 
@@ -291,9 +289,11 @@ class FootstepPlanner(LeafSystem):
     touchdown points (updated every period from contact and foot_positions).
     """
 
-    def __init__(self, *, robot, params: FootstepPlannerParams, terrain_map: bool = False):
+    def __init__(self, *, robot, params: FootstepPlannerParams, terrain_map: bool = False,
+                 period: float = CONTROL_PERIOD):
         """terrain_map: the terrain_map input will be connected (perception)."""
         super().__init__()
+        self._period = period
         self.set_name("footstep_planner")
         self._params = params
         self._p_BS = robot.p_BS
@@ -325,7 +325,7 @@ class FootstepPlanner(LeafSystem):
         if (params.follow_the_leader or params.foothold_height == "liftoff" or terrain_map
                 or params.blocked_distance > 0):
             self.DeclareInitializationDiscreteUpdateEvent(self._calc_record)
-            self.DeclarePeriodicDiscreteUpdateEvent(params.period, 0.0, self._calc_record)
+            self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._calc_record)
         self.footholds_output = self.DeclareVectorOutputPort(
             "footholds", 12, timed("footstep_planner")(self._calc_footholds))
         self.swing_heights_output = self.DeclareVectorOutputPort(

@@ -1,4 +1,4 @@
-"""control/friction_cone.py: the friction pyramid's rows, its violation and the clip."""
+"""control/contact_force_limits.py: the friction pyramid's rows, its violation and the clip."""
 
 import math
 import unittest
@@ -6,7 +6,7 @@ import unittest
 import numpy as np
 from numpy.testing import assert_allclose
 
-from quad_drake.control.friction_cone import (
+from quad_drake.control.contact_force_limits import (
     clip_into_cone,
     foot_constraint_rows,
     friction_rows,

@@ -58,7 +58,6 @@ class TestContactDetectorParams(unittest.TestCase):
         params.validate()
         self.assertEqual(params.mode, "force")
         self.assertLess(params.off_threshold, params.on_threshold)
-        self.assertEqual(params.period, PERIOD)
 
     def test_yaml(self):
         params = yaml_load_typed(
@@ -74,8 +73,6 @@ class TestContactDetectorParams(unittest.TestCase):
     def test_validate_names_the_key(self):
         cases = [
             ("mode", dict(mode="pressure")),
-            ("period", dict(period=0.0)),
-            ("period", dict(period=0.5)),
             ("on_threshold", dict(on_threshold=0.0)),
             ("on_threshold", dict(on_threshold=float("nan"))),
             ("off_threshold", dict(off_threshold=-1.0)),
@@ -87,12 +84,15 @@ class TestContactDetectorParams(unittest.TestCase):
             ("debounce_off_ticks", dict(debounce_off_ticks=True)),
             ("filter_time_constant", dict(filter_time_constant=-0.01)),
             ("observer_gain", dict(observer_gain=0.0)),
-            ("observer_gain", dict(observer_gain=600.0)),  # gain * period > 1
         ]
         for key, changes in cases:
             with self.subTest(key=key, changes=changes):
                 with self.assertRaisesRegex(ValueError, rf"^controller\.contact\.{key}: "):
                     _params(**changes).validate()
+
+    def test_observer_gain_is_bounded_by_the_period(self):
+        with self.assertRaisesRegex(ValueError, r"^controller\.contact\.observer_gain: "):
+            ContactDetector(robot=None, params=_params(observer_gain=600.0), period=PERIOD)
 
     def test_constructor_validates(self):
         with self.assertRaisesRegex(ValueError, r"^controller\.contact\.off_threshold: "):

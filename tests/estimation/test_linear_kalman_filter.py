@@ -22,6 +22,7 @@ from quad_drake.estimation.ground_truth import GroundTruthEstimator
 from quad_drake.estimation.linear_kalman_filter import (
     LinearKalmanFilter,
     LinearKalmanFilterParams,
+    StartOnMap,
 )
 from quad_drake.robot.drake_plant import add_robot_to_plant
 from quad_drake.robot.leg_kinematics import (
@@ -190,10 +191,13 @@ class TestLinearKalmanFilter(unittest.TestCase):
     def setUpClass(cls):
         cls.robot = Robot(RobotConfig("a1"))
 
-    def _make(self, **overrides):
+    def _make(self, *, rolling_feet=False, initial_x=0.0, initial_y=0.0,
+              initial_ground_height=0.0, **overrides):
         # The synthetic feet are points: a planted one does not roll.
-        overrides.setdefault("rolling_feet", False)
-        return LinearKalmanFilter(robot=self.robot, params=LinearKalmanFilterParams(**overrides))
+        return LinearKalmanFilter(
+            robot=self.robot, params=LinearKalmanFilterParams(**overrides),
+            start=StartOnMap(x=initial_x, y=initial_y, ground_height=initial_ground_height),
+            rolling_feet=rolling_feet)
 
     def test_ports(self):
         """Port names and sizes, and the system's name."""
@@ -216,10 +220,11 @@ class TestLinearKalmanFilter(unittest.TestCase):
                     estimator.GetOutputPort(name).get_index()))
 
     def test_invalid_params(self):
-        for key, value in (("period", 0.0), ("process_noise_velocity", -1.0),
+        for key, value in (("initial_velocity_std", float("nan")),
+                           ("process_noise_velocity", -1.0),
                            ("measurement_noise_foot_height", 0.0), ("trust_window", 0.7),
                            ("high_suspicion_factor", -1.0)):
-            with self.assertRaisesRegex(ValueError, f"controller.estimator.{key}:"):
+            with self.assertRaisesRegex(ValueError, f"controller.kalman.{key}:"):
                 LinearKalmanFilterParams(**{key: value}).validate()
 
     def test_static_stance(self):

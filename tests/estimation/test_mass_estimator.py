@@ -6,7 +6,7 @@ import numpy as np
 from numpy.testing import assert_allclose
 from pydrake.systems.analysis import Simulator
 
-from quad_drake.control.controller_diagram import ControllerConfig
+from quad_drake.control.controller_config import ControllerConfig
 from quad_drake.estimation.mass_estimator import (
     MassEstimator,
     MassEstimatorParams,
@@ -76,7 +76,6 @@ class TestMassEstimator(unittest.TestCase):
     def test_bad_parameters_name_the_key(self):
         for overrides, key in (({"window_end": 0.4}, "window_end"),
                                ({"max_deviation": 1.0}, "max_deviation"),
-                               ({"period": 0.0}, "period"),
                                ({"window_start": float("nan")}, "window_start")):
             with self.subTest(key=key):
                 with self.assertRaisesRegex(ValueError, f"controller.mass.{key}"):

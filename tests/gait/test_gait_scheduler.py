@@ -136,7 +136,7 @@ class TestGaitSchedulerParams(unittest.TestCase):
         cases = [(dict(cycle_duration=0.0), "controller.schedule.cycle_duration"),
                  (dict(cycle_duration=-0.3), "controller.schedule.cycle_duration"),
                  (dict(gait="gallop"), "controller.gait"),
-                 (dict(period=0.0), "controller.schedule.period"),
+                 (dict(period=0.0), "controller.period"),
                  (dict(start_time=-1.0), "controller.schedule.start_time"),
                  (dict(mpc_dt=0.0), "controller.mpc.dt"),
                  (dict(horizon_steps=0), "controller.mpc.horizon_steps"),

@@ -7,7 +7,7 @@ import numpy as np
 import numpy.testing as npt
 from pydrake.common.value import AbstractValue
 
-from quad_drake.control.controller_diagram import ControllerConfig
+from quad_drake.control.controller_config import ControllerConfig
 from quad_drake.planning.speed_limit import SpeedLimitParams, TerrainSpeedLimit, strip_rise
 from quad_drake.terrain.terrain_map import ElevationMap, TerrainMapParams
 
