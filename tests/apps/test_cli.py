@@ -7,6 +7,8 @@ import tempfile
 import unittest
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -16,6 +18,7 @@ def _simulate(*args):
 
 
 class TestSimulateCli(unittest.TestCase):
+    @pytest.mark.slow
     def test_report_and_resolved_scenario_are_written(self):
         """--report writes every report key DESIGN.md lists, and the resolved scenario."""
         with tempfile.TemporaryDirectory() as out:
@@ -37,6 +40,7 @@ class TestSimulateCli(unittest.TestCase):
             resolved = Path(out) / "r.scenario.yaml"
             self.assertIn("seed: 7", resolved.read_text())
 
+    @pytest.mark.slow
     def test_bad_input_exits_2_naming_the_key(self):
         for text, key in (("terrain: !Stairs {step_height: -0.1}", "terrain.step_height"),
                           ("robot: {name: spot}", "robot.name"),

@@ -6,10 +6,13 @@ import tempfile
 import unittest
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
 class TestDiagramsFresh(unittest.TestCase):
+    @pytest.mark.slow
     def test_committed_dot_files_are_fresh(self):
         """Every scenario has a .dot and .svg in diagrams/, and the .dot is up to date."""
         with tempfile.TemporaryDirectory() as out:
@@ -27,6 +30,7 @@ class TestDiagramsFresh(unittest.TestCase):
 
 
 class TestModelsFresh(unittest.TestCase):
+    @pytest.mark.slow
     def test_models_match_example_robot_data(self):
         """models/<robot>/<robot>.urdf is what models/generate.py makes of the installed
         example-robot-data (it only compares text, so it needs no mesh tools)."""

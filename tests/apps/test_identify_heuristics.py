@@ -8,6 +8,7 @@ import unittest
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from quad_drake.analysis.heuristics_fit import heuristics_yaml_text, identify_heuristics
 from quad_drake.analysis.statistics import fit_line
@@ -117,6 +118,7 @@ class TestIdentify(unittest.TestCase):
 
 
 class TestCli(unittest.TestCase):
+    @pytest.mark.slow
     def test_bad_input_exits_2_naming_the_flag(self):
         for args, flag in ((["--vx", "0,fast"], "--vx"),
                            (["--vy", "0,9"], "--vy"),
@@ -154,6 +156,7 @@ class TestCli(unittest.TestCase):
         self.assertEqual(join_negative_lists(["--vy", "", "--out", "f"]),
                          ["--vy", "", "--out", "f"])
 
+    @pytest.mark.slow
     def test_short_real_run(self):
         """Two X speeds, 2.5 s each (about 5 s wall on two cores): the files are written."""
         with tempfile.TemporaryDirectory() as out:

@@ -8,6 +8,7 @@ import unittest
 from pathlib import Path
 
 import numpy as np
+import pytest
 from numpy.testing import assert_allclose
 
 from quad_drake.analysis.statistics import wilson_interval
@@ -199,6 +200,7 @@ class TestCli(unittest.TestCase):
         self.assertEqual(len(lines), 1, result.stderr)
         self.assertIn(flag, lines[0])
 
+    @pytest.mark.slow
     def test_errors_name_the_flag(self):
         self.assert_error("--configs", "--configs", "baseline,fancy")
         self.assert_error("--step-heights", "--step-heights", "0.1,abc")
@@ -207,6 +209,7 @@ class TestCli(unittest.TestCase):
         self.assert_error("--workers", "--workers", "0")
         self.assert_error("--scenario", "--scenario", "trot_flat")
 
+    @pytest.mark.slow
     def test_tiny_real_sweep(self):
         with tempfile.TemporaryDirectory() as out:
             result = _app("--step-heights", "0.10", "--trials", "1", "--configs",

@@ -6,6 +6,8 @@ import tempfile
 import unittest
 from pathlib import Path
 
+import pytest
+
 from quad_drake.analysis.paired_sweeps import compare, comparison_markdown, read_trials
 from quad_drake.analysis.statistics import mcnemar_exact
 from quad_drake.analysis.sweep_outputs import OUTCOME_FIELDS
@@ -64,6 +66,7 @@ class TestCompare(unittest.TestCase):
             self.assertAlmostEqual(row["mean_steps_difference"], (0 + 3 - 2 + 4) / 4)
             self.assertAlmostEqual(row["p_value"], 1.0)
 
+    @pytest.mark.slow
     def test_cli_refuses_other_trials(self):
         with tempfile.TemporaryDirectory() as root:
             a = _write_sweep(Path(root) / "a", [(True, 5), (False, 2)])

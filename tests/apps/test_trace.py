@@ -2,6 +2,8 @@
 
 import unittest
 
+import pytest
+
 from tests.apps import run_app
 
 
@@ -10,6 +12,7 @@ def _trace(*args):
 
 
 class TestTraceCli(unittest.TestCase):
+    @pytest.mark.slow
     def test_rows_cover_the_window_and_the_feet_are_on_the_ground(self):
         result = _trace("--scenario", "trot_flat", "--duration", "1.0", "--from", "0.5",
                         "--to", "0.6", "--every", "0.05", "--quiet")
@@ -30,6 +33,7 @@ class TestTraceCli(unittest.TestCase):
         self.assertTrue(any(line.startswith("joints at a position limit") for line in lines))
         self.assertTrue(lines[-1].startswith("SUCCESS") or lines[-1].startswith("FELL"))
 
+    @pytest.mark.slow
     def test_bad_window_exits_2_in_one_line(self):
         for args, name in ((("--from", "0.6", "--to", "0.5"), "--to"),
                            (("--every", "0"), "--every"),
