@@ -127,8 +127,6 @@ def record_mpc_inputs(seconds: float) -> tuple:
 def mpc_replay(sim_seconds: float, repeats: int) -> dict:
     """The convex MPC's update + solve times [ms] per solver over at least 1000 solves
     replayed from a recorded trot (trot_flat's MPC inputs, max(sim_seconds, 10) s)."""
-    import dataclasses
-
     from quad_drake.control.convex_mpc import ConvexMpcProblem
 
     scenario, robot, records = record_mpc_inputs(max(sim_seconds, 10.0))
@@ -138,8 +136,9 @@ def mpc_replay(sim_seconds: float, repeats: int) -> dict:
     rounds = max(repeats, int(np.ceil(1000 / len(records))))
     results = {}
     for solver in ("clarabel", "osqp", "clarabel_direct"):
-        problem = ConvexMpcProblem(mass=robot.mass, inertia_B=inertia,
-                                   params=dataclasses.replace(params, solver=solver))
+        problem = ConvexMpcProblem(mass=robot.mass, inertia_B=inertia, params=params,
+                                   force_limits=scenario.controller.force_limits,
+                                   solver=solver)
         times, failures = [], 0
         for _ in range(rounds):
             for x0, reference, feet, table in records:

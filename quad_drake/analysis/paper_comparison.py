@@ -41,10 +41,10 @@ COMPARISON_RUNS = (
                   "heuristics_file: models/a1/heuristics_leg_controller.yaml}, duration: 9.0}",
                   "heuristics on"),
     ComparisonRun("obstacle_baseline", "trot_flat", _PLATFORM
-                  + "controller: {baseline: true, whole_body: {swing_height: 0.10}}, "
+                  + "controller: {baseline: true, swing: {height: 0.10}}, "
                   "duration: 5.0}", "baseline"),
     ComparisonRun("obstacle_modified", "trot_flat", _PLATFORM
-                  + "controller: {early_contact: true, whole_body: {swing_height: 0.10}}, "
+                  + "controller: {early_contact: true, swing: {height: 0.10}}, "
                   "duration: 5.0}", "modified"),
     ComparisonRun("balance_baseline", "balance_step", "{controller: {baseline: true}}",
                   "baseline"),
