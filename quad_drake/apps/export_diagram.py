@@ -1,10 +1,12 @@
-"""Writes diagrams/<scenario>.dot and .svg, the Diagram of every named scenario.
+"""Writes <scenario>.dot and .svg, the Diagram of every named scenario.
 
 The .dot text is Drake's GetGraphvizString with the process-dependent system ids renumbered
 in order of appearance, so the files only change when the wiring does; tests fail when the
-committed files are stale. SVG needs Graphviz's `dot` (Debian package graphviz).
+committed files in diagrams/ are stale, and --write-committed refreshes them (by default
+the files go to out/diagrams/, outside the tracked files). SVG needs Graphviz's `dot`
+(Debian package graphviz).
 
-    python apps/export_diagram.py [--out DIR] [--scenario NAME ...]
+    python apps/export_diagram.py [--out DIR | --write-committed] [--scenario NAME ...]
 """
 
 import argparse
@@ -20,7 +22,9 @@ from quad_drake.scenario import load_scenario, make_diagram, scenario_names
 from quad_drake.visualization.meshcat_server import start_meshcat
 
 DIAGRAMS_DIR = MODELS_DIR.parent / "diagrams"
-"""The committed diagrams, the default output folder."""
+"""The committed diagrams (--write-committed)."""
+DEFAULT_OUT = Path("out") / "diagrams"
+"""The default output folder, relative to the working directory."""
 MAX_DEPTH = 2
 """Depth of sub-Diagrams GetGraphvizString expands."""
 
@@ -89,7 +93,10 @@ def main(argv: list[str] | None = None) -> int:
     """python apps/export_diagram.py (quad-export-diagram): 0, or 2 on bad input."""
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--out", type=Path, default=DIAGRAMS_DIR)
+    parser.add_argument("--out", type=Path, default=None,
+                        help=f"output folder (default {DEFAULT_OUT})")
+    parser.add_argument("--write-committed", action="store_true",
+                        help="write the committed diagrams/ of the checkout (tracked files)")
     parser.add_argument("--scenario", action="append", default=None,
                         help="only this scenario (repeatable); default: all")
     args = parser.parse_args(argv)
@@ -97,5 +104,7 @@ def main(argv: list[str] | None = None) -> int:
     unknown = sorted(set(names) - set(scenario_names()))
     if unknown:
         fail(f"--scenario: unknown scenario(s) {', '.join(unknown)}")
-    export(names, args.out)
+    if args.write_committed and args.out is not None:
+        fail("--write-committed: writes diagrams/; give it or --out, not both")
+    export(names, DIAGRAMS_DIR if args.write_committed else args.out or DEFAULT_OUT)
     return 0

@@ -26,7 +26,8 @@ class TestDiagramsFresh(unittest.TestCase):
                 self.assertTrue(committed.with_suffix(".svg").exists())
                 self.assertEqual(
                     committed.read_text(), path.read_text(),
-                    f"diagrams/{path.name} is stale: run python apps/export_diagram.py")
+                    f"diagrams/{path.name} is stale: run python apps/export_diagram.py "
+                    "--write-committed")
 
 
 class TestModelsFresh(unittest.TestCase):
