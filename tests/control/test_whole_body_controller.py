@@ -1,5 +1,9 @@
 """WBIC (paper eq. 5): the task hierarchy, the QP and the torques, checked against Drake.
 
+The swing feet's references come from the swing controller (control/swing_controller.py, its
+own tests in test_swing_controller.py) fed the same inputs, as in the controller diagram: the
+WBIC's foot_references input is fixed to its foot_references output.
+
 Forces are ground reaction forces ON the robot in W, legs FR, FL, RR, RL; joint vectors in
 project order. The dynamics checks use Drake's MultibodyPlant (independent of the
 controller's Pinocchio terms): with Drake's v = [w_WB, v_WB (W), joints], the controller's
@@ -11,7 +15,7 @@ import dataclasses
 import unittest
 
 import numpy as np
-from numpy.testing import assert_allclose, assert_array_equal, assert_array_less
+from numpy.testing import assert_allclose, assert_array_equal
 from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
@@ -21,6 +25,9 @@ from pydrake.systems.framework import DiagramBuilder
 
 from quad_drake.common.config_loading import load_typed
 from quad_drake.control import motor_command
+from quad_drake.control.contact_force_limits import ContactForceLimits
+from quad_drake.control.controller_config import ControllerConfig
+from quad_drake.control.swing_controller import SwingController, SwingParams
 from quad_drake.control.swing_trajectory import swing_reference
 from quad_drake.control.whole_body_controller import (
     WholeBodyController,
@@ -35,14 +42,16 @@ from tests.mirror import (MIRROR_STATE, MIRROR_VECTOR, MIRRORED_LEGS, mirror_joi
 
 GRAVITY = 9.81
 INPUT_SIZES = {"base_state": 13, "joint_positions": 12, "joint_velocities": 12, "contact": 4,
-               "swing_progress": 4, "swing_duration": 4, "footholds": 12, "foot_forces": 12,
-               "body_reference": 12, "swing_heights": 4}
+               "foot_references": 36, "foot_forces": 12, "body_reference": 12}
+SWING_INPUTS = ("base_state", "joint_positions", "joint_velocities", "contact",
+                "swing_progress", "swing_duration", "footholds", "swing_heights")
 CONSTRAINT_SLACK = 1e-7  # [N] solver residual allowed on the friction pyramid / fz bounds
 
 
 @dataclasses.dataclass
 class Inputs:
-    """One set of controller inputs (Drake conventions, see module docstring)."""
+    """One set of controller inputs (Drake conventions, see module docstring): the WBIC's,
+    and the swing controller's that give its foot_references."""
 
     base_state: np.ndarray
     joint_positions: np.ndarray
@@ -53,7 +62,7 @@ class Inputs:
     footholds: np.ndarray
     foot_forces: np.ndarray
     body_reference: np.ndarray
-    # <= 0: the controller's own swing_height (the footstep planner's "height unknown").
+    # <= 0: the swing controller's own height (the footstep planner's "height unknown").
     swing_heights: np.ndarray = dataclasses.field(default_factory=lambda: np.full(4, -1.0))
 
 
@@ -71,17 +80,32 @@ class TestWholeBodyController(unittest.TestCase):
         cls.plant_context = cls.plant.CreateDefaultContext()
         cls.feet = [cls.plant.GetFrameByName(name, cls.instance)
                     for name in cls.robot.foot_frame_names]
+        cls.swing = SwingController(robot=cls.robot, params=SwingParams())
 
     # ----- helpers -------------------------------------------------------------------------
 
     def make_dut(self, **overrides):
         dut = WholeBodyController(robot=self.robot,
-                                  params=WholeBodyControllerParams(**overrides))
+                                  params=WholeBodyControllerParams(**overrides),
+                                  force_limits=ContactForceLimits())
         return dut, dut.CreateDefaultContext()
 
-    def fix(self, dut, context, inputs: Inputs):
+    def foot_references(self, inputs: Inputs, swing_context=None) -> np.ndarray:
+        """The swing controller's foot_references (36) for these inputs. swing_context: the
+        swing controller's context (its lift-off latch); by default a fresh one, where every
+        swing leg lifts off here (as in a fresh monolithic WBIC before)."""
+        if swing_context is None:
+            swing_context = self.swing.CreateDefaultContext()
+        for name in SWING_INPUTS:
+            self.swing.GetInputPort(name).FixValue(swing_context, getattr(inputs, name))
+        return self.swing.foot_references_output.Eval(swing_context).copy()
+
+    def fix(self, dut, context, inputs: Inputs, swing_context=None):
         for name in INPUT_SIZES:
-            dut.GetInputPort(name).FixValue(context, getattr(inputs, name))
+            if name != "foot_references":
+                dut.GetInputPort(name).FixValue(context, getattr(inputs, name))
+        dut.foot_references_input.FixValue(context, self.foot_references(inputs,
+                                                                          swing_context))
 
     def set_plant_state(self, inputs: Inputs):
         maps = self.maps
@@ -244,17 +268,32 @@ class TestWholeBodyController(unittest.TestCase):
     # ----- parameters and ports ------------------------------------------------------------
 
     def test_params(self):
+        """Gains and weights load from YAML; a bad value, NaN or infinity is refused naming
+        its key (controller.whole_body.<key>; the force limits' and the period's moved to
+        controller.force_limits.<key> and controller.period; the swing keys' are in
+        test_swing_controller.py), by validate() and by the constructor."""
         WholeBodyControllerParams().validate()
         params = load_typed(schema=WholeBodyControllerParams,
                             data="kp_swing: 250\nweight_delta_a: [0.5]\n")
         self.assertEqual(params.kp_swing, 250.0)
         assert_array_equal(params.q1(), np.full(6, 0.5))
-        for key, value in (("fz_max", -1.0), ("friction_coefficient", 0.0),
-                           ("weight_delta_a", [1.0, 2.0]), ("weight_delta_f", [0.0]),
-                           ("period", 0.0), ("kp_swing", -1.0),
-                           ("swing_height", 0.0), ("touchdown_depth", -0.01)):
-            with self.assertRaisesRegex(ValueError, f"controller.whole_body.{key}"):
+        for key, value in (("weight_delta_a", [1.0, 2.0]), ("weight_delta_f", [0.0]),
+                           ("kp_swing", -1.0), ("kd_swing", np.nan),
+                           ("kp_body_orientation", np.inf), ("weight_delta_a", [np.nan]),
+                           ("kd_joint_stance", -0.1)):
+            with self.assertRaisesRegex(ValueError, rf"controller\.whole_body\.{key}"):
                 WholeBodyControllerParams(**{key: value}).validate()
+        with self.assertRaisesRegex(ValueError, r"controller\.whole_body\.kp_swing"):
+            WholeBodyController(robot=self.robot,
+                                params=WholeBodyControllerParams(kp_swing=np.nan),
+                                force_limits=ContactForceLimits())
+        for key, value in (("fz_max", -1.0), ("friction_coefficient", 0.0),
+                           ("fz_min", np.nan)):
+            with self.assertRaisesRegex(ValueError, rf"controller\.force_limits\.{key}"):
+                WholeBodyController(robot=self.robot, params=WholeBodyControllerParams(),
+                                    force_limits=ContactForceLimits(**{key: value}))
+        with self.assertRaisesRegex(ValueError, r"controller\.period"):
+            ControllerConfig(period=0.0).validate()
 
     def test_ports(self):
         dut, _ = self.make_dut()
@@ -262,10 +301,10 @@ class TestWholeBodyController(unittest.TestCase):
         self.assertEqual({dut.get_input_port(i).get_name(): dut.get_input_port(i).size()
                           for i in range(dut.num_input_ports())},
                          # optional, unfixed here:
-                         {**INPUT_SIZES, "swing_lift_fractions": 4, "mass_scale": 1})
+                         {**INPUT_SIZES, "mass_scale": 1})
         self.assertEqual({dut.get_output_port(i).get_name(): dut.get_output_port(i).size()
                           for i in range(dut.num_output_ports())},
-                         {"motor_command": 60, "swing_reference": 12, "statistics": 3})
+                         {"motor_command": 60, "statistics": 3})
 
     # ----- standing ------------------------------------------------------------------------
 
@@ -293,8 +332,8 @@ class TestWholeBodyController(unittest.TestCase):
         assert_array_equal(kd, np.full(12, params.kd_joint_stance))
         # Pinocchio's feet are Drake's (the controller's frames and mapping).
         assert_allclose(solution.p_WF, self.foot_positions_W(inputs), atol=1e-9)
-        assert_allclose(dut.swing_reference_output.Eval(context),
-                        solution.p_WF.reshape(12), atol=1e-12)
+        # A stance foot's reference is itself.
+        assert_allclose(solution.p_ref, solution.p_WF, atol=1e-12)
 
     def test_weighed_mass_scales_the_dynamics(self):
         """With mass_scale k and the MPC's forces for k m g (the robot weighed k times its
@@ -319,14 +358,19 @@ class TestWholeBodyController(unittest.TestCase):
     # ----- dynamics, tasks and constraints in random states --------------------------------
 
     def test_random_states_dynamics_and_constraints(self):
+        """In random states: the dynamics hold, the forces keep their limits and the torques
+        the robot's, the command is finite; both the closed form and the QP are used and
+        counted. (The swing controller ticks along: its lift-off latch carries over from
+        one state to the next, as the monolithic WBIC's did.)"""
         rng = np.random.default_rng(7)
-        params = WholeBodyControllerParams()
+        force_limits = ContactForceLimits()
         dut, context = self.make_dut()
+        swing_context = self.swing.CreateDefaultContext()
         limits = self.robot.torque_limits
         statuses = []
         for _ in range(40):
             inputs = self.random_inputs(rng)
-            self.fix(dut, context, inputs)
+            self.fix(dut, context, inputs, swing_context)
             solution = dut.calc_solution(context)
             statuses.append(solution.status)
             self.assertTrue(solution.ok, solution.status)
@@ -335,12 +379,14 @@ class TestWholeBodyController(unittest.TestCase):
             stance = inputs.contact > 0.5
             assert_array_equal(f[~stance], 0.0)
             fz = f[stance, 2]
-            self.assertTrue(np.all(fz >= params.fz_min - CONSTRAINT_SLACK), fz)
-            self.assertTrue(np.all(fz <= params.fz_max + CONSTRAINT_SLACK), fz)
+            self.assertTrue(np.all(fz >= force_limits.fz_min - CONSTRAINT_SLACK), fz)
+            self.assertTrue(np.all(fz <= force_limits.fz_max + CONSTRAINT_SLACK), fz)
             self.assertTrue(np.all(np.abs(f[stance, 0:2])
-                                   <= params.friction_coefficient * fz[:, None]
+                                   <= force_limits.friction_coefficient * fz[:, None]
                                    + CONSTRAINT_SLACK), f)
             command = self.update(dut, context)
+            swing_context.SetDiscreteState(
+                self.swing.EvalUniquePeriodicDiscreteUpdate(swing_context))
             tau = motor_command.unpack(command)[4]
             self.assertTrue(np.all(np.isfinite(command)))
             self.assertTrue(np.all(np.abs(tau) <= limits + 1e-12))
@@ -396,8 +442,7 @@ class TestWholeBodyController(unittest.TestCase):
             inputs = self.random_inputs(rng)
             commands = []
             for case in (inputs, mirrored(inputs)):
-                dut = WholeBodyController(robot=robot, params=WholeBodyControllerParams())
-                context = dut.CreateDefaultContext()
+                dut, context = self.make_dut()  # (self.robot is the symmetric one)
                 self.fix(dut, context, case)
                 commands.append(motor_command.unpack(self.update(dut, context)))
             (q, v, kp, kd, tau), (q_m, v_m, kp_m, kd_m, tau_m) = commands
@@ -414,10 +459,11 @@ class TestWholeBodyController(unittest.TestCase):
         (all checked with Drake's kinematics)."""
         rng = np.random.default_rng(3)
         params = WholeBodyControllerParams()
+        swing_params = SwingParams()
         for contact in ([1, 0, 0, 1], [0, 1, 1, 0], [1, 1, 1, 0], [1, 1, 1, 1]):
             inputs = self.random_inputs(rng)
             inputs.contact = np.array(contact, dtype=float)
-            dut, context = self.make_dut()  # fresh state: swing legs lift off here
+            dut, context = self.make_dut()  # fresh latch: swing legs lift off here
             self.fix(dut, context, inputs)
             solution = dut.calc_solution(context)
             _, _, J, J_dot_v = self.drake_dynamics(inputs)
@@ -425,9 +471,10 @@ class TestWholeBodyController(unittest.TestCase):
             v = self.plant.GetVelocities(self.plant_context, self.instance)
             p_WF = self.foot_positions_W(inputs)
             v_WF = [J[leg] @ v for leg in range(4)]
-            footholds = inputs.footholds.reshape(4, 3) - [0.0, 0.0, params.touchdown_depth]
+            footholds = inputs.footholds.reshape(4, 3) - [0.0, 0.0,
+                                                          swing_params.touchdown_depth]
             p_ref, v_ref, a_ref = swing_reference(
-                p_WF, footholds, params.swing_height,
+                p_WF, footholds, swing_params.height,
                 inputs.swing_progress, inputs.swing_duration)
             for leg in range(4):
                 acceleration = J[leg] @ vdot + J_dot_v[leg]
@@ -518,16 +565,19 @@ class TestWholeBodyController(unittest.TestCase):
             self.assert_dynamics_hold(inputs, solution)
 
     def test_swing_joint_targets(self):
-        """A swing leg's joint targets put its foot on the reference (to first order), the
-        swing gains are used and the lift-off point is latched in the state."""
+        """A swing leg's joint targets put its foot on the reference (to first order) and
+        the swing gains are used. (The swing references and the lift-off latch themselves:
+        test_swing_controller.py.)"""
         params = WholeBodyControllerParams()
+        swing_params = SwingParams()
         inputs, p_WF0, footholds = self.diagonal_swing_inputs(progress=0.1)
         dut, context = self.make_dut()
         self.fix(dut, context, inputs)
         command = self.update(dut, context)
         q_des, _, kp, kd, _ = motor_command.unpack(command)
-        p_ref, _, _ = swing_reference(p_WF0, footholds - [0.0, 0.0, params.touchdown_depth],
-                                      params.swing_height,
+        p_ref, _, _ = swing_reference(p_WF0,
+                                      footholds - [0.0, 0.0, swing_params.touchdown_depth],
+                                      swing_params.height,
                                       inputs.swing_progress, inputs.swing_duration)
         p_BF = foot_positions_in_base(self.robot, q_des)
         R_WB = self.rotation(inputs)
@@ -536,72 +586,11 @@ class TestWholeBodyController(unittest.TestCase):
             self.assertGreater(np.linalg.norm(p_ref[leg] - p_WF0[leg]), 0.005)
             assert_allclose(p_WF_des[leg], p_ref[leg], atol=1e-3)
         assert_allclose(p_WF_des[[0, 3]], p_WF0[[0, 3]], atol=1e-6)
-        assert_allclose(dut.swing_reference_output.Eval(context).reshape(4, 3)[[1, 2]],
-                        p_ref[[1, 2]], atol=1e-12)
+        assert_allclose(dut.calc_solution(context).p_ref[[1, 2]], p_ref[[1, 2]], atol=1e-12)
         assert_array_equal(kp, np.repeat([params.kp_joint_stance, params.kp_joint_swing,
                                           params.kp_joint_swing, params.kp_joint_stance], 3))
         assert_array_equal(kd, np.repeat([params.kd_joint_stance, params.kd_joint_swing,
                                           params.kd_joint_swing, params.kd_joint_stance], 3))
-        # The lift-off points stay latched while the legs swing and the robot moves.
-        inputs.base_state[4] += 0.05
-        self.fix(dut, context, inputs)
-        solution = dut.calc_solution(context)
-        assert_allclose(solution.liftoff[[1, 2]], p_WF0[[1, 2]], atol=1e-12)
-        assert_allclose(solution.liftoff[[0, 3]], p_WF0[[0, 3]] + [0.05, 0, 0], atol=1e-12)
-
-    def test_swing_after_a_reach_starts_from_the_foot(self):
-        """A foot that unloads a tick before its lift-off reaches down for that tick
-        (planned stance, no contact: swing progress 1); the swing that follows starts from
-        where the foot is and rises, as any swing does, instead of keeping the reach's
-        latched start (which held its reference on the foothold)."""
-        params = WholeBodyControllerParams()
-        inputs, p_WF0, footholds = self.diagonal_swing_inputs(progress=1.0)
-        dut, context = self.make_dut()
-        self.fix(dut, context, inputs)
-        self.update(dut, context)
-        reach = dut.swing_reference_output.Eval(context).reshape(4, 3)
-        assert_array_less(reach[[1, 2], 2], p_WF0[[1, 2], 2])  # reaching down
-        inputs.swing_progress = np.array([0.0, 0.2, 0.2, 0.0])
-        self.fix(dut, context, inputs)
-        self.update(dut, context)
-        p_ref, _, _ = swing_reference(p_WF0, footholds - [0.0, 0.0, params.touchdown_depth],
-                                      params.swing_height,
-                                      inputs.swing_progress, inputs.swing_duration)
-        swing = dut.swing_reference_output.Eval(context).reshape(4, 3)
-        assert_allclose(swing[[1, 2]], p_ref[[1, 2]], atol=1e-9)
-        assert_array_less(p_WF0[[1, 2], 2] + 0.01, swing[[1, 2], 2])
-
-    def test_stumble_reflex_restarts_a_blocked_swing(self):
-        """stub_distance: a swing foot held back (here: still at its lift-off) while its
-        reference runs 5 cm or more ahead restarts its swing from where it is, backed off
-        stub_backoff, rising first; only until the descent begins (progress 1 -
-        rise_fraction)."""
-        params = WholeBodyControllerParams()
-        for progress, rise_fraction, restarts in ((0.4, 0.5, True), (0.6, 0.5, False),
-                                                  (0.6, 0.3, True), (0.8, 0.3, False)):
-            inputs, p_WF0, footholds = self.diagonal_swing_inputs(progress=0.0)
-            dut, context = self.make_dut(stub_distance=0.05, rise_fraction=rise_fraction)
-            self.fix(dut, context, inputs)
-            self.update(dut, context)  # latches the lift-off points
-            footholds[[1, 2], 0] += 0.20
-            inputs.footholds = footholds.reshape(12)
-            inputs.swing_progress = np.array([0.0, progress, progress, 0.0])
-            self.fix(dut, context, inputs)
-            solution = dut.calc_solution(context)
-            self.assertTrue(solution.ok, solution.status)
-            if restarts:
-                assert_allclose(solution.swing_start[[1, 2]], [progress, progress])
-                assert_allclose(solution.liftoff[[1, 2]],
-                                p_WF0[[1, 2]] - [params.stub_backoff, 0.0, 0.0], atol=1e-9)
-                # From the next tick the reference starts over at the backed-off point.
-                self.update(dut, context)
-                restarted = dut.calc_solution(context)
-                assert_allclose(restarted.p_ref[[1, 2]], solution.liftoff[[1, 2]],
-                                atol=1e-9)
-            else:
-                assert_array_equal(solution.swing_start[[1, 2]], [0.0, 0.0])
-                assert_allclose(solution.liftoff[[1, 2]], p_WF0[[1, 2]], atol=1e-12)
-                assert_array_less(p_WF0[[1, 2], 0] + 0.05, solution.p_ref[[1, 2], 0])
 
     def test_closed_form_is_the_qp_optimum(self):
         """Where the closed-form minimum is feasible it is the QP's optimum: the QP solved
@@ -609,7 +598,7 @@ class TestWholeBodyController(unittest.TestCase):
         rng = np.random.default_rng(11)
         dut, context = self.make_dut()
         forced, forced_context = self.make_dut()
-        forced._feasible = lambda *args: False  # test-only injection: always solve the QP
+        forced._qp._feasible = lambda *args: False  # test-only injection: always the QP
         cases = 0
         while cases < 3:
             inputs = self.random_inputs(rng)
@@ -687,6 +676,9 @@ class TestWholeBodyController(unittest.TestCase):
     # ----- robustness ----------------------------------------------------------------------
 
     def test_non_finite_inputs_hold_the_command(self):
+        """A non-finite input (NaN, or an infinite foot reference) holds the previous
+        command and counts a failure per tick; good inputs again compute again. (The swing
+        controller's own non-finite inputs: test_swing_controller.py.)"""
         inputs = self.standing_inputs()
         dut, context = self.make_dut()
         self.fix(dut, context, inputs)
@@ -696,17 +688,17 @@ class TestWholeBodyController(unittest.TestCase):
         statistics = dut.statistics_output.Eval(context).copy()
         assert_array_equal(statistics, [4, 0, 0])
         for name, index in (("base_state", 5), ("foot_forces", 2), ("joint_velocities", 3),
-                            ("body_reference", 0), ("footholds", 7)):
-            bad = getattr(inputs, name).copy()
-            bad[index] = np.nan if name != "footholds" else np.inf
+                            ("body_reference", 0), ("foot_references", 7)):
+            good = dut.GetInputPort(name).Eval(context).copy()
+            bad = good.copy()
+            bad[index] = np.nan if name != "foot_references" else np.inf
             dut.GetInputPort(name).FixValue(context, bad)
             self.assertTrue(dut.calc_solution(context).status.startswith("hold"), name)
             for _ in range(2):
                 output = self.update(dut, context)
                 self.assertTrue(np.all(np.isfinite(output)), name)
                 assert_array_equal(output, command)
-                self.assertTrue(np.all(np.isfinite(dut.swing_reference_output.Eval(context))))
-            dut.GetInputPort(name).FixValue(context, getattr(inputs, name))
+            dut.GetInputPort(name).FixValue(context, good)
         assert_array_equal(dut.statistics_output.Eval(context), [14, 10, 0])
         # Good inputs again: computing again, nothing more counted.
         assert_allclose(self.update(dut, context), command, atol=1e-12)
@@ -715,7 +707,7 @@ class TestWholeBodyController(unittest.TestCase):
     def test_qp_failure_falls_back_to_mpc_forces(self):
         rng = np.random.default_rng(5)
         dut, context = self.make_dut()
-        dut._solve_clarabel = lambda *args: (None, "forced failure")  # test-only injection
+        dut._qp._solve_clarabel = lambda *args: (None, "forced failure")  # test-only
         inputs = self.random_inputs(rng)
         # Inputs whose closed-form minimum is infeasible, so the QP is solved (and fails).
         self.fix(dut, context, inputs)
