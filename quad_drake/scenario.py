@@ -214,20 +214,24 @@ def _start_on_map(scenario: Scenario, robot) -> StartOnMap:
 
 
 def _resolved_controller(scenario: Scenario) -> ControllerConfig:
-    """The controller config that runs: baseline resolved, the identified heuristics loaded
-    and the global height line fitted to a known flight."""
+    """The controller config that runs: baseline resolved, the identified heuristics
+    loaded."""
     config = scenario.controller.resolved()
     if config.pitch_roll_heuristics and config.heuristics_file:
         config = dataclasses.replace(config, heuristics=load_heuristics(
             config.heuristics_file, robot_name=scenario.robot.name))
-    if config.global_height_heuristic and not config.global_height.is_set():
-        # The heuristic is a prior on an obstacle of known geometry (paper Fig. 4).
-        if not isinstance(scenario.terrain, Stairs):
-            raise ConfigError("controller.global_height: set from_terrain: false and "
-                              "start_u, end_u, slope (only a !Stairs terrain provides them)")
-        config = dataclasses.replace(config,
-                                     global_height=fit_global_height_line(scenario.terrain))
     return config
+
+
+def _global_height_line(scenario: Scenario, config: ControllerConfig):
+    """The known flight's ground line (paper Fig. 4: a prior on an obstacle of known
+    geometry), where the heuristic is on."""
+    if not config.global_height_heuristic:
+        return None
+    if not isinstance(scenario.terrain, Stairs):
+        raise ConfigError("controller.global_height_heuristic: needs a !Stairs terrain (the "
+                          "ground line is fitted to its heights)")
+    return fit_global_height_line(scenario.terrain)
 
 
 def make_diagram(scenario: Scenario, *, meshcat: typing.Optional[Meshcat] = None,
@@ -263,6 +267,7 @@ def make_diagram(scenario: Scenario, *, meshcat: typing.Optional[Meshcat] = None
         ground_truth = GroundTruthEstimator(plant=plant, model_instance=instance, robot=robot)
     controller = builder.AddSystem(make_controller_diagram(
         robot=robot, config=controller_config, start=_start_on_map(scenario, robot),
+        global_height_line=_global_height_line(scenario, controller_config),
         ground_truth_estimator=ground_truth, camera=scenario.sensors.depth_camera))
     sources = {
         "joint_positions": encoders.joint_positions_output,

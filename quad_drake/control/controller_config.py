@@ -19,7 +19,6 @@ from quad_drake.estimation.mass_estimator import MassEstimatorParams
 from quad_drake.gait.gait_scheduler import GaitSchedulerParams
 from quad_drake.planning.body_reference import BodyReferenceParams
 from quad_drake.planning.footstep_planner import FootstepPlannerParams
-from quad_drake.planning.global_height import GlobalHeightLine
 from quad_drake.planning.speed_limit import SpeedLimitParams
 from quad_drake.planning.walking_plane import PitchRollHeuristics
 from quad_drake.terrain.terrain_map import TerrainMapParams
@@ -44,7 +43,7 @@ class GaitTiming:
     touchdown_only_descending: with early contact, a contact counts as a touchdown only
         while the leg's swing reference is not rising (ours).
     touchdown_on_mapped_ground: with early contact and perception, only where the terrain
-        map's ground is under the foot (ours; footstep.touchdown_tolerance).
+        map's ground is under the foot (ours; planning/footstep_planner.py).
     liftoff_max_wait [s]: with early contact, a leg at its scheduled lift-off stays in
         stance, up to this long, while a leg the gait has in stance after it senses no
         contact (ours; 0 = off).
@@ -75,7 +74,7 @@ class ControllerConfig:
         references, with the coefficients of `heuristics_file`: "robot" the ones identified
         for this robot (models/<robot>/heuristics.yaml); a path, that file; "" `heuristics`.
     global_height_heuristic: body height and pitch from the known obstacle's ground line
-        (paper Fig. 4), fitted to the scenario's !Stairs.
+        (paper Fig. 4), fitted to the scenario's !Stairs terrain.
     estimator: kalman (from the sensors) or ground_truth (the plant's state; ablations).
     perception: the head depth camera's elevation map (`terrain_map`) and foothold
         adaptation (paper 3.6-3.7, Fig. 7); with speed_limit.max_speed, slower on steps.
@@ -109,7 +108,6 @@ class ControllerConfig:
         default_factory=WholeBodyControllerParams)
     heuristics: PitchRollHeuristics = dataclasses.field(default_factory=PitchRollHeuristics)
     heuristics_file: str = "robot"
-    global_height: GlobalHeightLine = dataclasses.field(default_factory=GlobalHeightLine)
     terrain_map: TerrainMapParams = dataclasses.field(default_factory=TerrainMapParams)
     contact: ContactDetectorParams = dataclasses.field(default_factory=ContactDetectorParams)
     speed_limit: SpeedLimitParams = dataclasses.field(default_factory=SpeedLimitParams)
@@ -125,14 +123,9 @@ class ControllerConfig:
         validate_fields(self, "controller.")
         for part in (self.force_limits, self.swing, self.stand, self.kalman, self.body,
                      self.footstep, self.mpc, self.legs, self.whole_body, self.heuristics,
-                     self.global_height, self.terrain_map, self.contact, self.speed_limit,
+                     self.terrain_map, self.contact, self.speed_limit,
                      self.mass):
             part.validate()
-        if self.mass.enabled and self.mass.window_end > self.schedule.start_time:
-            raise ValueError(
-                f"controller.mass.window_end: the robot is weighed standing, so the window "
-                f"must end by controller.schedule.start_time ({self.schedule.start_time} s), "
-                f"got {self.mass.window_end}")
         if self.speed_limit.enabled and not self.perception:
             raise ValueError("controller.speed_limit.max_speed: needs controller.perception "
                              "(the limit reads the elevation map)")

@@ -23,6 +23,7 @@ from quad_drake.estimation.mass_estimator import MassEstimator
 from quad_drake.gait.gait_scheduler import GaitScheduler
 from quad_drake.planning.body_reference import BodyReference
 from quad_drake.planning.footstep_planner import FootstepPlanner
+from quad_drake.planning.global_height import GlobalHeightLine
 from quad_drake.planning.speed_limit import TerrainSpeedLimit
 from quad_drake.terrain.terrain_mapper import TerrainMapper
 
@@ -50,9 +51,11 @@ class _Parts:
 
 
 def make_controller_diagram(*, robot, config: ControllerConfig, start: StartOnMap | None = None,
+                            global_height_line: GlobalHeightLine | None = None,
                             ground_truth_estimator=None, camera=None):
     """The controller for `config` (resolved: with `baseline`, control/baseline.yaml laid
     over it). start: where the robot starts (the Kalman filter's initial estimate);
+    global_height_line: the known obstacle's ground line (with global_height_heuristic);
     ground_truth_estimator: a LeafSystem fed the plant state, instead of the Kalman filter;
     camera: the depth camera's parameters (perception).
 
@@ -74,7 +77,7 @@ def make_controller_diagram(*, robot, config: ControllerConfig, start: StartOnMa
         parts = _Parts()
         _add_contact_and_gait(builder, parts, robot, config)
         _add_estimator(builder, parts, robot, config, start, ground_truth_estimator)
-        _add_body_reference(builder, parts, robot, config)
+        _add_body_reference(builder, parts, robot, config, global_height_line)
         _add_footsteps(builder, parts, robot, config, camera)
         _add_mpc(builder, parts, robot, config)
         _add_swing_and_legs(builder, parts, robot, config)
@@ -115,14 +118,14 @@ def _add_estimator(builder, parts, robot, config, start, ground_truth_estimator)
     builder.Connect(parts.gait.stance_progress_output, parts.estimator.stance_progress_input)
 
 
-def _add_body_reference(builder, parts, robot, config):
+def _add_body_reference(builder, parts, robot, config, global_height_line):
     """Where the body should go: the command integrated over the horizon, with the walking
     plane (eq. 6-8), the heuristics (3.3) or the global height line (Fig. 4)."""
     parts.body = builder.AddSystem(BodyReference(
         robot=robot, params=config.body, horizon_steps=config.mpc.horizon_steps,
         mpc_dt=config.mpc.dt, walking_plane=config.walking_plane,
         heuristics=config.heuristics if config.pitch_roll_heuristics else None,
-        global_height=config.global_height if config.global_height_heuristic else None,
+        global_height=global_height_line if config.global_height_heuristic else None,
         period=config.period))
     builder.Connect(parts.estimator.GetOutputPort("base_state"), parts.body.base_state_input)
     builder.Connect(parts.estimator.GetOutputPort("foot_positions"),
@@ -174,8 +177,9 @@ def _add_mpc(builder, parts, robot, config):
     connect(parts.footsteps.footholds_output, mpc.foot_positions_input)
     connect(parts.gait.contact_table_output, mpc.contact_table_input)
     if config.mass.enabled:
-        parts.weighing = builder.AddSystem(MassEstimator(robot=robot, params=config.mass,
-                                                         period=config.period))
+        parts.weighing = builder.AddSystem(MassEstimator(
+            robot=robot, params=config.mass, start_time=config.schedule.start_time,
+            period=config.period))
         connect(parts.contact.contact_output, parts.weighing.contact_input)
         connect(parts.weighing.mass_scale_output, mpc.mass_scale_input)
 

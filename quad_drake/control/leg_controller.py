@@ -65,7 +65,8 @@ class LegController(LeafSystem):
         - motor_command
 
     foot_references (36): [p_ref, v_ref, a_ref] of the feet (world; the swing controller's).
-    foot_forces: MPC ground reaction forces (12, world).
+    foot_forces: MPC ground reaction forces (12, world). A tick whose command would not be
+    finite holds the previous one.
     """
 
     def __init__(self, *, robot, params: LegControllerParams,
@@ -128,8 +129,9 @@ class LegController(LeafSystem):
         params = self._params
         kp = np.where(stance_joints, 0.0, params.kp_joint_swing)
         kd = np.where(stance_joints, params.kd_joint_stance, params.kd_joint_swing)
-        state.get_mutable_vector(self._command).SetFromVector(
-            motor_command.pack(q_desired, v_desired, kp, kd, tau))
+        command = motor_command.pack(q_desired, v_desired, kp, kd, tau)
+        if np.all(np.isfinite(command)):  # (else the previous command is held)
+            state.get_mutable_vector(self._command).SetFromVector(command)
 
     def _leg_gravity_torques(self, quaternion_wxyz, joint_positions) -> np.ndarray:
         """g_j(q): the joint rows of the generalized gravity at this attitude."""

@@ -6,11 +6,12 @@ Per swing leg, each tick:
    from where its foot is.
 2. Swing profile (control/swing_trajectory.py): from the latched point to the foothold
    lowered by touchdown_depth, apex `height` above the higher end (or the footstep planner's
-   swing_heights), lift and rise fractions (a plateau at the apex for stairs).
+   swing_heights), MIT's three-point curve, with lift fractions (the foot rises before it
+   moves: the footstep planner's swing_lift_fractions).
 3. Stumble restart (stub_distance > 0): a foot that lags its reference horizontally by more
    than stub_distance, not moving towards it, below the apex, before its descent, has hit
    something it cannot see (a riser): from the next tick its swing restarts from where it is
-   (backed off by stub_backoff), over the rest of the swing, rising first.
+   (backed off by STUB_BACKOFF), over the rest of the swing, rising first.
 4. Reach-down (paper 3.5, the opposite case of early contact): a leg the gait has in stance
    that senses no contact (swing_progress 1) moves its foot straight down at reach_speed
    over the point where the reach began.
@@ -39,6 +40,16 @@ MAX_LIFT_FRACTION = 0.45
 """A lift fraction asked for by the footstep planner is bounded below 0.5: the horizontal
 motion needs some of the swing."""
 
+RISE_FRACTION = 0.5
+"""The swing foot rises to its apex over this fraction of the swing (and comes down over the
+last one): 0.5 is MIT's three-point curve (control/swing_trajectory.py)."""
+
+STUB_BACKOFF = 0.01
+"""[m] How far back from the blocked foot a stumble restarts its swing."""
+
+STUB_LIFT_FRACTION = 0.4
+"""The lift fraction of a restarted swing (it rises before it moves on)."""
+
 LATCH_SIZE = 20
 """The latch state: lift-off points (4x3), swing start progresses (4: 0 at lift-off, where a
 stumble restarted it, or REACHING), lift-off heights (4: the apex stays above them)."""
@@ -51,21 +62,17 @@ class SwingParams:
     height [m]: apex above the higher end of the swing (where the footstep planner gives no
         height of its own). touchdown_depth [m]: the reference ends this far below the
         foothold, so a foot that tracks it is on the ground when its stance begins.
-    lift_fraction: the foot moves only vertically for this fraction of the swing at each end.
-    rise_fraction: the foot rises to its apex in this fraction of the swing (0.5: MIT's curve).
+    lift_fraction: the foot moves only vertically for this fraction of the swing at each end
+        (where the footstep planner gives no fraction of its own).
     reach_speed [m/s]: a leg reaching for a late contact moves its foot down at this speed.
-    stub_distance [m]: the stumble restart's lag (0 = off); stub_backoff [m]: how far back
-        from the blocked foot the swing restarts; stub_lift_fraction: its vertical lift.
+    stub_distance [m]: the stumble restart's lag (0 = off).
     """
 
     height: float = parameter(0.08, greater_than=0.0, unit="m")
     touchdown_depth: float = parameter(0.005, minimum=0.0, unit="m")
     lift_fraction: float = parameter(0.0, minimum=0.0, less_than=0.5)
-    rise_fraction: float = parameter(0.5, greater_than=0.0, maximum=0.5)
     reach_speed: float = parameter(0.3, minimum=0.0, unit="m/s")
     stub_distance: float = parameter(0.0, minimum=0.0, unit="m")
-    stub_lift_fraction: float = parameter(0.4, minimum=0.0, less_than=0.5)
-    stub_backoff: float = parameter(0.01, minimum=0.0, unit="m")
 
     def validate(self, prefix: str = "controller.swing."):
         validate_fields(self, prefix)
@@ -123,9 +130,8 @@ def plan_swing(*, params: SwingParams, p_WF, v_WF, stance, was_stance, latch_pre
             liftoff[swing_legs], targets_W, height,
             np.clip((s_swing - start) / (1.0 - start), 0.0, 1.0),
             np.maximum(duration[swing_legs] * (1.0 - start), 1e-3),
-            lift_fraction=np.where(restarted, params.stub_lift_fraction,
-                                   lift_fractions[swing_legs]),
-            rise_fraction=params.rise_fraction)
+            lift_fraction=np.where(restarted, STUB_LIFT_FRACTION, lift_fractions[swing_legs]),
+            rise_fraction=RISE_FRACTION)
         if params.stub_distance > 0:
             lag = p_swing[:, :2] - p_WF[swing_legs, :2]
             distance = np.sqrt(np.sum(lag**2, axis=1))
@@ -134,10 +140,10 @@ def plan_swing(*, params: SwingParams, p_WF, v_WF, stance, was_stance, latch_pre
             # Blocked: far behind its reference, not moving towards it, below the apex.
             stubbed = ((distance > params.stub_distance) & (speed < 0.1)
                        & (p_WF[swing_legs, 2] < apex - 0.02)
-                       & (s_swing < 1.0 - params.rise_fraction))
+                       & (s_swing < 1.0 - RISE_FRACTION))
             if stubbed.any():
                 legs = swing_legs[stubbed]
-                back = lag[stubbed] / distance[stubbed, None] * params.stub_backoff
+                back = lag[stubbed] / distance[stubbed, None] * STUB_BACKOFF
                 liftoff[legs] = p_WF[legs]
                 liftoff[legs, :2] -= back
                 swing_start[legs] = s_swing[stubbed]
@@ -234,26 +240,23 @@ class SwingController(LeafSystem):
         duration = self.swing_duration_input.Eval(context)
         footholds = self.footholds_input.Eval(context)
         latch = context.get_discrete_state(self._latch).get_value()
-        finite = math.isfinite(float(np.concatenate(
-            [base, joint_positions, joint_velocities, progress, duration, footholds]).sum()))
-        try:
-            state = self._dynamics.state(base, joint_positions, joint_velocities)
-        except ValueError:
-            finite = False
-        if not finite:
-            # No plan: the feet at rest where the last reference put them.
-            reference = context.get_discrete_state(self._reference).get_value().reshape(4, 3)
-            zero = np.zeros((4, 3))
-            return SwingPlan(p_WF=reference, v_WF=zero, p_ref=reference, v_ref=zero,
-                             a_ref=zero, latch=latch, ok=False)
-        p_WF, v_WF = self._dynamics.feet(state.q, state.v)
         heights = (self.swing_heights_input.Eval(context)
                    if self.swing_heights_input.HasValue(context) else np.full(4, -1.0))
         fractions = (self.swing_lift_fractions_input.Eval(context)
                      if self.swing_lift_fractions_input.HasValue(context)
                      else np.full(4, -1.0))
+        finite = math.isfinite(float(np.concatenate(
+            [base, joint_positions, joint_velocities, progress, duration, footholds, heights,
+             fractions]).sum()))
+        try:
+            state = self._dynamics.state(base, joint_positions, joint_velocities)
+        except ValueError:
+            finite = False
+        if not finite:
+            return self._no_plan(context, latch)
+        p_WF, v_WF = self._dynamics.feet(state.q, state.v)
         params = self._params
-        return plan_swing(
+        plan = plan_swing(
             params=params, p_WF=p_WF, v_WF=v_WF,
             stance=self.contact_input.Eval(context) > 0.5,
             was_stance=context.get_discrete_state(self._previous_contact).get_value() > 0.5,
@@ -262,6 +265,17 @@ class SwingController(LeafSystem):
             lift_fractions=np.where(np.asarray(fractions) >= 0,
                                     np.minimum(fractions, MAX_LIFT_FRACTION),
                                     params.lift_fraction))
+        if not math.isfinite(float(np.concatenate(
+                [plan.p_ref, plan.v_ref, plan.a_ref], axis=None).sum())):
+            return self._no_plan(context, latch)
+        return plan
+
+    def _no_plan(self, context, latch) -> SwingPlan:
+        """The feet at rest where the last reference put them, the latch kept."""
+        reference = context.get_discrete_state(self._reference).get_value().reshape(4, 3)
+        zero = np.zeros((4, 3))
+        return SwingPlan(p_WF=reference, v_WF=zero, p_ref=reference, v_ref=zero, a_ref=zero,
+                         latch=latch, ok=False)
 
     def _calc_update(self, context, state):
         plan = self._plan.Eval(context)

@@ -7,9 +7,8 @@ does that with hysteresis and a debounce, per leg i (FR, FL, RR, RL), every `per
     contact_i switches off after debounce_off_ticks consecutive ticks with f_i <= off_threshold,
 
 and holds otherwise (off_threshold < on_threshold), so sensor noise around either threshold
-cannot make it chatter. f_i is the foot's normal force [N], optionally low-passed first
-(first order, time constant filter_time_constant; 0, the default, uses the raw reading as
-the paper does).
+cannot make it chatter. f_i is the foot's normal force [N], the raw reading as the paper
+uses it.
 
 Two sources of f_i (params.mode):
 
@@ -67,8 +66,6 @@ class ContactDetectorParams:
     debounce_on_ticks, debounce_off_ticks [-]: consecutive ticks beyond the threshold needed
         to switch on / off (1 = at the first tick beyond it). Touchdown is kept fast for
         early contact; one extra tick on the way off rides over impact bounces.
-    filter_time_constant [s]: first-order low-pass of the force before the thresholds
-        (0: none).
     observer_gain [1/s]: K of the momentum observer (mode "momentum"); 1 / K is its time
         constant; observer_gain * period must be <= 1.
     """
@@ -78,7 +75,6 @@ class ContactDetectorParams:
     off_threshold: float = 10.0
     debounce_on_ticks: int = 1
     debounce_off_ticks: int = 2
-    filter_time_constant: float = 0.0
     observer_gain: float = 100.0
 
     def validate(self):
@@ -100,9 +96,6 @@ class ContactDetectorParams:
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"controller.contact.{key}: must be an integer >= 1, "
                                  f"got {value!r}")
-        if not (math.isfinite(self.filter_time_constant) and self.filter_time_constant >= 0):
-            raise ValueError(f"controller.contact.filter_time_constant: must be >= 0 s, "
-                             f"got {self.filter_time_constant}")
         if not (math.isfinite(self.observer_gain) and self.observer_gain > 0):
             raise ValueError(f"controller.contact.observer_gain: must be > 0 1/s, "
                              f"got {self.observer_gain}")
@@ -168,8 +161,6 @@ class ContactDetector(LeafSystem):
         self._robot = robot
         self._params = params
         self._momentum = params.mode == "momentum"
-        tau = params.filter_time_constant
-        self._filter_alpha = 1.0 if tau == 0 else self._period / (tau + self._period)
         if self._momentum:
             self._setup_momentum_model(robot)
 
@@ -219,8 +210,7 @@ class ContactDetector(LeafSystem):
                 return
         else:
             raw = np.asarray(self.foot_forces_input.Eval(context), dtype=float)
-        previous = context.get_discrete_state(self._force_index).get_value()
-        force = previous + self._filter_alpha * (raw - previous)
+        force = raw
         contact, count = hysteresis_step(
             context.get_discrete_state(self._contact_index).get_value(),
             context.get_discrete_state(self._count_index).get_value(),

@@ -41,7 +41,7 @@ Each leg's "trust" ramps with its stance progress s (as the Cheetah's):
 trust = min(s / w, 1, (1 - s) / w) in stance (w = trust_window), 0 in swing. An untrusted
 leg's velocity and height measurements are replaced by the filter's own prediction, and
 their variances and the foot's process noise are multiplied by
-(1 + (1 - trust) high_suspicion_factor), so a swing foot follows the kinematics freely (its
+(1 + (1 - trust) HIGH_SUSPICION_FACTOR), so a swing foot follows the kinematics freely (its
 position measurement, kept at full weight as on the Cheetah, moves the foot, not the base)
 and is pinned again after touchdown.
 
@@ -68,6 +68,17 @@ BASE_STATE_SIZE = 13
 """base_state layout: quaternion wxyz (4), p_WB (3), w_WB in W (3), v_WB in W (3), i.e.
 Drake's floating-base q followed by its v."""
 
+HIGH_SUSPICION_FACTOR = 1000.0
+"""Variance multiplier (1 + (1 - trust) factor) of an untrusted leg's velocity and height
+measurements and of its foot's process noise (in swing the foot is free, its measurements
+effectively ignored; the Cheetah's)."""
+
+INITIAL_POSITION_STD = 0.01
+"""[m] Initial standard deviation of the base and feet positions."""
+
+INITIAL_VELOCITY_STD = 0.1
+"""[m/s] Initial standard deviation of the base velocity (the robot starts at rest)."""
+
 
 @dataclasses.dataclass
 class LinearKalmanFilterParams:
@@ -84,19 +95,14 @@ class LinearKalmanFilterParams:
     process_noise_velocity [m/s/sqrt(s)]: accelerometer noise and bias, and gravity leaking
         through orientation error (Q = sigma^2 dt).
     process_noise_foot [m/sqrt(s)]: slip of a planted foot (Q = sigma^2 dt; multiplied for
-        swing feet, see high_suspicion_factor).
+        swing feet, see HIGH_SUSPICION_FACTOR).
     measurement_noise_kinematic_position [m]: per-sample error of R_WB p_BF(q) (joint
         offsets, link lengths, foot rolling).
     measurement_noise_kinematic_velocity [m/s]: per-sample error of the base velocity
         implied by a planted foot (joint-rate noise, foot rolling, impacts).
     measurement_noise_foot_height [m]: how firmly a stance foot holds its touchdown height.
-    high_suspicion_factor [-]: variance multiplier (1 + (1 - trust) factor) of an untrusted
-        leg's velocity and height measurements and of its foot's process noise (swing: the
-        foot is free, its measurements effectively ignored).
     trust_window [-]: stance-progress fraction over which trust ramps up after touchdown and
         down before lift-off; 0 trusts every stance leg fully.
-    initial_position_std [m], initial_velocity_std [m/s]: initial covariance of the base
-        and feet positions and of the base velocity (initial velocity 0: at rest).
     """
 
     process_noise_position: float = parameter(0.03, greater_than=0.0, unit="m/sqrt(s)")
@@ -106,10 +112,7 @@ class LinearKalmanFilterParams:
     measurement_noise_kinematic_velocity: float = parameter(0.3, greater_than=0.0,
                                                             unit="m/s")
     measurement_noise_foot_height: float = parameter(0.03, greater_than=0.0, unit="m")
-    high_suspicion_factor: float = parameter(1000.0, minimum=0.0)
     trust_window: float = parameter(0.2, minimum=0.0, maximum=0.5)
-    initial_position_std: float = parameter(0.01, greater_than=0.0, unit="m")
-    initial_velocity_std: float = parameter(0.1, greater_than=0.0, unit="m/s")
 
     def validate(self, prefix: str = "controller.kalman."):
         validate_fields(self, prefix)
@@ -296,16 +299,15 @@ class LinearKalmanFilter(LeafSystem):
 
     def _initial_estimate(self, R_WB, joint_positions):
         """(x, P): the base at the start's x, y with the lowest foot on the ground, at rest."""
-        params = self._params
         p_rel_W = foot_positions_in_base(self._robot, joint_positions) @ R_WB.T
         start = self._start
         base_z = start.ground_height + self._robot.foot_radius - float(p_rel_W[:, 2].min())
         p_WB = np.array([start.x, start.y, base_z])
         x = np.concatenate([p_WB, np.zeros(3), (p_WB + p_rel_W).reshape(-1)])
         P = np.diag(np.concatenate([
-            np.full(3, params.initial_position_std**2),
-            np.full(3, params.initial_velocity_std**2),
-            np.full(3 * NUM_LEGS, params.initial_position_std**2),
+            np.full(3, INITIAL_POSITION_STD**2),
+            np.full(3, INITIAL_VELOCITY_STD**2),
+            np.full(3 * NUM_LEGS, INITIAL_POSITION_STD**2),
         ]))
         return x, P
 
@@ -350,7 +352,7 @@ class LinearKalmanFilter(LeafSystem):
         trust = stance_trust(inputs["contact"], inputs["progress"], params.trust_window)
         v_roll_W = self._rolling_velocity(R_WB, inputs)
         x[6:18] += (trust[:, None] * v_roll_W).reshape(-1) * self._period
-        suspicion = 1.0 + (1.0 - trust) * params.high_suspicion_factor
+        suspicion = 1.0 + (1.0 - trust) * HIGH_SUSPICION_FACTOR
         Q = np.concatenate([self._Q_base, np.repeat(self._Q_foot * suspicion, 3)])
         P = self._A @ P @ self._A.T
         P[self._diagonal] += Q

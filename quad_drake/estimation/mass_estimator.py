@@ -4,19 +4,17 @@ The MPC's single rigid body and the whole-body controller's dynamics take the ro
 from its model. A robot that carries a payload, or whose model is off (the sweeps draw the
 plant's mass +-10 %), then gets the wrong gravity feed-forward: a lighter robot stands and
 trots high, a heavier one low, and on stairs a body standing high leaves a hind leg
-straight at the knee's limit. The perceptive 18 cm climber fell in 14 of the 40 trials
-whose plant was 5-10 % lighter than its model, against 10 of the other 100 (seeds 0-6,
-README "Perception").
+straight at the knee's limit (docs/perception.md).
 
-While the four feet stand in the weighing window (after the rise from the crouch, before
-the gait starts), the estimator averages the foot sensors' summed normal force and the
+While the four feet stand in the weighing window (the last half of the stand before the
+gait starts, WINDOW_FRACTION), the estimator averages the foot sensors' summed normal force and the
 accelerometer's specific force:
 
     m_hat = sum_k sum_i f_i,k / sum_k |a_spec,k|,    mass_scale = m_hat / m_model,
 
 the ratio of the averages (less noisy than the average of the ratios; at rest
 |a_spec| = g, and while the body still settles its acceleration is in it). The scale is
-clamped to [1 - max_deviation, 1 + max_deviation] and held from the window's end; before,
+clamped to [1 - MAX_DEVIATION, 1 + MAX_DEVIATION] and held from the window's end; before,
 it is 1 (the model's mass). The MPC scales its mass and inertia by it and the whole-body
 controller its mass matrix and bias forces (exact when every link's mass is off by the
 same factor, as in the sweeps; a payload on the trunk also moves the centre of mass, which
@@ -29,39 +27,26 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from quad_drake.common.rates import CONTROL_PERIOD
-from quad_drake.common.config_loading import require_non_negative
 from quad_drake.common.timing import timed
 
 NUM_LEGS = 4
 
+WINDOW_FRACTION = 0.5
+"""The weighing window is the last this fraction of the stand before the gait starts."""
+
+MAX_DEVIATION = 0.3
+"""The scale's clamp around 1: a reading farther off is a sensor fault, not a payload."""
+
 
 @dataclasses.dataclass
 class MassEstimatorParams:
-    """Parameters of the weighing (YAML key controller.mass).
-
-    enabled: weigh the robot (off: mass_scale stays 1, the model's mass).
-    window_start, window_end [s]: the weighing window; samples count only while all four
-        feet sense contact. It must end by the time the gait starts (checked with the
-        controller's schedule).
-    max_deviation: the scale's clamp around 1 (a reading far off is a sensor fault, not a
-        payload).
-    """
+    """enabled: weigh the robot while it stands (YAML key controller.mass; off: mass_scale
+    stays 1, the model's mass)."""
 
     enabled: bool = False
-    window_start: float = 0.5
-    window_end: float = 1.0
-    max_deviation: float = 0.3
 
     def validate(self):
-        prefix = "controller.mass."
-        require_non_negative(self, prefix,
-                             ("window_start", "window_end", "max_deviation"))
-        if not self.window_end > self.window_start:
-            raise ValueError(f"{prefix}window_end: must be after window_start "
-                             f"({self.window_start} s), got {self.window_end}")
-        if not 0 < self.max_deviation < 1:
-            raise ValueError(f"{prefix}max_deviation: must be in (0, 1), "
-                             f"got {self.max_deviation}")
+        pass
 
 
 class MassEstimator(LeafSystem):
@@ -82,10 +67,12 @@ class MassEstimator(LeafSystem):
     mass_scale (1): m_hat / m_model, 1 until the window ends.
     """
 
-    def __init__(self, *, robot, params: MassEstimatorParams,
+    def __init__(self, *, robot, params: MassEstimatorParams, start_time: float,
                  period: float = CONTROL_PERIOD):
+        """start_time [s]: when the gait starts (the stand, and the window, end)."""
         super().__init__()
         self._period = period
+        self._window = ((1.0 - WINDOW_FRACTION) * start_time, start_time)
         params.validate()
         self.set_name("mass_estimator")
         self._params = params
@@ -102,18 +89,17 @@ class MassEstimator(LeafSystem):
         self.mass_scale_output = self.DeclareStateOutputPort("mass_scale", self._scale)
 
     def _calc_update(self, context, state):
-        params = self._params
+        window_start, window_end = self._window
         time = context.get_time()
         sums = context.get_discrete_state(self._sums).get_value()
-        if params.window_start <= time < params.window_end:
+        if window_start <= time < window_end:
             if np.all(self.contact_input.Eval(context) > 0.5):
                 state.get_mutable_vector(self._sums).SetFromVector(sums + [
                     float(np.sum(self.foot_forces_input.Eval(context))),
                     float(np.linalg.norm(self.imu_acceleration_input.Eval(context))), 1.0])
-        elif time >= params.window_end and sums[2] > 0:
+        elif time >= window_end and sums[2] > 0:
             state.get_mutable_vector(self._scale).SetFromVector([mass_scale(
-                sums[0], sums[1], model_mass=self._model_mass,
-                max_deviation=params.max_deviation)])
+                sums[0], sums[1], model_mass=self._model_mass, max_deviation=MAX_DEVIATION)])
             state.get_mutable_vector(self._sums).SetFromVector(np.zeros(3))
 
 

@@ -40,12 +40,18 @@ from quad_drake.planning.walking_plane import (
     walking_plane_reference,
 )
 
+MAX_YAW_ACCELERATION = 4.0
+"""[rad/s^2] The limit on the commanded yaw rate's change."""
+
+MAX_YAW_ERROR = 0.2
+"""[rad] How far the integrated yaw reference may lead the estimate."""
+
 
 @dataclasses.dataclass
 class BodyReferenceParams:
-    """max_acceleration [m/s^2] and max_yaw_acceleration [rad/s^2]: limits on the command.
-    max_position_error [m] / max_yaw_error [rad]: how far the integrated reference may lead
-    the estimate (MIT's 0.1 m). With the walking plane the height reference is the plane's
+    """max_acceleration [m/s^2]: the limit on the command's (MAX_YAW_ACCELERATION for wz).
+    max_position_error [m]: how far the integrated reference may lead the estimate (MIT's
+    0.1 m; MAX_YAW_ERROR for the yaw). With the walking plane the height reference is the plane's
     at the reference's position, so on a slope the lead also raises it.
     rise_duration [s]: crouch to nominal height. height_offset [m]: added to the model's
     nominal base height.
@@ -70,9 +76,7 @@ class BodyReferenceParams:
     feet stand on)."""
 
     max_acceleration: float = 1.5
-    max_yaw_acceleration: float = 4.0
     max_position_error: float = 0.1
-    max_yaw_error: float = 0.2
     rise_duration: float = 0.8
     height_offset: float = 0.0
     plane_time_constant: float = 0.1
@@ -89,8 +93,8 @@ class BodyReferenceParams:
         if not 0 <= self.plane_max_roll < math.pi / 2:
             raise ValueError("controller.body.plane_max_roll: must be in [0, pi/2) rad")
         require_non_negative(self, "controller.body.",
-                             ("max_position_error", "max_yaw_error", "lowest_base_above_feet"))
-        if min(self.max_acceleration, self.max_yaw_acceleration) <= 0:
+                             ("max_position_error", "lowest_base_above_feet"))
+        if self.max_acceleration <= 0:
             raise ValueError("controller.body.max_acceleration: must be > 0")
         if self.rise_duration <= 0:
             raise ValueError("controller.body.rise_duration: must be > 0")
@@ -219,7 +223,7 @@ class BodyReference(LeafSystem):
         command = self.command_input.Eval(context)
         filtered = desired[3:6]
         limits = np.array([params.max_acceleration, params.max_acceleration,
-                           params.max_yaw_acceleration]) * dt
+                           MAX_YAW_ACCELERATION]) * dt
         filtered = filtered + np.clip(command - filtered, -limits, limits)
         yaw = desired[2] + filtered[2] * dt
         c, s = math.cos(yaw), math.sin(yaw)
@@ -230,7 +234,7 @@ class BodyReference(LeafSystem):
         if distance > params.max_position_error:
             xy = x0[3:5] + error * params.max_position_error / distance
         yaw_error = math.remainder(yaw - x0[2], 2 * math.pi)
-        yaw = x0[2] + float(np.clip(yaw_error, -params.max_yaw_error, params.max_yaw_error))
+        yaw = x0[2] + float(np.clip(yaw_error, -MAX_YAW_ERROR, MAX_YAW_ERROR))
         stance = self.contact_input.Eval(context) > 0.5
         feet_height = desired[7]
         feet = self.foot_positions_input.Eval(context).reshape(4, 3)

@@ -11,23 +11,23 @@ the elevation map.
 
 Follow the leader (`follow_the_leader`, ours, not the paper's): a blind robot's front feet
 find the terrain, and every place a front foot stood is a known good foothold. A hind foot
-in swing whose Raibert point lies within `snap_radius` of one of the last few touchdowns
+in swing whose Raibert point lies within SNAP_RADIUS of one of the last few touchdowns
 of the front foot on its side steps there instead (x, y and z). On stairs this keeps the
 hind feet off the step noses and tells them the tread's height, which the mean of the
 stance feet (one foot a step higher) gets wrong by half a riser. And since such a
-foothold's height is known, its swing needs only `known_foothold_clearance` above the
+foothold's height is known, its swing needs only KNOWN_FOOTHOLD_CLEARANCE above the
 higher end (output swing_heights; -1 = the leg controller's own, blind, swing height).
 
 Blocked swings (`blocked_distance`, ours): a swing that touches down farther than that
 from its foothold met something it could not see (a block's face); that leg's next swing
-rises first (`blocked_lift_fraction`) to `blocked_swing_height`, so a blind foot stepping
+rises first (BLOCKED_LIFT_FRACTION) to BLOCKED_SWING_HEIGHT, so a blind foot stepping
 onto an unseen block does not hit its face again and again.
 
 Foothold adaptation (perception, F5, paper Fig. 7), when the optional terrain_map input is
 connected: a swing leg's Raibert point moves to the nearest steppable map cell within
-search_radius (terrain_map.nearest_steppable: off step edges, onto flat cells), its height
+SEARCH_RADIUS (terrain_map.nearest_steppable: off step edges, onto flat cells), its height
 is the map's, and its swing apex clears the highest known cell on the straight line from
-the foot's lift-off point to the foothold by map_clearance.
+the foot's lift-off point to the foothold by MAP_CLEARANCE.
 """
 
 import dataclasses
@@ -53,50 +53,65 @@ GRAVITY = 9.81
 # early contact finds a higher tread, reaching down a lower one).
 FOOTHOLD_HEIGHTS = ("stance_mean", "liftoff")
 
+SNAP_RADIUS = 0.08
+"""[m] Follow the leader: a hind foot's Raibert point within this of one of its leader's
+last touchdowns (horizontally) snaps to it."""
+
+LEADER_HISTORY = 4
+"""Follow the leader: how many of each front foot's touchdowns are kept."""
+
+KNOWN_FOOTHOLD_CLEARANCE = 0.08
+"""[m] The swing apex above a foothold whose height is known (snapped)."""
+
+SEARCH_RADIUS = 0.15
+"""[m] With a map: the radius of the steppable-foothold search (paper Fig. 7)."""
+
+MAP_CLEARANCE = 0.05
+"""[m] With a map: the swing apex above the highest mapped cell on the way."""
+
+STEP_LIFT_FRACTION = 0.2
+"""With a map: the lift fraction of a swing with a mapped riser (3 cm or more above its
+lift-off) within STEP_LIFT_DISTANCE of its lift-off (it rises before it moves)."""
+
+STEP_LIFT_DISTANCE = 0.10
+"""[m] See STEP_LIFT_FRACTION."""
+
+BLOCKED_LIFT_FRACTION = 0.35
+"""With blocked_distance: the lift fraction of the swing after a blocked one."""
+
+BLOCKED_SWING_HEIGHT = 0.15
+"""[m] With blocked_distance: the apex of the swing after a blocked one."""
+
+LATCH_PROGRESS = 0.5
+"""The swing progress from which a foothold keeps to the height (tread) it had then."""
+
+TOUCHDOWN_TOLERANCE = 0.05
+"""[m] The touchdown_gate output's: a sole higher than this above the mapped ground under
+the foot's centre is not on the ground."""
+
 
 @dataclasses.dataclass
 class FootstepPlannerParams:
-    """velocity_gain (k) [s]: feedback on the velocity error. max_step_fraction: clamp of
-    |p_f - p_hip|_xy as a fraction of the leg's reach (thigh + calf length).
-    Follow the leader: snap_radius [m], leader_history (touchdowns kept), and
-    known_foothold_clearance [m], the swing apex above a snapped foothold.
-    With a terrain map (perception, F5): search_radius [m] of the foothold search (Fig. 7);
-    map_clearance [m], the swing apex above the highest mapped cell on the way;
-    step_lift_fraction, the lift fraction (control/swing_trajectory.py) of a swing with a
-    mapped riser (3 cm or more above its lift-off) within step_lift_distance [m] of its
-    lift-off (it rises before it moves: with MIT's curve such a foot hit the riser);
-    step_lift_fraction_at_riser, the lift fraction for a foot lifting off against the
-    riser, interpolated linearly to step_lift_fraction at step_lift_distance (a foot 2 cm
-    from a 15 cm riser is only at the nose's height when it reaches the riser at 0.2);
-    blocked_distance [m] (0 = off), blocked_lift_fraction, blocked_swing_height [m]: see
-    the module docstring;
-    latch_progress, the swing progress from which a foothold keeps to the height (tread)
-    it had then; touchdown_tolerance [m]: the touchdown_gate output's (a sole higher than
-    this above the mapped ground under the foot's centre is not on the ground).
+    """The footstep planner's parameters (YAML key controller.footstep).
+
+    velocity_gain (k) [s]: feedback on the velocity error (eq. 10). max_step_fraction: clamp
+    of |p_f - p_hip|_xy as a fraction of the leg's reach (thigh + calf length).
+    foothold_height: blind footholds at the stance feet's mean height (MIT's) or at the
+    swing foot's own lift-off height. follow_the_leader: hind feet snap to their leader's
+    touchdowns (module docstring). step_lift_fraction_at_riser: with a map, the lift
+    fraction of a foot lifting off against a mapped riser, interpolated linearly to
+    STEP_LIFT_FRACTION at STEP_LIFT_DISTANCE. blocked_distance [m] (0 = off): a swing that
+    touches down this far short of its foothold met something unseen (module docstring).
     longitudinal_inset [m] (0 = MIT's): each front foothold this far behind its shoulder
-    and each hind one this far ahead, along the body. Why: on stairs whose tread is
-    shorter than the shoulders' spacing (the A1's 0.366 m on 18 cm / 25 cm steps) the
-    feet of one side stand two risers apart much of the time, and a front leg folds onto
-    a nose while its hind leg is at its reach; a shorter stance spans fewer treads."""
+    and each hind one this far ahead, along the body (a shorter stance spans fewer treads).
+    """
 
     velocity_gain: float = 0.03
     max_step_fraction: float = 0.35
-    centrifugal: bool = True
     foothold_height: str = "stance_mean"
     follow_the_leader: bool = False
-    snap_radius: float = 0.08
-    known_foothold_clearance: float = 0.08
-    map_clearance: float = 0.05
-    step_lift_fraction: float = 0.2
-    step_lift_distance: float = 0.10
     step_lift_fraction_at_riser: float = 0.2
     blocked_distance: float = 0.0
-    blocked_lift_fraction: float = 0.35
-    blocked_swing_height: float = 0.15
-    latch_progress: float = 0.5
-    touchdown_tolerance: float = 0.05
-    search_radius: float = 0.15
-    leader_history: int = 4
     longitudinal_inset: float = 0.0
 
     def validate(self):
@@ -105,33 +120,11 @@ class FootstepPlannerParams:
         if self.foothold_height not in FOOTHOLD_HEIGHTS:
             raise ValueError(f"controller.footstep.foothold_height: unknown {self.foothold_height!r} "
                              f"(choose one of {', '.join(FOOTHOLD_HEIGHTS)})")
-        if not self.search_radius > 0:
-            raise ValueError("controller.footstep.search_radius: must be > 0 m")
-        if not self.known_foothold_clearance > 0:
-            raise ValueError("controller.footstep.known_foothold_clearance: must be > 0 m")
-        if not self.map_clearance > 0:
-            raise ValueError("controller.footstep.map_clearance: must be > 0 m")
-        if not 0 <= self.step_lift_fraction < 0.5:
-            raise ValueError("controller.footstep.step_lift_fraction: must be in [0, 0.5)")
         if not 0 <= self.step_lift_fraction_at_riser < 0.5:
             raise ValueError("controller.footstep.step_lift_fraction_at_riser: must be in "
                              "[0, 0.5)")
         if not self.blocked_distance >= 0:
             raise ValueError("controller.footstep.blocked_distance: must be >= 0 m")
-        if not 0 <= self.blocked_lift_fraction < 0.5:
-            raise ValueError("controller.footstep.blocked_lift_fraction: must be in [0, 0.5)")
-        if not self.blocked_swing_height > 0:
-            raise ValueError("controller.footstep.blocked_swing_height: must be > 0 m")
-        if not self.step_lift_distance >= 0:
-            raise ValueError("controller.footstep.step_lift_distance: must be >= 0 m")
-        if not self.touchdown_tolerance > 0:
-            raise ValueError("controller.footstep.touchdown_tolerance: must be > 0 m")
-        if not 0 <= self.latch_progress <= 1:
-            raise ValueError("controller.footstep.latch_progress: must be in [0, 1]")
-        if not self.snap_radius > 0:
-            raise ValueError("controller.footstep.snap_radius: must be > 0 m")
-        if not isinstance(self.leader_history, int) or self.leader_history < 1:
-            raise ValueError("controller.footstep.leader_history: must be an integer >= 1")
         if not 0 <= self.longitudinal_inset < 0.15:
             raise ValueError("controller.footstep.longitudinal_inset: must be in [0, 0.15) m")
 
@@ -158,10 +151,9 @@ def raibert_footholds(*, p_BH_shoulders, p_WB, yaw, v_WB, command, swing_remaini
     hip_y = st * p_BH_shoulders[:, 0] + ct * p_BH_shoulders[:, 1]
     p_hip = p_WB[:2] + np.outer(remaining, v_desired) + np.stack([hip_x, hip_y], axis=1)
     step = (np.asarray(stance_duration)[:, None] / 2) * v + params.velocity_gain * (v - v_desired)
-    if params.centrifugal:
-        # 0.5 sqrt(h/g) (v x w_des), w_des = [0, 0, wz]: (vy wz, -vx wz).
-        step += 0.5 * math.sqrt(max(height, 0.05) / GRAVITY) * command[2] * np.array(
-            [v[1], -v[0]])
+    # The centrifugal term 0.5 sqrt(h/g) (v x w_des), w_des = [0, 0, wz]: (vy wz, -vx wz).
+    step += 0.5 * math.sqrt(max(height, 0.05) / GRAVITY) * command[2] * np.array(
+        [v[1], -v[0]])
     length = np.linalg.norm(step, axis=1)
     step *= np.minimum(1.0, max_step / np.maximum(length, 1e-12))[:, None]
     footholds = np.zeros((4, 3))
@@ -282,10 +274,10 @@ class FootstepPlanner(LeafSystem):
     base_state: [quaternion wxyz, p_WB, w_WB (W), v_WB (W)] (13); footholds: p_WF per leg
     (12, world, FR FL RR RL); a stance leg's foothold is where its foot is;
     planned_footholds: the same before the map's adaptation (for the overlay).
-    touchdown_gate (4): 0 for a swing foot whose sole is more than touchdown_tolerance above
+    touchdown_gate (4): 0 for a swing foot whose sole is more than TOUCHDOWN_TOLERANCE above
     the map's ground under its centre (on a step's nose, against a riser: its contact is no
     touchdown; gait_scheduler), else 1 (also without a map).
-    With follow_the_leader, the state keeps each front foot's last leader_history
+    With follow_the_leader, the state keeps each front foot's last LEADER_HISTORY
     touchdown points (updated every period from contact and foot_positions).
     """
 
@@ -313,7 +305,7 @@ class FootstepPlanner(LeafSystem):
         # State: the front feet's touchdown points, K per front leg (FR then FL), the
         # contact at the last update (to see touchdowns) and each foot's last stance position;
         # updated only when a parameter needs them.
-        self._history = params.leader_history
+        self._history = LEADER_HISTORY
         self._touchdowns = self.DeclareDiscreteState(np.full(2 * self._history * 3, np.nan))
         self._previous_contact = self.DeclareDiscreteState(np.ones(4))
         self._liftoff_points = self.DeclareDiscreteState(np.zeros(12))
@@ -367,11 +359,11 @@ class FootstepPlanner(LeafSystem):
             state.get_mutable_vector(self._swing_targets).SetFromVector(
                 np.where(contact[:, None], np.nan, footholds).reshape(-1))
         if self._terrain(context) is not None:
-            # Past latch_progress a swing keeps to its tread: the Raibert point still moves,
+            # Past LATCH_PROGRESS a swing keeps to its tread: the Raibert point still moves,
             # but the foothold no longer jumps to the next tread and back mid-swing.
             latched = context.get_discrete_state(self._latched_heights).get_value().copy()
             late = (~contact) & (self.swing_progress_input.Eval(context)
-                                 >= self._params.latch_progress) & np.isnan(latched)
+                                 >= LATCH_PROGRESS) & np.isnan(latched)
             if late.any():
                 latched[late] = self.footholds_output.Eval(context).reshape(4, 3)[late, 2]
             latched[contact] = np.nan
@@ -386,7 +378,7 @@ class FootstepPlanner(LeafSystem):
             above = feet[:, 2] - self._foot_radius - ground
             swing = self.contact_input.Eval(context) < 0.5
             gate[swing & np.isfinite(above)
-                 & (above > self._params.touchdown_tolerance)] = 0.0
+                 & (above > TOUCHDOWN_TOLERANCE)] = 0.0
         output.SetFromVector(gate)
 
     def _calc_planned_footholds(self, context, output: BasicVector):
@@ -399,7 +391,7 @@ class FootstepPlanner(LeafSystem):
         terrain = self._terrain(context)
         if terrain is not None:
             footholds = adapt_footholds(
-                terrain, footholds, ~stance, radius=self._params.search_radius,
+                terrain, footholds, ~stance, radius=SEARCH_RADIUS,
                 foot_radius=self._foot_radius,
                 latched_heights=context.get_discrete_state(self._latched_heights).get_value())
         footholds[stance] = feet[stance]
@@ -441,7 +433,7 @@ class FootstepPlanner(LeafSystem):
             2, self._history, 3)
         return follow_the_leader(
             footholds, {hind: points[front] for hind, front in LEADER_OF.items()},
-            swing, snap_radius=self._params.snap_radius)
+            swing, snap_radius=SNAP_RADIUS)
 
     def _swing_paths(self, context):
         """(terrain, swing legs, their lift-off points, their footholds), or None without a
@@ -469,17 +461,17 @@ class FootstepPlanner(LeafSystem):
         fractions = np.full(4, -1.0)
         paths = self._swing_paths(context)
         if paths is None:
-            fractions[self._blocked_swings(context)] = self._params.blocked_lift_fraction
+            fractions[self._blocked_swings(context)] = BLOCKED_LIFT_FRACTION
         else:
             terrain, legs, start, end = paths
             distance = riser_distance(terrain, start, end, foot_radius=self._foot_radius)
-            near = self._params.step_lift_distance
+            near = STEP_LIFT_DISTANCE
             stepping = distance <= near
-            # From step_lift_fraction at step_lift_distance to step_lift_fraction_at_riser
+            # From STEP_LIFT_FRACTION at STEP_LIFT_DISTANCE to step_lift_fraction_at_riser
             # for a foot against the riser (which must be over the nose before it moves).
             closeness = 1.0 - distance[stepping] / max(near, 1e-9)
-            fractions[legs[stepping]] = self._params.step_lift_fraction + closeness * (
-                self._params.step_lift_fraction_at_riser - self._params.step_lift_fraction)
+            fractions[legs[stepping]] = STEP_LIFT_FRACTION + closeness * (
+                self._params.step_lift_fraction_at_riser - STEP_LIFT_FRACTION)
         output.SetFromVector(fractions)
 
     def _calc_swing_heights(self, context, output: BasicVector):
@@ -487,7 +479,7 @@ class FootstepPlanner(LeafSystem):
         paths = self._swing_paths(context)
         if paths is not None:
             terrain, legs, start, end = paths
-            heights[legs] = path_clearance(terrain, start, end, self._params.map_clearance,
+            heights[legs] = path_clearance(terrain, start, end, MAP_CLEARANCE,
                                            foot_radius=self._foot_radius)
             output.SetFromVector(heights)
             return
@@ -495,6 +487,6 @@ class FootstepPlanner(LeafSystem):
             footholds = self.footholds_output.Eval(context).reshape(4, 3)
             swing = self.contact_input.Eval(context) < 0.5
             _, snapped = self._follow(context, footholds, swing)
-            heights[snapped] = self._params.known_foothold_clearance
-        heights[self._blocked_swings(context)] = self._params.blocked_swing_height
+            heights[snapped] = KNOWN_FOOTHOLD_CLEARANCE
+        heights[self._blocked_swings(context)] = BLOCKED_SWING_HEIGHT
         output.SetFromVector(heights)

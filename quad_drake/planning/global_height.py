@@ -8,8 +8,8 @@ stride, so on stairs it is always half a step low and too flat; the body's front
 meets the next nose with its hips. The line is known ahead of the feet. It is a prior,
 not perception: the paper fits it to recorded climbs of a staircase of known geometry.
 
-`GlobalHeightLine` is the line; `fit_global_height_line` fits it to a terrain's heights
-(scenario.make_diagram does that for a !Stairs terrain when the YAML leaves it unset).
+`GlobalHeightLine` is the line; `fit_global_height_line` fits it to a !Stairs terrain's
+heights (the Diagram builder does that when controller.global_height_heuristic is on).
 """
 
 import dataclasses
@@ -22,31 +22,18 @@ import numpy as np
 class GlobalHeightLine:
     """The ground line z(u) = start_height + slope * clip(u - start_u, 0, end_u - start_u),
     u the distance along the flight (heading yaw_deg in the world's xy plane, from the
-    world origin). from_terrain: ignore the values here and fit the line to the scenario's
-    !Stairs terrain (a least-squares fit of its heights, Fig. 4).
+    world origin).
 
     start_u, end_u [m]: where the slope begins and ends along u. start_height [m]: the
     ground height before it. slope [-]: rise over run (negative going down). yaw_deg: the
     flight's heading.
     """
 
-    from_terrain: bool = True
     start_u: float = 0.0
     end_u: float = 1.0
     start_height: float = 0.0
     slope: float = 0.0
     yaw_deg: float = 0.0
-
-    def is_set(self) -> bool:
-        return not self.from_terrain
-
-    def validate(self):
-        if self.is_set() and not self.end_u > self.start_u:
-            raise ValueError("controller.global_height.end_u: must be > start_u "
-                             f"({self.start_u}), got {self.end_u}")
-        if self.is_set() and not abs(self.slope) < 2.0:
-            raise ValueError(f"controller.global_height.slope: must be within +-2, "
-                             f"got {self.slope}")
 
     def along(self, xy) -> float:
         """u of a world point (x, y)."""
@@ -87,6 +74,6 @@ def fit_global_height_line(terrain, *, samples: int = 400) -> GlobalHeightLine:
     slope, intercept = np.polyfit(u, z, 1)
     offset = terrain.start_x * math.cos(yaw)  # u of the first riser, from the world origin
     return GlobalHeightLine(
-        from_terrain=False, start_u=float(u_start + offset), end_u=float(u_end + offset),
+        start_u=float(u_start + offset), end_u=float(u_end + offset),
         start_height=float(intercept + slope * u_start), slope=float(slope),
         yaw_deg=float(terrain.yaw_deg))

@@ -2,17 +2,14 @@
 
 The operator's command (vx, vy, wz) passes through unchanged, except while the elevation
 map shows steps near the robot: when the known heights in the strip along the heading, from
-`behind` behind the base to `ahead` ahead of it and `half_width` to either side, differ by
-`min_rise` or more, the horizontal speed |(vx, vy)| is scaled down to `max_speed` (its
-direction kept; wz unchanged). By default the strip reaches 0.3 m behind the base, past
-the hind shoulders, so the limit holds until the hind feet are over the last riser.
+STRIP_BEHIND behind the base to STRIP_AHEAD ahead of it and STRIP_HALF_WIDTH to either side,
+differ by MIN_RISE or more, the horizontal speed |(vx, vy)| is scaled down to `max_speed`
+(its direction kept; wz unchanged). The strip reaches past the hind shoulders, so the limit
+holds until the hind feet are over the last riser.
 
-Why: over 40 randomised climbs of the 18 cm flight (apps/sweep.py, seeds 0-1, commands
-U(0.2, 0.4) m/s), commands under 0.3 m/s climbed 15 of 21 and those at or above 0.3 m/s
-4 of 19. At 0.35 s per trot cycle a faster command makes longer strides than a 25 cm tread
-has room for. With max_speed 0.2 m/s (the perceptive scenarios) the same 40 trials climbed
-30 against 19 (README, "Perception"). The report's velocity tracking is against the
-operator's command, so it shows the limit.
+Why: at 0.35 s per trot cycle a faster command makes longer strides than a 25 cm tread has
+room for (docs/perception.md). The report's velocity tracking is against the operator's
+command, so it shows the limit.
 """
 
 import dataclasses
@@ -22,46 +19,45 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from quad_drake.common.config_loading import require_non_negative
+from quad_drake.common.parameters import parameter, validate_fields
 from quad_drake.common.rotations import roll_pitch_yaw
 from quad_drake.common.timing import timed
 from quad_drake.terrain.terrain_map import ElevationMap, TerrainMapParams
 
+MIN_RISE = 0.05
+"""[m] The spread of mapped heights in the strip that counts as steps."""
+
+STRIP_AHEAD = 1.0
+"""[m] How far ahead of the base (along the heading) the strip reaches."""
+
+STRIP_BEHIND = 0.3
+"""[m] How far behind the base the strip reaches (past the hind shoulders)."""
+
+STRIP_HALF_WIDTH = 0.15
+"""[m] The strip's half width across the heading."""
+
 
 @dataclasses.dataclass
 class SpeedLimitParams:
-    """Parameters of the terrain speed limit (YAML key controller.speed_limit).
+    """max_speed [m/s]: the horizontal speed limit near mapped steps (0 = no limit; YAML key
+    controller.speed_limit)."""
 
-    max_speed [m/s]: the horizontal speed limit near steps (0 = no limit).
-    min_rise [m]: the spread of mapped heights in the strip that counts as steps.
-    ahead, behind [m]: the strip's extent along the heading, from the base.
-    half_width [m]: the strip's half width across the heading.
-    """
+    max_speed: float = parameter(0.0, minimum=0.0, unit="m/s")
 
-    max_speed: float = 0.0
-    min_rise: float = 0.05
-    ahead: float = 1.0
-    behind: float = 0.3
-    half_width: float = 0.15
-
-    def validate(self):
-        prefix = "controller.speed_limit."
-        require_non_negative(self, prefix,
-                             ("max_speed", "min_rise", "ahead", "behind", "half_width"))
-        if self.min_rise <= 0:
-            raise ValueError(f"{prefix}min_rise: must be > 0 m, got {self.min_rise}")
+    def validate(self, prefix: str = "controller.speed_limit."):
+        validate_fields(self, prefix)
 
     @property
     def enabled(self) -> bool:
         return self.max_speed > 0
 
 
-def strip_rise(terrain: ElevationMap, p_WB, yaw: float, params: SpeedLimitParams) -> float:
+def strip_rise(terrain: ElevationMap, p_WB, yaw: float) -> float:
     """The spread (max - min) of the known map heights in the strip around the heading of a
     base at p_WB (x, y) with that yaw; 0 when fewer than two cells of it are known."""
     step = terrain.params.resolution
-    along = np.arange(-params.behind, params.ahead + 0.5 * step, step)
-    across = np.arange(-params.half_width, params.half_width + 0.5 * step, step)
+    along = np.arange(-STRIP_BEHIND, STRIP_AHEAD + 0.5 * step, step)
+    across = np.arange(-STRIP_HALF_WIDTH, STRIP_HALF_WIDTH + 0.5 * step, step)
     u, v = np.meshgrid(along, across, indexing="ij")
     c, s = math.cos(yaw), math.sin(yaw)
     xy = np.stack([p_WB[0] + c * u - s * v, p_WB[1] + s * u + c * v], axis=-1)
@@ -107,8 +103,7 @@ class TerrainSpeedLimit(LeafSystem):
         if speed > self._params.max_speed:
             base_state = np.asarray(self.base_state_input.Eval(context))
             yaw = roll_pitch_yaw(base_state[0:4])[2]
-            rise = strip_rise(self.terrain_map_input.Eval(context), base_state[4:6], yaw,
-                              self._params)
-            if rise >= self._params.min_rise:
+            rise = strip_rise(self.terrain_map_input.Eval(context), base_state[4:6], yaw)
+            if rise >= MIN_RISE:
                 command[0:2] *= self._params.max_speed / speed
         output.SetFromVector(command)

@@ -33,22 +33,11 @@ import numpy as np
 
 @dataclasses.dataclass
 class TerrainMapParams:
-    """size [m]: window side; resolution [m]: cell side. mahalanobis_threshold [-]: outlier
-    gate. motion_variance_rate [m^2/s]: variance growth of known cells per second.
-    normal_z_threshold: steppable when n_z >= this (paper 3.7). normal_radius [m]: the
-    normals are the slopes of the heights averaged over this radius (a plane fit, as in
-    Fankhauser's surface-normal filter): from neighbouring 2 cm cells, 5 mm of depth noise
-    alone tilts a flat tread past 0.98. edge_margin [m]: steppable cells keep this distance
-    from unsteppable ones. min_variance [m^2]: floor."""
+    """size [m]: the map window's side; resolution [m]: a cell's side (YAML key
+    controller.terrain_map)."""
 
     size: float = 2.0
     resolution: float = 0.02
-    mahalanobis_threshold: float = 3.0
-    motion_variance_rate: float = 1e-5
-    normal_z_threshold: float = 0.98
-    normal_radius: float = 0.04
-    edge_margin: float = 0.02
-    min_variance: float = 1e-8
 
     def validate(self):
         prefix = "controller.terrain_map."
@@ -57,25 +46,41 @@ class TerrainMapParams:
         if self.size / self.resolution > 400:
             raise ValueError(f"{prefix}size: at most 400 cells a side, got "
                              f"{self.size / self.resolution:.0f}")
-        if not self.mahalanobis_threshold > 0:
-            raise ValueError(f"{prefix}mahalanobis_threshold: must be > 0")
-        if not 0 < self.normal_z_threshold <= 1:
-            raise ValueError(f"{prefix}normal_z_threshold: must be in (0, 1]")
-        if self.motion_variance_rate < 0 or self.edge_margin < 0 or self.normal_radius < 0:
-            raise ValueError(f"{prefix}motion_variance_rate, edge_margin, normal_radius: "
-                             "must be >= 0")
 
     @property
     def cells(self) -> int:
         return int(round(self.size / self.resolution))
 
 
+@dataclasses.dataclass(frozen=True)
+class MapFilter:
+    """The map's fusion and traversability constants (Fankhauser 2018; not configuration).
+
+    mahalanobis_threshold [-]: the outlier gate of a reading. motion_variance_rate [m^2/s]:
+    variance growth of known cells per second. min_variance [m^2]: its floor.
+    normal_z_threshold: a cell is steppable when its normal's n_z >= this (paper 3.7).
+    normal_radius [m]: the normals are the slopes of the heights averaged over this radius
+    (a plane fit, as Fankhauser's surface-normal filter: from neighbouring 2 cm cells, 5 mm
+    of depth noise alone tilts a flat tread past 0.98). edge_margin [m]: steppable cells
+    keep this distance from unsteppable ones.
+    """
+
+    mahalanobis_threshold: float = 3.0
+    motion_variance_rate: float = 1e-5
+    min_variance: float = 1e-8
+    normal_z_threshold: float = 0.98
+    normal_radius: float = 0.04
+    edge_margin: float = 0.02
+
+
 class ElevationMap:
     """The map's data: height and variance (cells x cells, row i = x, column j = y) and the
     world (x, y) of cell [0, 0]'s centre (a multiple of the resolution)."""
 
-    def __init__(self, params: TerrainMapParams, center_xy=(0.0, 0.0)):
+    def __init__(self, params: TerrainMapParams, center_xy=(0.0, 0.0),
+                 map_filter: MapFilter = MapFilter()):
         self.params = params
+        self.filter = map_filter
         n = params.cells
         self.height = np.zeros((n, n))
         self.variance = np.full((n, n), np.inf)
@@ -129,7 +134,7 @@ class ElevationMap:
 
     def grow_variance(self, seconds: float):
         """Motion update: known cells lose certainty at motion_variance_rate."""
-        self.variance = self.variance + self.params.motion_variance_rate * max(seconds, 0.0)
+        self.variance = self.variance + self.filter.motion_variance_rate * max(seconds, 0.0)
         self._invalidate()
 
     def fuse(self, points_W, point_variances) -> dict:
@@ -165,7 +170,7 @@ class ElevationMap:
         old = observed & np.isfinite(variance)
         distance = np.zeros(n * n)
         distance[old] = np.abs(z[old] - height[old]) / np.sqrt(variance[old] + s_z[old])
-        outlier = old & (distance > self.params.mahalanobis_threshold)
+        outlier = old & (distance > self.filter.mahalanobis_threshold)
         update = old & ~outlier
         height[new], variance[new] = z[new], s_z[new]
         s_h = variance[update]
@@ -173,7 +178,7 @@ class ElevationMap:
         variance[update] = s_h * s_z[update] / (s_h + s_z[update])
         # Rejected: the height stays, the variance widens to the disagreement (step 2).
         variance[outlier] += (z[outlier] - height[outlier]) ** 2
-        np.maximum(variance, self.params.min_variance, out=variance)
+        np.maximum(variance, self.filter.min_variance, out=variance)
         self.height = height.reshape(n, n)
         self.variance = variance.reshape(n, n)
         self._invalidate()
@@ -190,7 +195,7 @@ class ElevationMap:
         known = self.known()
         h = np.where(known, self.height, np.nan)
         r = self.params.resolution
-        k = max(1, int(round(self.params.normal_radius / r)))
+        k = max(1, int(round(self.filter.normal_radius / r)))
         if k > 1:
             # An unknown cell's box mean still serves its neighbours' differences.
             h = _box_mean(np.where(known, self.height, 0.0), known, k // 2)
@@ -219,9 +224,9 @@ class ElevationMap:
         """Traversability (cells x cells, bool): known, flat enough (n_z >= threshold) and at
         least edge_margin from every cell that is known but not flat enough."""
         normal_z = self.normals()[..., 2]
-        flat = np.isfinite(normal_z) & (normal_z >= self.params.normal_z_threshold)
+        flat = np.isfinite(normal_z) & (normal_z >= self.filter.normal_z_threshold)
         steep = np.isfinite(normal_z) & ~flat
-        margin = int(math.ceil(self.params.edge_margin / self.params.resolution - 1e-9))
+        margin = int(math.ceil(self.filter.edge_margin / self.params.resolution - 1e-9))
         if margin > 0 and steep.any():
             near = steep.copy()
             for di in range(-margin, margin + 1):

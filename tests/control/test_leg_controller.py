@@ -149,5 +149,20 @@ class TestLegController(unittest.TestCase):
                                         params.kd_joint_swing))
 
 
+    def test_non_finite_references_hold_the_command(self):
+        """A tick whose command would not be finite (here a NaN reference) keeps the
+        previous command: the motors never see NaN."""
+        inputs = self.inputs()
+        dut, context = self.make_dut()
+        for name, value in inputs.items():
+            dut.GetInputPort(name).FixValue(context, value)
+        context.SetDiscreteState(dut.EvalUniquePeriodicDiscreteUpdate(context))
+        command = dut.motor_command_output.Eval(context).copy()
+        bad = inputs["foot_references"].copy()
+        bad[4] = np.nan
+        dut.GetInputPort("foot_references").FixValue(context, bad)
+        context.SetDiscreteState(dut.EvalUniquePeriodicDiscreteUpdate(context))
+        np.testing.assert_array_equal(dut.motor_command_output.Eval(context), command)
+
 if __name__ == "__main__":
     unittest.main()

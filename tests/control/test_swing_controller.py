@@ -21,6 +21,7 @@ from quad_drake.common.config_loading import load_typed
 from quad_drake.control.swing_controller import (
     MAX_LIFT_FRACTION,
     REACHING,
+    STUB_BACKOFF,
     SwingController,
     SwingParams,
     plan_swing,
@@ -168,11 +169,9 @@ class TestSwingController(unittest.TestCase):
         for key, value in (("height", 0.0), ("height", np.nan),
                            ("touchdown_depth", -0.01), ("touchdown_depth", 0.08),
                            ("touchdown_depth", np.inf), ("lift_fraction", 0.5),
-                           ("lift_fraction", np.nan), ("rise_fraction", 0.0),
-                           ("rise_fraction", 0.6), ("reach_speed", -0.1),
+                           ("lift_fraction", np.nan), ("reach_speed", -0.1),
                            ("reach_speed", np.nan), ("stub_distance", -0.01),
-                           ("stub_distance", np.nan), ("stub_lift_fraction", 0.5),
-                           ("stub_backoff", -0.01), ("stub_backoff", np.inf)):
+                           ("stub_distance", np.nan), ("stub_distance", np.inf)):
             with self.assertRaisesRegex(ValueError, rf"controller\.swing\.{key}"):
                 SwingParams(**{key: value}).validate()
         with self.assertRaisesRegex(ValueError, r"controller\.swing\.height"):
@@ -399,13 +398,11 @@ class TestSwingController(unittest.TestCase):
     def test_stumble_reflex_restarts_a_blocked_swing(self):
         """stub_distance: a swing foot held back (here: still at its lift-off) while its
         reference runs 5 cm or more ahead restarts its swing from where it is, backed off
-        stub_backoff, rising first; only until the descent begins (progress 1 -
-        rise_fraction)."""
-        params = SwingParams()
-        for progress, rise_fraction, restarts in ((0.4, 0.5, True), (0.6, 0.5, False),
-                                                  (0.6, 0.3, True), (0.8, 0.3, False)):
+        STUB_BACKOFF, rising first; only until the descent begins (progress 1 -
+        RISE_FRACTION)."""
+        for progress, restarts in ((0.3, True), (0.45, True), (0.55, False), (0.8, False)):
             inputs, p_WF0, footholds = self.diagonal_swing_inputs(progress=0.0)
-            dut, context = self.make_dut(stub_distance=0.05, rise_fraction=rise_fraction)
+            dut, context = self.make_dut(stub_distance=0.05)
             self.fix(dut, context, inputs)
             self.update(dut, context)  # latches the lift-off points
             footholds[[1, 2], 0] += 0.20
@@ -418,7 +415,7 @@ class TestSwingController(unittest.TestCase):
             if restarts:
                 assert_allclose(swing_start[[1, 2]], [progress, progress])
                 assert_allclose(liftoff[[1, 2]],
-                                p_WF0[[1, 2]] - [params.stub_backoff, 0.0, 0.0], atol=1e-9)
+                                p_WF0[[1, 2]] - [STUB_BACKOFF, 0.0, 0.0], atol=1e-9)
                 # From the next tick the reference starts over at the backed-off point.
                 self.update(dut, context)
                 restarted = dut.calc_plan(context)
@@ -447,8 +444,9 @@ class TestSwingController(unittest.TestCase):
                 ("base_state", 5, np.nan), ("base_state", 0, None),
                 ("joint_positions", 4, np.nan), ("joint_velocities", 3, np.nan),
                 ("swing_progress", 1, np.nan), ("swing_duration", 2, np.inf),
-                ("footholds", 7, np.inf)):
-            good = getattr(inputs, name)
+                ("footholds", 7, np.inf), ("swing_heights", 1, np.inf),
+                ("swing_lift_fractions", 2, np.nan)):
+            good = (getattr(inputs, name) if hasattr(inputs, name) else np.full(4, -1.0))
             if value is None:
                 bad = zero_quaternion
             else:

@@ -82,7 +82,6 @@ class TestContactDetectorParams(unittest.TestCase):
             ("debounce_on_ticks", dict(debounce_on_ticks=1.5)),
             ("debounce_off_ticks", dict(debounce_off_ticks=0)),
             ("debounce_off_ticks", dict(debounce_off_ticks=True)),
-            ("filter_time_constant", dict(filter_time_constant=-0.01)),
             ("observer_gain", dict(observer_gain=0.0)),
         ]
         for key, changes in cases:

@@ -220,10 +220,10 @@ class TestLinearKalmanFilter(unittest.TestCase):
                     estimator.GetOutputPort(name).get_index()))
 
     def test_invalid_params(self):
-        for key, value in (("initial_velocity_std", float("nan")),
+        for key, value in (("measurement_noise_foot_height", float("nan")),
                            ("process_noise_velocity", -1.0),
                            ("measurement_noise_foot_height", 0.0), ("trust_window", 0.7),
-                           ("high_suspicion_factor", -1.0)):
+                           ("trust_window", -0.1)):
             with self.assertRaisesRegex(ValueError, f"controller.kalman.{key}:"):
                 LinearKalmanFilterParams(**{key: value}).validate()
 

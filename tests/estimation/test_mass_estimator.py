@@ -23,9 +23,9 @@ class TestMassEstimator(unittest.TestCase):
         cls.robot = Robot(RobotConfig("a1"))
 
     def make_dut(self, *, forces, acceleration=(0.0, 0.0, GRAVITY), contact=(1, 1, 1, 1),
-                 **overrides):
-        dut = MassEstimator(robot=self.robot,
-                            params=MassEstimatorParams(enabled=True, **overrides))
+                 start_time=1.0):
+        dut = MassEstimator(robot=self.robot, params=MassEstimatorParams(enabled=True),
+                            start_time=start_time)
         context = dut.CreateDefaultContext()
         dut.foot_forces_input.FixValue(context, np.asarray(forces, dtype=float))
         dut.imu_acceleration_input.FixValue(context, np.asarray(acceleration, dtype=float))
@@ -57,7 +57,7 @@ class TestMassEstimator(unittest.TestCase):
         self.assertEqual(self.scale_at(dut, context, 1.2), 1.0)
 
     def test_off_disabled_and_clamped(self):
-        dut = MassEstimator(robot=self.robot, params=MassEstimatorParams())
+        dut = MassEstimator(robot=self.robot, params=MassEstimatorParams(), start_time=1.0)
         context = dut.CreateDefaultContext()
         Simulator(dut, context).AdvanceTo(1.2)  # no event declared: inputs unconnected
         self.assertEqual(float(dut.mass_scale_output.Eval(context)[0]), 1.0)
@@ -73,18 +73,13 @@ class TestMassEstimator(unittest.TestCase):
         assert_allclose(mass_scale(forces.sum(), accelerations.sum(), model_mass=11.0,
                                    max_deviation=0.5), 220.0 / 20.0 / 11.0)
 
-    def test_bad_parameters_name_the_key(self):
-        for overrides, key in (({"window_end": 0.4}, "window_end"),
-                               ({"max_deviation": 1.0}, "max_deviation"),
-                               ({"window_start": float("nan")}, "window_start")):
-            with self.subTest(key=key):
-                with self.assertRaisesRegex(ValueError, f"controller.mass.{key}"):
-                    MassEstimatorParams(**overrides).validate()
-
-    def test_window_must_end_before_the_gait_starts(self):
-        config = ControllerConfig(mass=MassEstimatorParams(enabled=True, window_end=1.2))
-        with self.assertRaisesRegex(ValueError, "controller.mass.window_end.*start_time"):
-            config.validate()
+    def test_window_is_the_last_half_of_the_stand(self):
+        """With the gait starting at 2 s the robot is weighed over [1, 2) s: by 1.99 s it
+        still reports the model's mass, after 2 s the weighed one."""
+        weight = 0.95 * self.robot.mass * GRAVITY
+        dut, context = self.make_dut(forces=np.full(4, weight / 4), start_time=2.0)
+        self.assertEqual(self.scale_at(dut, context, 1.99), 1.0)
+        self.assertAlmostEqual(self.scale_at(dut, context, 2.2), 0.95, places=9)
         ControllerConfig(mass=MassEstimatorParams(enabled=True)).validate()
 
 

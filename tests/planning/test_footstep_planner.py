@@ -122,8 +122,7 @@ class TestBlockedSwing(unittest.TestCase):
         from quad_drake.planning.footstep_planner import FootstepPlanner
 
         robot = Robot(RobotConfig("a1"))
-        params = FootstepPlannerParams(blocked_distance=0.05, blocked_lift_fraction=0.35,
-                                       blocked_swing_height=0.15)
+        params = FootstepPlannerParams(blocked_distance=0.05)
         dut = FootstepPlanner(robot=robot, params=params)
         simulator = Simulator(dut)
         context = simulator.get_mutable_context()

@@ -11,8 +11,7 @@ from quad_drake.control.controller_config import ControllerConfig
 from quad_drake.planning.speed_limit import SpeedLimitParams, TerrainSpeedLimit, strip_rise
 from quad_drake.terrain.terrain_map import ElevationMap, TerrainMapParams
 
-PARAMS = SpeedLimitParams(max_speed=0.25, min_rise=0.05, ahead=1.0, behind=0.3,
-                          half_width=0.15)
+PARAMS = SpeedLimitParams(max_speed=0.25)
 
 
 def _map(step_x=None, rise=0.18, known_x=None):
@@ -81,8 +80,8 @@ class TestSpeedLimit(unittest.TestCase):
 
     def test_unknown_cells_do_not_count(self):
         unseen_step = _map(step_x=0.8, known_x=0.8)
-        self.assertEqual(strip_rise(unseen_step, [0.0, 0.0], 0.0, PARAMS), 0.0)
-        npt.assert_allclose(strip_rise(_map(step_x=0.8), [0.0, 0.0], 0.0, PARAMS), 0.18)
+        self.assertEqual(strip_rise(unseen_step, [0.0, 0.0], 0.0), 0.0)
+        npt.assert_allclose(strip_rise(_map(step_x=0.8), [0.0, 0.0], 0.0), 0.18)
         empty = ElevationMap(TerrainMapParams(size=3.0, resolution=0.02))
         npt.assert_array_equal(self._command(empty, [0.4, 0.0, 0.0]), [0.4, 0.0, 0.0])
 
@@ -90,10 +89,9 @@ class TestSpeedLimit(unittest.TestCase):
         with self.assertRaisesRegex(ValueError,
                                     "speed_limit.max_speed: needs controller.perception"):
             ControllerConfig(speed_limit=SpeedLimitParams(max_speed=0.25)).validate()
-        with self.assertRaisesRegex(ValueError, "speed_limit.min_rise"):
-            SpeedLimitParams(min_rise=0.0).validate()
-        with self.assertRaisesRegex(ValueError, "speed_limit.ahead"):
-            SpeedLimitParams(ahead=-1.0).validate()
+        for value in (-0.1, float("nan")):
+            with self.assertRaisesRegex(ValueError, "controller.speed_limit.max_speed"):
+                SpeedLimitParams(max_speed=value).validate()
         # The baseline (MIT's controller) has no limit.
         config = ControllerConfig(perception=True, baseline=True,
                                   speed_limit=SpeedLimitParams(max_speed=0.25))

@@ -6,7 +6,12 @@ import unittest
 import numpy as np
 import numpy.testing as npt
 
-from quad_drake.terrain.terrain_map import ElevationMap, TerrainMapParams, nearest_steppable
+from quad_drake.terrain.terrain_map import (
+    ElevationMap,
+    MapFilter,
+    TerrainMapParams,
+    nearest_steppable,
+)
 
 
 class TestFusion(unittest.TestCase):
@@ -51,8 +56,8 @@ class TestFusion(unittest.TestCase):
         self.assertLess(terrain.variance[cell], 2e-6)
 
     def test_motion_update_and_recentering(self):
-        params = TerrainMapParams(size=0.4, resolution=0.02, motion_variance_rate=1e-3)
-        terrain = ElevationMap(params)
+        terrain = ElevationMap(TerrainMapParams(size=0.4, resolution=0.02),
+                               map_filter=MapFilter(motion_variance_rate=1e-3))
         terrain.fuse([[0.1, 0.0, 0.2]], 1e-4)
         cell = tuple(terrain.cell_of([0.1, 0.0]))
         terrain.grow_variance(2.0)
@@ -65,7 +70,8 @@ class TestFusion(unittest.TestCase):
 
 def _step_map():
     """A 10 cm step at x = 0 (x < 0 at 0, x >= 0 at 0.10), every cell known."""
-    terrain = ElevationMap(TerrainMapParams(size=0.6, resolution=0.02, edge_margin=0.04))
+    terrain = ElevationMap(TerrainMapParams(size=0.6, resolution=0.02),
+                           map_filter=MapFilter(edge_margin=0.04))
     centers = terrain.cell_centers()
     z = np.where(centers[..., 0] >= -1e-9, 0.10, 0.0)
     terrain.fuse(np.concatenate([centers.reshape(-1, 2), z.reshape(-1, 1)], axis=1), 1e-6)
@@ -80,12 +86,12 @@ class TestSteppableAndSearch(unittest.TestCase):
         terrain = self.step_map()
         steppable = terrain.steppable()
         x = terrain.cell_centers()[..., 0]
-        params = terrain.params
-        k = int(round(params.normal_radius / params.resolution))
+        resolution, constants = terrain.params.resolution, terrain.filter
+        k = int(round(constants.normal_radius / resolution))
         inner = (slice(k, -k), slice(k, -k))  # the window's border has no neighbours
-        self.assertFalse(steppable[inner][np.abs(x[inner]) < params.edge_margin].any())
+        self.assertFalse(steppable[inner][np.abs(x[inner]) < constants.edge_margin].any())
         # The plane fit widens the edge by normal_radius, the margin by edge_margin.
-        clear = params.normal_radius + params.edge_margin + params.resolution + 1e-9
+        clear = constants.normal_radius + constants.edge_margin + resolution + 1e-9
         self.assertTrue(steppable[inner][np.abs(x[inner]) > clear].all())
 
     def test_search_returns_the_nearest_steppable_cell_within_the_radius(self):
@@ -290,7 +296,8 @@ class TestNormals(unittest.TestCase):
         terrain.fuse(np.column_stack([centers, z]), 1e-6)
         inner = (slice(4, -4), slice(4, -4))
         self.assertGreater(terrain.steppable()[inner].mean(), 0.99)
-        raw = ElevationMap(TerrainMapParams(size=0.6, resolution=0.02, normal_radius=0.0))
+        raw = ElevationMap(TerrainMapParams(size=0.6, resolution=0.02),
+                           map_filter=MapFilter(normal_radius=0.0))
         raw.fuse(np.column_stack([centers, z]), 1e-6)
         self.assertLess(raw.steppable()[inner].mean(), 0.9)
 
@@ -390,7 +397,11 @@ class TestOverlayInputs(unittest.TestCase):
         the controller's default, jumping the horizontal reference forward mid-swing)."""
         from pydrake.systems.analysis import Simulator
 
-        from quad_drake.planning.footstep_planner import FootstepPlanner, FootstepPlannerParams
+        from quad_drake.planning.footstep_planner import (
+            STEP_LIFT_FRACTION,
+            FootstepPlanner,
+            FootstepPlannerParams,
+        )
         from quad_drake.robot.model import Robot, RobotConfig
 
         robot = Robot(RobotConfig("a1"))
@@ -415,7 +426,7 @@ class TestOverlayInputs(unittest.TestCase):
         dut.swing_progress_input.FixValue(context, [0.05, 0.0, 0.0, 0.0])
         simulator.AdvanceTo(0.02)
         at_liftoff = dut.swing_lift_fractions_output.Eval(context).copy()
-        self.assertGreater(at_liftoff[0], params.step_lift_fraction)
+        self.assertGreater(at_liftoff[0], STEP_LIFT_FRACTION)
         npt.assert_allclose(at_liftoff[1:], -1.0)
         risen = feet.copy()
         risen[0] += [0.01, 0.0, 0.12]  # above the 10 cm nose, still behind it
