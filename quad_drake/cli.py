@@ -1,4 +1,4 @@
-"""The command-line contract every app shares (DESIGN.md section 4).
+"""The command-line contract every app shares (docs/architecture.md, "The apps").
 
     --scenario NAME [--scenario-file F] [--scenario-text YAML] [--duration S] [--seed N]
     [--meshcat | --no-meshcat] [--html PATH] [--report PATH] [--logs PATH] [--quiet]

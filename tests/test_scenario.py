@@ -131,7 +131,7 @@ class TestBadInput(unittest.TestCase):
 
 class TestAppContract(unittest.TestCase):
     """apps/simulate.py on bad input: exit status 2, one stderr line naming the key, no
-    traceback (DESIGN.md section 4)."""
+    traceback (the apps' contract, quad_drake/cli.py)."""
 
     def test_bad_scenario_text(self):
         for text, key in [("terrain: {stepdepth: 0.25}", "terrain.stepdepth"),
@@ -195,7 +195,7 @@ class TestDump(unittest.TestCase):
 class TestIdentifiedHeuristics(unittest.TestCase):
     def test_robot_file_is_loaded(self):
         from quad_drake.control.controller_diagram import ControllerConfig
-        from quad_drake.scenario import load_heuristics
+        from quad_drake.simulation.diagram_builder import load_heuristics
 
         heuristics = load_heuristics("robot", robot_name="a1")
         heuristics.validate()
@@ -205,7 +205,7 @@ class TestIdentifiedHeuristics(unittest.TestCase):
 
     def test_missing_file_names_the_key(self):
         from quad_drake.common.config_loading import ConfigError
-        from quad_drake.scenario import load_heuristics
+        from quad_drake.simulation.diagram_builder import load_heuristics
 
         with self.assertRaisesRegex(ConfigError, r"^controller\.heuristics_file: "):
             load_heuristics("no/such/file.yaml", robot_name="a1")

@@ -26,9 +26,9 @@ def plant_only(sim_seconds: float, repeats: int) -> dict:
 
     from quad_drake.robot.drake_plant import add_robot_to_plant
     from quad_drake.robot.index_maps import IndexMaps
+    from quad_drake.robot.initial_state import initial_configuration
     from quad_drake.robot.model import Robot
     from quad_drake.scenario import load_scenario
-    from quad_drake.simulation.initial_state import initial_configuration
 
     scenario = load_scenario(scenario_name="stairs_blind_15cm",
                              scenario_text="initial_state: {crouch_fraction: 1.0}")
@@ -105,7 +105,8 @@ def closed_loop(sim_seconds: float, repeats: int, scenario_name: str) -> dict:
 def record_mpc_inputs(seconds: float) -> tuple:
     """(scenario, robot, the MPC's inputs at each of its periodic solves) over `seconds`
     [s] of a trot_flat run."""
-    from quad_drake.scenario import load_scenario, make_diagram
+    from quad_drake.scenario import load_scenario
+    from quad_drake.simulation.diagram_builder import make_diagram
     from quad_drake.simulation.runner import prepare_simulator
 
     scenario = load_scenario(scenario_name="trot_flat")

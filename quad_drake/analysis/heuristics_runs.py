@@ -32,7 +32,8 @@ def measure_attitude(task: dict) -> dict:
 
     from quad_drake.common.config_loading import load_typed
     from quad_drake.common.timing import reset_timing
-    from quad_drake.scenario import Scenario, make_diagram
+    from quad_drake.scenario import Scenario
+    from quad_drake.simulation.diagram_builder import make_diagram
     from quad_drake.simulation.runner import prepare_simulator
 
     wall_start = time.perf_counter()

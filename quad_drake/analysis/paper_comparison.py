@@ -78,7 +78,8 @@ def run_one(task: tuple) -> tuple[str, dict]:
 def joint_torques(logs: dict, scenario_name: str, scenario_text: str) -> np.ndarray:
     """The actuation log [N m] reordered to project joint order (FR, FL, RR, RL x hip,
     thigh, calf)."""
-    from quad_drake.scenario import load_scenario, make_diagram
+    from quad_drake.scenario import load_scenario
+    from quad_drake.simulation.diagram_builder import make_diagram
 
     sim = make_diagram(load_scenario(scenario_name=scenario_name, scenario_text=scenario_text))
     return logs["actuation"][:, sim.index_maps.actuator_from_project]

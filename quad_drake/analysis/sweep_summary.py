@@ -15,8 +15,8 @@ def summarize(rows) -> dict:
     errors, mean_steps_climbed, fall_causes}}}, in the order the rows come. success_rate =
     successes / trials (errored trials count as trials without success; see errors); None
     for no trials; success_rate_ci95 = wilson_interval; fall_causes = {fall_cause: count}
-    over the falls (simulation/fall_monitor.py), ranked."""
-    from quad_drake.simulation.fall_monitor import fall_cause
+    over the falls (monitoring/fall_monitor.py), ranked."""
+    from quad_drake.monitoring.fall_monitor import fall_cause
 
     summary = {}
     for row in rows:
@@ -66,7 +66,7 @@ def markdown_table(summary: dict) -> str:
             cells.append(text)
         lines.append(f"| {height} | " + " | ".join(cells) + " |")
     # What fell, per config over every height: which leg or body, so that a side or a
-    # leg that fails more than the others shows (README, "Stairs").
+    # leg that fails more than the others shows (docs/stairs.md).
     causes = []
     for config in configs:
         counts = {}

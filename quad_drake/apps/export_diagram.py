@@ -18,7 +18,8 @@ from pathlib import Path
 from quad_drake import MODELS_DIR
 from quad_drake.cli import fail
 from quad_drake.planning.commands import Teleop
-from quad_drake.scenario import load_scenario, make_diagram, scenario_names
+from quad_drake.scenario import load_scenario, scenario_names
+from quad_drake.simulation.diagram_builder import make_diagram
 from quad_drake.visualization.meshcat_server import start_meshcat
 
 DIAGRAMS_DIR = MODELS_DIR.parent / "diagrams"

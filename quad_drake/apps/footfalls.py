@@ -19,7 +19,7 @@ from pathlib import Path
 from quad_drake.analysis.footfall_counts import footfall_counts
 from quad_drake.cli import (add_scenario_arguments, fail, run_with_logs,
                             scenario_from_arguments)
-from quad_drake.scenario import make_diagram
+from quad_drake.simulation.diagram_builder import make_diagram
 from quad_drake.simulation.footfalls import FOOTFALL_KINDS, Footfall, footfalls
 from quad_drake.simulation.report import foot_positions_from_states, verdict
 from quad_drake.terrain.terrains import Stairs

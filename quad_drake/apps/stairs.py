@@ -6,7 +6,7 @@ one-line verdict. Interactive: keeps the page served until Enter or Ctrl-C; not 
 exits when done.
 
 The default scenario is stairs_blind_15cm: the A1 trots at 0.3 m/s onto five 15 cm steps
-blind, with the paper's modifications and ours (README, "Stairs"); the run ends a second
+blind, with the paper's modifications and ours (docs/stairs.md); the run ends a second
 after the robot stands past the top step (success) or at a fall. Compare MIT's baseline with
 --scenario-text "controller: {baseline: true}".
 

@@ -11,7 +11,7 @@ tool keeps working as keys are added):
                 of our stairs additions, see ControllerConfig.resolved).
     modified    the scenario's own controller (baseline false): for stairs_blind_15cm
                 early contact, walking plane, heuristics and our additions on, the global
-                height heuristic off (it measured worse: README, "Stairs").
+                height heuristic off (it measured worse: docs/stairs.md).
     perceptive  modified plus perception true (refused, exit 2, where the ControllerConfig
                 has no controller.perception). The perceptive scenarios
                 (stairs_perceptive_15cm, _18cm) already have it: their modified is this.
@@ -41,7 +41,7 @@ Writes in DIR:
                   strings, e.g. "0.10"; success_rate_ci95: the 95 % Wilson score interval
                   [low, high] of the rate, which at 20 trials is about +-20 points around
                   one half; fall_causes: {cause: count}, most frequent first, see
-                  simulation/fall_monitor.py's fall_cause)
+                  monitoring/fall_monitor.py's fall_cause)
     trials.csv    one row per trial: the plan (every draw, mass_factor included) and the
                   outcome (success, fell, fall_reason, steps_climbed, sim_time, wall_time)
     table.md      the Markdown table (also printed), and the falls by cause per config

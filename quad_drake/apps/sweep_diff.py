@@ -10,9 +10,10 @@ exact two-sided McNemar p-value of the difference (a binomial test on the discor
 trials: what decides between the two, since a trial both climb or both fail says nothing
 about the change) and the mean difference in steps climbed, B - A.
 
-Why: stairs outcomes are chaotic. Measured here, a change with no effect beyond noise (a
-foothold bound, 47/80 against 45/80) flipped 16 of 80 paired trials, 9 one way and 7 the
-other, so a difference of a few climbs in 20 or 40 trials is no evidence either way.
+Why: stairs outcomes are chaotic. A change with no effect beyond noise still flips many
+paired trials, some one way and some the other, so a difference of a few climbs between
+two sweeps is no evidence either way (measured: docs/perception.md, "How big a difference
+must be").
 
 --config-a / --config-b: the configuration compared in each sweep (default: the one each
 holds, or modified when it holds several). Sweeps of different trials are refused (exit 2).

@@ -5,8 +5,8 @@ and, per leg, the planned and the detected contact (1/0), the foot's x, its sole
 above the terrain under it, its sensed force and the x of its foothold. A leg whose knee
 is at its joint limit is marked `!`. Then the intervals over the whole run (to the fall, if
 any) in which a joint sat at a position limit for `--min-limit-duration` or longer
-(quad_drake/simulation/joint_limits.py), and the run's verdict. This is how the README's
-stairs falls were read.
+(quad_drake/simulation/joint_limits.py), and the run's verdict. This is how the stairs falls
+of docs/stairs.md and docs/perception.md were read.
 
 Example:
     python apps/trace.py --scenario stairs_perceptive_18cm --from 6.0 --to 7.0
@@ -25,7 +25,7 @@ from quad_drake.analysis.log_sampling import sample_log
 from quad_drake.cli import (add_scenario_arguments, fail, run_with_logs,
                             scenario_from_arguments)
 from quad_drake.robot.model import KNEE_JOINTS, LEG_NAMES
-from quad_drake.scenario import make_diagram
+from quad_drake.simulation.diagram_builder import make_diagram
 from quad_drake.simulation.joint_limits import limit_intervals
 from quad_drake.simulation.report import foot_positions_from_states, verdict
 

@@ -1,8 +1,9 @@
 """Ground-truth "estimator": the plant's own base and foot state, for ablations only.
 
 It reads the simulated plant's state, which the real robot does not have, so a controller
-using it is no longer driven only by sensors (DESIGN.md section 1). Reports must name runs
-that use it as ground-truth estimation.
+using it is no longer driven only by sensors: the one exception to the rule that the
+controller sees the plant through the sensor models only (docs/architecture.md, "The
+Diagram"). Reports must name runs that use it as ground-truth estimation.
 """
 
 import numpy as np

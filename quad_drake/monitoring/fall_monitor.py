@@ -1,8 +1,9 @@
-"""Detects a fall as DESIGN.md defines it, from the plant's (ground-truth) state.
+"""Detects a fall from the plant's (ground-truth) state.
 
 A fall is: trunk, hip or thigh touching the terrain; |roll| or |pitch| > 60 deg; or the
-base lower than 0.12 m above the terrain beneath it. The first fall is latched with its
-time and reason; the simulation runner stops there when the scenario asks it to.
+base lower than 0.12 m above the terrain beneath it (60 deg and 0.12 m: FallCriteria's
+defaults, the scenario's `fall` key). The first fall is latched with its time and reason;
+the simulation runner stops there when the scenario asks it to.
 """
 
 import dataclasses

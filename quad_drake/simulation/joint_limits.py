@@ -1,11 +1,10 @@
 """When a joint sat at its position limit during a run (the straight knee on the stairs).
 
-Why: in each stairs fall traced in the README ("Perception"), a leg was straight at the
-knee's joint limit for 0.2-0.3 s in the last second or two before the robot fell; a leg
-there can neither push its corner of the body up nor reach farther down. Not a cause by
-itself: the knees of a successful climb sit at the limit too (1.7 s of
-stairs_perceptive_18cm's 10.6 s, README). The limits come from the model
-(RobotModel.joint_lower_limits / joint_upper_limits)."""
+Why: in each stairs fall traced in docs/perception.md, a leg was straight at the knee's
+joint limit in the last second or two before the robot fell; a leg there can neither push
+its corner of the body up nor reach farther down. Not a cause by itself: the knees of a
+successful climb sit at the limit too (docs/perception.md, round 20). The limits come from
+the model (RobotModel.joint_lower_limits / joint_upper_limits)."""
 
 import dataclasses
 

@@ -1,4 +1,4 @@
-"""The report JSON of one run (DESIGN.md section 4), computed from logs after the run.
+"""The report JSON of one run (`--report`), computed from logs after the run.
 
 Keys and what they measure:
 

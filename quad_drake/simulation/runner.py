@@ -11,8 +11,9 @@ from pydrake.common import RandomGenerator
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
 from quad_drake.common.timing import reset_timing
-from quad_drake.scenario import Scenario, dump_scenario, make_diagram
-from quad_drake.simulation.initial_state import initial_configuration
+from quad_drake.robot.initial_state import initial_configuration
+from quad_drake.scenario import Scenario, dump_scenario
+from quad_drake.simulation.diagram_builder import make_diagram
 from quad_drake.simulation.report import SUCCESS_MARGIN_M, build_report
 from quad_drake.terrain.terrains import Stairs
 

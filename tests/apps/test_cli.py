@@ -20,7 +20,8 @@ def _simulate(*args):
 class TestSimulateCli(unittest.TestCase):
     @pytest.mark.slow
     def test_report_and_resolved_scenario_are_written(self):
-        """--report writes every report key DESIGN.md lists, and the resolved scenario."""
+        """--report writes every report key simulation/report.py lists, and the resolved
+        scenario."""
         with tempfile.TemporaryDirectory() as out:
             report_path = Path(out) / "r.json"
             result = _simulate("--scenario", "stand", "--duration", "2", "--no-meshcat",

@@ -95,7 +95,7 @@ class TestIdentify(unittest.TestCase):
         default location, models/<robot>/heuristics.yaml, is read the same way)."""
         import tempfile
 
-        from quad_drake.scenario import load_heuristics
+        from quad_drake.simulation.diagram_builder import load_heuristics
 
         vx, vy = [0.0, 0.4, 0.8], [-0.3, 0.0, 0.3]
         fit = identify_heuristics(_samples("x", vx, [0.16 * v + 0.01 for v in vx])

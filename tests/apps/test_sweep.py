@@ -170,7 +170,7 @@ class TestSummarize(unittest.TestCase):
         self.assertEqual(sum(cell["fall_causes"].values()), cell["falls"])
         self.assertIn("Falls by cause, modified: FR leg 2, FL leg 1, base too low 1, roll 1, "
                       "trunk 1.", markdown_table(summarize(rows)))
-        from quad_drake.simulation.fall_monitor import fall_cause
+        from quad_drake.monitoring.fall_monitor import fall_cause
         self.assertEqual(fall_cause("pitch -61 deg beyond +-60"), "pitch")
         self.assertEqual(fall_cause("something new"), "something new")
 

@@ -54,7 +54,7 @@ class TestStandSmoke(unittest.TestCase):
 class TestPlantMassScale(unittest.TestCase):
     def test_scales_the_simulated_robot_only(self):
         """plant_mass_scale changes the plant's mass, not the controller's model."""
-        from quad_drake.scenario import make_diagram
+        from quad_drake.simulation.diagram_builder import make_diagram
         from quad_drake.simulation.runner import prepare_simulator
 
         scenario = load_scenario(scenario_name="stand", scenario_text="plant_mass_scale: 1.1")

@@ -19,7 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from quad_drake.scenario import load_scenario, make_diagram
+from quad_drake.scenario import load_scenario
+from quad_drake.simulation.diagram_builder import make_diagram
 from quad_drake.simulation.runner import RunOptions, prepare_simulator, run_scenario
 from quad_drake.visualization.meshcat_server import start_meshcat
 

@@ -1,0 +1,1 @@
+"""Monitors of a run, on the plant's ground truth (not the controller's): the fall monitor."""
