@@ -8,6 +8,8 @@ import tempfile
 import unittest
 from pathlib import Path
 
+import pytest
+
 from quad_drake.common.config_loading import ConfigError
 from quad_drake.robot.model import RobotConfig
 from quad_drake.scenario import (
@@ -133,6 +135,7 @@ class TestAppContract(unittest.TestCase):
     """apps/simulate.py on bad input: exit status 2, one stderr line naming the key, no
     traceback (the apps' contract, quad_drake/cli.py)."""
 
+    @pytest.mark.slow
     def test_bad_scenario_text(self):
         for text, key in [("terrain: {stepdepth: 0.25}", "terrain.stepdepth"),
                           ("robot: {name: spot}", "robot.name")]:

@@ -9,6 +9,7 @@ import unittest
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from quad_drake.simulation.footfalls import classify_footfall, footfalls, touchdown_ticks
 from quad_drake.terrain.terrains import Stairs
@@ -80,12 +81,14 @@ class TestFootfallsApp(unittest.TestCase):
         return subprocess.run([sys.executable, str(ROOT / "apps" / "footfalls.py"), *args],
                               capture_output=True, text=True, cwd=ROOT, timeout=300)
 
+    @pytest.mark.slow
     def test_refuses_a_terrain_without_noses(self):
         result = self._run("--scenario", "trot_flat", "--duration", "1")
         self.assertEqual(result.returncode, 2)
         self.assertIn("terrain must be !Stairs", result.stderr)
         self.assertNotIn("Traceback", result.stderr)
 
+    @pytest.mark.slow
     def test_flat_approach_footfalls_are_on_the_ground(self):
         """Before the flight (the front feet reach it after ~3 s) every footfall of every
         leg is on a tread at ground level."""

@@ -2,6 +2,8 @@
 
 import unittest
 
+import pytest
+
 from quad_drake.scenario import load_scenario
 from quad_drake.simulation.runner import RunOptions, run_scenario
 
@@ -13,6 +15,7 @@ SCENARIOS = ("trot_flat", "trot_fast", "trot_lateral", "turn_in_place", "velocit
 
 
 class TestLocomotionSmoke(unittest.TestCase):
+    @pytest.mark.slow
     def test_scenarios_do_not_fall(self):
         for name in SCENARIOS:
             with self.subTest(scenario=name):
@@ -22,6 +25,7 @@ class TestLocomotionSmoke(unittest.TestCase):
                 self.assertEqual(report["mpc"]["failures"], 0)
                 self.assertGreater(report["mpc"]["solves"], DURATION_S / 0.03)
 
+    @pytest.mark.slow
     def test_trot_moves_forward_and_estimator_tracks(self):
         scenario = load_scenario(scenario_name="trot_flat")
         report = run_scenario(scenario, "trot_flat", RunOptions(duration=DURATION_S))
@@ -33,6 +37,7 @@ class TestLocomotionSmoke(unittest.TestCase):
         # over 5 s of this trot, 4 cm/s of velocity error).
         self.assertLess(report["estimator"]["position_rms_m"], 0.01)
 
+    @pytest.mark.slow
     def test_weighing_a_lighter_robot(self):
         """A plant 10 % lighter than its model: weighed while it stands (controller.mass),
         to within 0.5 %, its trot keeps the height reference; unweighed, the model's
@@ -53,6 +58,7 @@ class TestLocomotionSmoke(unittest.TestCase):
         self.assertLess(errors[True], 0.003)
         self.assertGreater(errors[False], 2 * errors[True])
 
+    @pytest.mark.slow
     def test_leg_controller_path_still_trots(self):
         """The J^T f leg controller (controller.wbic: false) stays working beside WBIC."""
         scenario = load_scenario(scenario_name="trot_flat",
@@ -64,6 +70,7 @@ class TestLocomotionSmoke(unittest.TestCase):
 
 
 class TestSeed(unittest.TestCase):
+    @pytest.mark.slow
     def test_seed_drives_the_sensor_noise(self):
         """Same seed, same run; another seed, another run (the IMU and foot sensors are
         noisy, so the estimate differs)."""

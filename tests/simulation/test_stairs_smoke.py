@@ -4,6 +4,8 @@ short time, judged by the report; and the baseline switch."""
 import dataclasses
 import unittest
 
+import pytest
+
 from quad_drake.scenario import load_scenario
 from quad_drake.simulation.runner import RunOptions, run_scenario
 
@@ -15,6 +17,7 @@ def _run(name, duration):
 
 
 class TestPaperScenarios(unittest.TestCase):
+    @pytest.mark.slow
     def test_stairs_blind_15cm_walks_to_the_stairs(self):
         # 3.5 s: the rise, the start of the slow trot and the first strides towards the
         # first riser (0.8 m ahead), every modification on.
@@ -24,6 +27,7 @@ class TestPaperScenarios(unittest.TestCase):
         self.assertEqual(report["mpc"]["failures"], 0)
         self.assertEqual(report["wbic"]["fallbacks"], 0)
 
+    @pytest.mark.slow
     def test_stairs_down_15cm_walks_to_the_first_drop(self):
         # The descent's own controller (8 cm swings, rolling-feet estimator) on the top
         # landing: it trots to the edge without falling, the estimate close to the truth.
@@ -33,6 +37,7 @@ class TestPaperScenarios(unittest.TestCase):
         self.assertLess(report["estimator"]["position_rms_m"], 0.02)
         self.assertEqual(report["mpc"]["failures"], 0)
 
+    @pytest.mark.slow
     def test_balance_step_puts_the_right_front_paw_on_the_block(self):
         report = _run("balance_step", 4.0)
         self.assertFalse(report["fell"], report["fall_reason"])

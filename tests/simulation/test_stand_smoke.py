@@ -2,6 +2,8 @@
 
 import unittest
 
+import pytest
+
 from quad_drake.scenario import load_scenario
 from quad_drake.simulation.runner import RunOptions, run_scenario
 
@@ -14,6 +16,7 @@ def _run(name, text=""):
 
 
 class TestStandSmoke(unittest.TestCase):
+    @pytest.mark.slow
     def test_stand_flat_holds_nominal_height(self):
         """On flat ground the A1 rises and holds its nominal height within 1 cm."""
         report = _run("stand")
@@ -27,6 +30,7 @@ class TestStandSmoke(unittest.TestCase):
         for system in ("stand_controller", "motor_drivers", "fall_monitor"):
             self.assertGreater(report["timing"][system]["count"], 0, system)
 
+    @pytest.mark.slow
     def test_stand_on_step_does_not_fall(self):
         """With the front-right foot on a 10 cm block the robot stands up level."""
         report = _run("stand_on_step")
@@ -34,6 +38,7 @@ class TestStandSmoke(unittest.TestCase):
         self.assertLess(report["base_height_rms_error_m"], 0.01)
         self.assertLess(report["roll_rms_error_rad"], 0.05)
 
+    @pytest.mark.slow
     def test_stand_go1_without_code_change(self):
         """The same scenario with the Go1 stands at the Go1's own nominal height."""
         report = _run("stand", "robot: {name: go1}")
@@ -41,6 +46,7 @@ class TestStandSmoke(unittest.TestCase):
         self.assertFalse(report["fell"], report["fall_reason"])
         self.assertLess(report["base_height_rms_error_m"], 0.01)
 
+    @pytest.mark.slow
     def test_fall_is_detected(self):
         """Motors without stiffness or weight support cannot hold the robot: the monitor
         reports the fall."""

@@ -5,6 +5,7 @@ import unittest
 
 import numpy as np
 import numpy.testing as npt
+import pytest
 
 from quad_drake.terrain.terrain_map import (
     ElevationMap,
@@ -303,6 +304,7 @@ class TestNormals(unittest.TestCase):
 
 
 class TestPerceptiveScenario(unittest.TestCase):
+    @pytest.mark.slow
     def test_stairs_perceptive_maps_the_stairs_while_walking(self):
         from quad_drake.scenario import load_scenario
         from quad_drake.simulation.runner import RunOptions, run_scenario

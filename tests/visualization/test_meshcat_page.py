@@ -18,6 +18,7 @@ import urllib.request
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from quad_drake.scenario import load_scenario
 from quad_drake.simulation.diagram_builder import make_diagram
@@ -73,6 +74,7 @@ def _screenshot(url, png_path, user_data_dir):
 
 class TestMeshcatServesPage(unittest.TestCase):
 
+    @pytest.mark.slow
     def test_page_served_over_http(self):
         meshcat, _, simulator = _simulated_stand(0.3)
         self.assertGreaterEqual(simulator.get_context().get_time(), 0.3)
@@ -88,6 +90,7 @@ class TestMeshcatServesPage(unittest.TestCase):
 @unittest.skipUnless(shutil.which(CHROMIUM), f"{CHROMIUM} is not installed")
 class TestBrowserDrawsRobot(unittest.TestCase):
 
+    @pytest.mark.slow
     def test_robot_drawn_in_headless_chromium(self):
         meshcat, sim, _ = _simulated_stand(0.5)
         robot_path = "/drake/visualizer/" + sim.plant.GetModelInstanceName(sim.model_instance)
@@ -125,6 +128,7 @@ class TestBrowserDrawsRobot(unittest.TestCase):
 
 class TestHtmlReplay(unittest.TestCase):
 
+    @pytest.mark.slow
     def test_replay_is_self_contained_and_small(self):
         meshcat = start_meshcat(announce=False)
         scenario = load_scenario(scenario_name="stand")
