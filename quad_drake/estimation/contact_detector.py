@@ -138,7 +138,7 @@ class ContactDetector(LeafSystem):
       floating base (the estimator's base_state).
     contact (4): 1 contact, 0 none, after the update of the last tick.
     contact_force_filtered (4) [N]: the force the thresholds were applied to at the last
-      tick (low-passed sensor reading, or the observer's estimate).
+      tick (the sensor reading, or the observer's estimate).
 
     Both outputs are the discrete state (no direct feedthrough). In mode "force" an
     initialization event sets contact = (f >= on_threshold) from the first reading (no

@@ -191,10 +191,10 @@ class GaitScheduler(LeafSystem):
     detected_contact (4): 1 = the foot sensor (contact detector) says contact. Read only
       when built with early_contact=True, and only by the update (no direct feedthrough):
       it ends a swing early (eq. 9, module docstring). Unconnected: time-based only.
-    swing_reference (12): p_WF reference of each foot from the leg controller (its state
+    swing_reference (12): p_WF reference of each foot from the swing controller (its state
       output, so the last tick's). Connected, a contact while a leg's reference height
       rises is not a touchdown: the foot has met a riser on its way up (after a stumble
-      restart, controller.whole_body.stub_distance, the reference climbs again late in
+      restart, controller.swing.stub_distance, the reference climbs again late in
       the swing), and a stance on the riser's face would slide down it.
     touchdown_gate (4): connected, a contact counts as a touchdown only where it is 1 (the
       footstep planner's: 0 where the terrain map puts the ground well below the foot).

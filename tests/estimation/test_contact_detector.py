@@ -202,22 +202,6 @@ class TestContactDetectorForce(unittest.TestCase):
                           np.array(sequences).T)
         npt.assert_array_equal(contact.T, expected)
 
-    def test_low_pass_filter(self):
-        params = _params(filter_time_constant=0.01)
-        alpha = PERIOD / (0.01 + PERIOD)
-        forces = np.zeros((40, 4))
-        forces[1:] = [100.0, 50.0, 0.0, 20.0]
-        contact, filtered = _run(ContactDetector(robot=None, params=params), forces)
-        ticks = np.arange(40)
-        expected = np.outer(np.where(ticks >= 1, 1.0 - (1.0 - alpha) ** ticks, 0.0),
-                            [100.0, 50.0, 0.0, 20.0])
-        npt.assert_allclose(filtered, expected, rtol=1e-12, atol=1e-12)
-        # The threshold acts on the filtered force: on at the first tick it reaches 25 N.
-        first_on = int(np.flatnonzero(contact[:, 0])[0])
-        self.assertGreaterEqual(filtered[first_on, 0], params.on_threshold)
-        self.assertLess(filtered[first_on - 1, 0], params.on_threshold)
-        npt.assert_array_equal(contact[:, 2:], 0.0)
-
     def test_state_lives_in_the_context(self):
         dut = ContactDetector(robot=None, params=ContactDetectorParams())
         first = _run(dut, np.full((5, 4), 40.0))[0]

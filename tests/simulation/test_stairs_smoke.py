@@ -61,8 +61,9 @@ class TestBaselineSwitch(unittest.TestCase):
             self.assertFalse(getattr(resolved, key), key)
         self.assertFalse(resolved.footstep.follow_the_leader)
         self.assertEqual(resolved.footstep.foothold_height, "stance_mean")
-        self.assertEqual(resolved.whole_body.stub_distance, 0.0)
-        self.assertEqual(resolved.whole_body.rise_fraction, 0.5)
+        self.assertGreater(modified.swing.stub_distance, 0.0)
+        self.assertEqual(resolved.swing.stub_distance, 0.0)
+        self.assertEqual(resolved.swing.lift_fraction, 0.0)
         balance = load_scenario(scenario_name="balance_step",
                                 scenario_text="controller: {baseline: true}")
         self.assertGreater(load_scenario(scenario_name="balance_step")
@@ -70,6 +71,7 @@ class TestBaselineSwitch(unittest.TestCase):
         self.assertEqual(balance.controller.resolved().footstep.blocked_distance, 0.0)
         # Timing, gains and the swing height are the scenario's, not the modification's.
         self.assertEqual(resolved.schedule, modified.schedule)
-        self.assertEqual(resolved.whole_body.swing_height, modified.whole_body.swing_height)
+        self.assertEqual(resolved.swing.height, modified.swing.height)
+        self.assertEqual(resolved.whole_body, modified.whole_body)
         self.assertEqual(dataclasses.replace(resolved, baseline=False).resolved(),
                          dataclasses.replace(resolved, baseline=False))
