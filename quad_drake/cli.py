@@ -13,27 +13,54 @@ from pathlib import Path
 from quad_drake.common.config_loading import ConfigError
 
 
-def add_scenario_arguments(parser: argparse.ArgumentParser, *, default_scenario=None,
-                           meshcat_default=False):
-    parser.add_argument("--scenario", default=default_scenario, required=default_scenario is None,
-                        help="name of a scenario in the scenario file")
-    parser.add_argument("--scenario-file", type=Path, default=None,
-                        help="YAML file of named scenarios (default: apps/scenarios.yaml)")
-    parser.add_argument("--scenario-text", default="",
-                        help="YAML merged over the named scenario, e.g. 'robot: {name: go1}'")
-    parser.add_argument("--duration", type=float, default=None,
-                        help="simulated seconds (default: the scenario's duration)")
+def add_scenario_arguments(
+    parser: argparse.ArgumentParser, *, default_scenario=None, meshcat_default=False
+):
+    parser.add_argument(
+        "--scenario",
+        default=default_scenario,
+        required=default_scenario is None,
+        help="name of a scenario in the scenario file",
+    )
+    parser.add_argument(
+        "--scenario-file",
+        type=Path,
+        default=None,
+        help="YAML file of named scenarios (default: apps/scenarios.yaml)",
+    )
+    parser.add_argument(
+        "--scenario-text",
+        default="",
+        help="YAML merged over the named scenario, e.g. 'robot: {name: go1}'",
+    )
+    parser.add_argument(
+        "--duration",
+        type=float,
+        default=None,
+        help="simulated seconds (default: the scenario's duration)",
+    )
     parser.add_argument("--seed", type=int, default=None, help="random seed (default: scenario's)")
-    parser.add_argument("--meshcat", dest="meshcat", action="store_true", default=meshcat_default,
-                        help="serve the 3D view in the browser (prints the URL)")
-    parser.add_argument("--no-meshcat", dest="meshcat", action="store_false",
-                        help="no browser view")
-    parser.add_argument("--html", type=Path, default=None,
-                        help="write a self-contained Meshcat replay (HTML) here")
+    parser.add_argument(
+        "--meshcat",
+        dest="meshcat",
+        action="store_true",
+        default=meshcat_default,
+        help="serve the 3D view in the browser (prints the URL)",
+    )
+    parser.add_argument(
+        "--no-meshcat", dest="meshcat", action="store_false", help="no browser view"
+    )
+    parser.add_argument(
+        "--html", type=Path, default=None, help="write a self-contained Meshcat replay (HTML) here"
+    )
     parser.add_argument("--report", type=Path, default=None, help="write the report JSON here")
-    parser.add_argument("--logs", type=Path, default=None,
-                        help="write every logged signal (state, contacts, forces, torques, "
-                             "references) to this .npz")
+    parser.add_argument(
+        "--logs",
+        type=Path,
+        default=None,
+        help="write every logged signal (state, contacts, forces, torques, "
+        "references) to this .npz",
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -50,8 +77,11 @@ def scenario_from_arguments(args):
     if args.duration is not None and args.duration <= 0:
         fail(f"--duration: must be > 0, got {args.duration}")
     try:
-        scenario = load_scenario(scenario_name=args.scenario, scenario_file=args.scenario_file,
-                                 scenario_text=args.scenario_text)
+        scenario = load_scenario(
+            scenario_name=args.scenario,
+            scenario_file=args.scenario_file,
+            scenario_text=args.scenario_text,
+        )
     except ConfigError as error:
         fail(str(error))
     if args.seed is not None:
@@ -95,9 +125,17 @@ def run_with_logs(args, scenario, *, log_period: float):
     meshcat = start_meshcat(announce=args.meshcat) if args.meshcat or args.html else None
     with tempfile.TemporaryDirectory() as scratch:
         logs_path = args.logs or Path(scratch) / "logs.npz"
-        report = run_scenario(scenario, args.scenario, RunOptions(
-            meshcat=meshcat, html_path=args.html, logs_path=logs_path,
-            report_path=args.report, log_period=log_period,
-            progress=not args.quiet and sys.stderr.isatty()))
+        report = run_scenario(
+            scenario,
+            args.scenario,
+            RunOptions(
+                meshcat=meshcat,
+                html_path=args.html,
+                logs_path=logs_path,
+                report_path=args.report,
+                log_period=log_period,
+                progress=not args.quiet and sys.stderr.isatty(),
+            ),
+        )
         with np.load(logs_path) as logs:
             return report, dict(logs)

@@ -8,7 +8,6 @@ configuration types only, never quad_drake.simulation).
 """
 
 import dataclasses
-import typing
 from pathlib import Path
 
 import yaml
@@ -52,8 +51,9 @@ def _default_plant_config():
     # "lagged": it bounds friction by a normal force from the previous step's state, so a
     # foot being loaded gets too little friction and one being unloaded too much (a tread
     # foot slid at zero friction under 37 N; tests/simulation/test_contact_friction.py).
-    return MultibodyPlantConfig(time_step=0.001, contact_model="point",
-                                discrete_contact_approximation="similar")
+    return MultibodyPlantConfig(
+        time_step=0.001, contact_model="point", discrete_contact_approximation="similar"
+    )
 
 
 @dataclasses.dataclass
@@ -104,11 +104,19 @@ class Scenario:
 
     def validate(self):
         """Raises ConfigError naming the key of the first impossible value."""
-        checks = [lambda: require_finite(self, ""), self.robot.validate,
-                  self.terrain.validate, self.initial_state.validate, self.command.validate, self.controller.validate,
-                  self.sensors.encoders.validate, self.sensors.imu.validate,
-                  self.sensors.foot_force.validate, self.sensors.depth_camera.validate,
-                  self.actuators.validate]
+        checks = [
+            lambda: require_finite(self, ""),
+            self.robot.validate,
+            self.terrain.validate,
+            self.initial_state.validate,
+            self.command.validate,
+            self.controller.validate,
+            self.sensors.encoders.validate,
+            self.sensors.imu.validate,
+            self.sensors.foot_force.validate,
+            self.sensors.depth_camera.validate,
+            self.actuators.validate,
+        ]
         for check in checks:
             try:
                 check()
@@ -125,10 +133,11 @@ class Scenario:
         if self.plant_config.discrete_contact_approximation not in ("sap", "similar", "lagged"):
             raise ConfigError(
                 "plant_config.discrete_contact_approximation: must be sap, similar or lagged "
-                "(Drake 1.58's discrete solvers)")
+                "(Drake 1.58's discrete solvers)"
+            )
 
 
-def scenario_names(scenario_file: Path = DEFAULT_SCENARIO_FILE) -> typing.List[str]:
+def scenario_names(scenario_file: Path = DEFAULT_SCENARIO_FILE) -> list[str]:
     with open(scenario_file) as stream:
         root = yaml.compose(stream, Loader=yaml.SafeLoader)
     return [key.value for key, _ in root.value]
@@ -146,8 +155,10 @@ def load_scenario(*, scenario_name: str, scenario_file=None, scenario_text: str 
             raise ConfigError(f"{path}: not valid YAML ({error})") from None
     named = {key.value: value for key, value in (root.value if root else [])}
     if scenario_name not in named:
-        raise ConfigError(f"--scenario: unknown scenario '{scenario_name}' in {path.name} "
-                          f"(known: {', '.join(named)})")
+        raise ConfigError(
+            f"--scenario: unknown scenario '{scenario_name}' in {path.name} "
+            f"(known: {', '.join(named)})"
+        )
     scenario = load_typed(schema=Scenario, data=yaml.serialize(named[scenario_name]))
     if scenario_text:
         scenario = load_typed(schema=Scenario, data=scenario_text, defaults=scenario)

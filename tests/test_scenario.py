@@ -13,7 +13,12 @@ import pytest
 from quad_drake.common.config_loading import ConfigError
 from quad_drake.robot.model import RobotConfig
 from quad_drake.scenario import (
-    DEFAULT_SCENARIO_FILE, Scenario, dump_scenario, load_scenario, scenario_names)
+    DEFAULT_SCENARIO_FILE,
+    Scenario,
+    dump_scenario,
+    load_scenario,
+    scenario_names,
+)
 from quad_drake.terrain.terrains import Flat, Slope, Stairs, Step
 
 _REPO = Path(__file__).resolve().parent.parent
@@ -23,20 +28,29 @@ def _comparable(value):
     """A plain-data image of a config value. Drake's bound config structs (plant_config,
     simulator_config) have no __eq__, so they compare field by field."""
     if dataclasses.is_dataclass(value):
-        return (type(value).__name__,
-                {field.name: _comparable(getattr(value, field.name))
-                 for field in dataclasses.fields(value)})
+        return (
+            type(value).__name__,
+            {
+                field.name: _comparable(getattr(value, field.name))
+                for field in dataclasses.fields(value)
+            },
+        )
     if hasattr(value, "__fields__"):
-        return (type(value).__name__,
-                {field.name: getattr(value, field.name) for field in value.__fields__})
+        return (
+            type(value).__name__,
+            {field.name: getattr(value, field.name) for field in value.__fields__},
+        )
     if isinstance(value, list):
         return [_comparable(item) for item in value]
     return value
 
 
 def _fields_except(scenario, name):
-    return {field.name: _comparable(getattr(scenario, field.name))
-            for field in dataclasses.fields(scenario) if field.name != name}
+    return {
+        field.name: _comparable(getattr(scenario, field.name))
+        for field in dataclasses.fields(scenario)
+        if field.name != name
+    }
 
 
 class TestNamedScenarios(unittest.TestCase):
@@ -57,11 +71,15 @@ class TestNamedScenarios(unittest.TestCase):
     def test_values(self):
         """The YAML's tags and values reach the dataclasses."""
         self.assertEqual(load_scenario(scenario_name="stand").terrain, Flat())
-        self.assertEqual(load_scenario(scenario_name="stand_on_step").terrain,
-                         Step(height=0.10, x=0.10, depth=0.30, width=0.20, y=-0.20))
+        self.assertEqual(
+            load_scenario(scenario_name="stand_on_step").terrain,
+            Step(height=0.10, x=0.10, depth=0.30, width=0.20, y=-0.20),
+        )
         dut = load_scenario(scenario_name="stairs_blind_15cm")
-        self.assertEqual(dut.terrain, Stairs(step_height=0.15, step_depth=0.30, num_steps=5,
-                                             width=1.6, start_x=0.8))
+        self.assertEqual(
+            dut.terrain,
+            Stairs(step_height=0.15, step_depth=0.30, num_steps=5, width=1.6, start_x=0.8),
+        )
         self.assertEqual(dut.robot, RobotConfig(name="a1"))
         self.assertEqual(dut.duration, 15.0)
         self.assertTrue(dut.controller.early_contact and dut.controller.walking_plane)
@@ -83,16 +101,18 @@ class TestScenarioText(unittest.TestCase):
     def test_untagged_terrain_refines(self):
         """An untagged terrain mapping over !Stairs keeps it a Stairs, changing one field."""
         base = load_scenario(scenario_name="stairs_blind_15cm")
-        dut = load_scenario(scenario_name="stairs_blind_15cm",
-                            scenario_text="terrain: {step_depth: 0.25}")
+        dut = load_scenario(
+            scenario_name="stairs_blind_15cm", scenario_text="terrain: {step_depth: 0.25}"
+        )
         self.assertIsInstance(dut.terrain, Stairs)
         self.assertEqual(dut.terrain, dataclasses.replace(base.terrain, step_depth=0.25))
         self.assertEqual(_fields_except(dut, "terrain"), _fields_except(base, "terrain"))
 
     def test_tagged_terrain_replaces(self):
         """A tagged terrain replaces the named one; its unset fields are the defaults."""
-        dut = load_scenario(scenario_name="stairs_blind_15cm",
-                            scenario_text="terrain: !Slope {angle_deg: 12}")
+        dut = load_scenario(
+            scenario_name="stairs_blind_15cm", scenario_text="terrain: !Slope {angle_deg: 12}"
+        )
         self.assertEqual(dut.terrain, Slope(angle_deg=12.0))
 
 
@@ -137,13 +157,27 @@ class TestAppContract(unittest.TestCase):
 
     @pytest.mark.slow
     def test_bad_scenario_text(self):
-        for text, key in [("terrain: {stepdepth: 0.25}", "terrain.stepdepth"),
-                          ("robot: {name: spot}", "robot.name")]:
+        for text, key in [
+            ("terrain: {stepdepth: 0.25}", "terrain.stepdepth"),
+            ("robot: {name: spot}", "robot.name"),
+        ]:
             with self.subTest(text=text):
                 result = subprocess.run(
-                    [sys.executable, "apps/simulate.py", "--scenario", "stairs_blind_15cm",
-                     "--scenario-text", text, "--no-meshcat", "--quiet"],
-                    cwd=_REPO, capture_output=True, text=True, timeout=120)
+                    [
+                        sys.executable,
+                        "apps/simulate.py",
+                        "--scenario",
+                        "stairs_blind_15cm",
+                        "--scenario-text",
+                        text,
+                        "--no-meshcat",
+                        "--quiet",
+                    ],
+                    cwd=_REPO,
+                    capture_output=True,
+                    text=True,
+                    timeout=120,
+                )
                 self.assertEqual(result.returncode, 2, result.stderr)
                 self.assertNotIn("Traceback", result.stderr)
                 lines = result.stderr.strip().splitlines()
@@ -168,11 +202,13 @@ class TestDump(unittest.TestCase):
         cases = [
             ("stand_on_step", ""),
             ("stairs_blind_15cm", ""),
-            ("stairs_blind_15cm",
-             "{robot: {name: go2}, seed: 7, duration: 1.5, stop_on_fall: false, "
-             "terrain: !Stairs {step_heights: [0.1, 0.12], num_steps: 2, descending: true, "
-             "yaw_deg: -15}, plant_config: {time_step: 0.002}, "
-             "simulator_config: {max_step_size: 0.01}}"),
+            (
+                "stairs_blind_15cm",
+                "{robot: {name: go2}, seed: 7, duration: 1.5, stop_on_fall: false, "
+                "terrain: !Stairs {step_heights: [0.1, 0.12], num_steps: 2, descending: true, "
+                "yaw_deg: -15}, plant_config: {time_step: 0.002}, "
+                "simulator_config: {max_step_size: 0.01}}",
+            ),
             ("stand", "terrain: !Slope {angle_deg: 12}"),
         ]
         for name, text in cases:
@@ -182,10 +218,12 @@ class TestDump(unittest.TestCase):
                 self.assertEqual(type(dut.terrain), type(scenario.terrain))
                 self.assertEqual(_comparable(dut), _comparable(scenario))
         # The comparison does see a change.
-        changed = load_scenario(scenario_name="stand_on_step",
-                                scenario_text="plant_config: {time_step: 0.002}")
-        self.assertNotEqual(_comparable(changed),
-                            _comparable(load_scenario(scenario_name="stand_on_step")))
+        changed = load_scenario(
+            scenario_name="stand_on_step", scenario_text="plant_config: {time_step: 0.002}"
+        )
+        self.assertNotEqual(
+            _comparable(changed), _comparable(load_scenario(scenario_name="stand_on_step"))
+        )
 
     def test_round_trip_flat(self):
         """Flat, the first TerrainVariant, is dumped untagged (`terrain: {}`), and the

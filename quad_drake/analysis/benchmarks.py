@@ -30,8 +30,9 @@ def plant_only(sim_seconds: float, repeats: int) -> dict:
     from quad_drake.robot.model import Robot
     from quad_drake.scenario import load_scenario
 
-    scenario = load_scenario(scenario_name="stairs_blind_15cm",
-                             scenario_text="initial_state: {crouch_fraction: 1.0}")
+    scenario = load_scenario(
+        scenario_name="stairs_blind_15cm", scenario_text="initial_state: {crouch_fraction: 1.0}"
+    )
     step_times, factors = [], []
     for _ in range(repeats):
         builder = DiagramBuilder()
@@ -40,7 +41,8 @@ def plant_only(sim_seconds: float, repeats: int) -> dict:
         instance = add_robot_to_plant(plant, scene_graph, robot, friction=scenario.friction)
         for joint_name in robot.joint_names:
             plant.GetJointActuatorByName(f"{joint_name}_motor", instance).set_controller_gains(
-                PdControllerGains(p=60.0, d=2.0))
+                PdControllerGains(p=60.0, d=2.0)
+            )
         scenario.terrain.add_to_plant(plant, scenario.friction)
         plant.Finalize()
         maps = IndexMaps(robot=robot, plant=plant, model_instance=instance)
@@ -86,8 +88,9 @@ def closed_loop(sim_seconds: float, repeats: int, scenario_name: str) -> dict:
         report = run_scenario(scenario, scenario_name, RunOptions(duration=sim_seconds))
         factors.append(report["realtime_factor"])
         reports.append(report)
-    step_ms = [1e3 * sim_seconds / f / (sim_seconds / scenario.plant_config.time_step)
-               for f in factors]
+    step_ms = [
+        1e3 * sim_seconds / f / (sim_seconds / scenario.plant_config.time_step) for f in factors
+    ]
     return {
         "median_ms": float(np.median(step_ms)),
         "p99_ms": float(np.percentile(step_ms, 99)),
@@ -119,9 +122,17 @@ def record_mpc_inputs(seconds: float) -> tuple:
     dt = scenario.controller.mpc.dt
     for k in range(1, int(seconds / dt)):
         simulator.AdvanceTo(k * dt)
-        records.append(tuple(port.Eval(context).copy() for port in (
-            mpc.base_state_input, mpc.reference_trajectory_input, mpc.foot_positions_input,
-            mpc.contact_table_input)))
+        records.append(
+            tuple(
+                port.Eval(context).copy()
+                for port in (
+                    mpc.base_state_input,
+                    mpc.reference_trajectory_input,
+                    mpc.foot_positions_input,
+                    mpc.contact_table_input,
+                )
+            )
+        )
     return scenario, sim.robot, records
 
 
@@ -137,22 +148,31 @@ def mpc_replay(sim_seconds: float, repeats: int) -> dict:
     rounds = max(repeats, int(np.ceil(1000 / len(records))))
     results = {}
     for solver in ("clarabel", "osqp", "clarabel_direct"):
-        problem = ConvexMpcProblem(mass=robot.mass, inertia_B=inertia, params=params,
-                                   force_limits=scenario.controller.force_limits,
-                                   solver=solver)
+        problem = ConvexMpcProblem(
+            mass=robot.mass,
+            inertia_B=inertia,
+            params=params,
+            force_limits=scenario.controller.force_limits,
+            solver=solver,
+        )
         times, failures = [], 0
         for _ in range(rounds):
             for x0, reference, feet, table in records:
                 start = time.perf_counter()
-                solution = problem.solve(x0, reference.reshape(n, 12),
-                                         feet.reshape(4, 3) - x0[3:6], table.reshape(n, 4),
-                                         float(x0[2]))
+                solution = problem.solve(
+                    x0,
+                    reference.reshape(n, 12),
+                    feet.reshape(4, 3) - x0[3:6],
+                    table.reshape(n, 4),
+                    float(x0[2]),
+                )
                 times.append(time.perf_counter() - start)
                 failures += not solution.success
         results[f"mpc_{solver}"] = {
             "median_ms": float(np.median(times) * 1e3),
             "p99_ms": float(np.percentile(times, 99) * 1e3),
-            "count": len(times), "failures": failures,
+            "count": len(times),
+            "failures": failures,
             "realtime_factor": float("nan"),
             "what": f"MPC update+solve, {solver}, {len(records)} recorded trot states",
             "peak_rss_mb": peak_rss_mb(),
@@ -167,28 +187,32 @@ def wbic_compare(sim_seconds: float, repeats: int, scenario_name: str) -> dict:
 
     results = {}
     for wbic in (True, False):
-        scenario = load_scenario(scenario_name=scenario_name,
-                                 scenario_text=f"controller: {{wbic: {str(wbic).lower()}}}")
+        scenario = load_scenario(
+            scenario_name=scenario_name, scenario_text=f"controller: {{wbic: {str(wbic).lower()}}}"
+        )
         report = run_scenario(scenario, scenario_name, RunOptions(duration=sim_seconds))
         name = "wbic" if wbic else "legs_jtf"
         row = {
-            "count": 1, "realtime_factor": report["realtime_factor"],
-            "median_ms": float("nan"), "p99_ms": float("nan"),
+            "count": 1,
+            "realtime_factor": report["realtime_factor"],
+            "median_ms": float("nan"),
+            "p99_ms": float("nan"),
             "pitch_rms_error_rad": report["pitch_rms_error_rad"],
             "roll_rms_error_rad": report["roll_rms_error_rad"],
             "base_height_rms_error_m": report["base_height_rms_error_m"],
             "velocity_tracking_rms_mps": report["velocity_tracking_rms_mps"],
             "fell": report["fell"],
             "what": f"'{scenario_name}' {sim_seconds:.0f} s, "
-                    + ("WBIC" if wbic else "swing impedance + stance J^T f"),
+            + ("WBIC" if wbic else "swing impedance + stance J^T f"),
             "peak_rss_mb": peak_rss_mb(),
         }
         if wbic:
             timing = report["timing"]
             row["median_ms"] = timing["whole_body_controller"]["median_ms"]
             row["p99_ms"] = timing["whole_body_controller"]["p99_ms"]
-            row["dynamics_plus_qp_median_ms"] = (timing["wbic_dynamics"]["median_ms"]
-                                                 + timing["wbic_qp"]["median_ms"])
+            row["dynamics_plus_qp_median_ms"] = (
+                timing["wbic_dynamics"]["median_ms"] + timing["wbic_qp"]["median_ms"]
+            )
             row["tasks_median_ms"] = timing["wbic_tasks"]["median_ms"]
         else:
             row["median_ms"] = report["timing"]["leg_controller"]["median_ms"]
@@ -199,8 +223,12 @@ def wbic_compare(sim_seconds: float, repeats: int, scenario_name: str) -> dict:
 
 def _worker(queue, kind, kwargs):
     try:
-        result = {"plant": plant_only, "loop": closed_loop, "mpc": mpc_replay,
-                  "wbic": wbic_compare}[kind](**kwargs)
+        result = {
+            "plant": plant_only,
+            "loop": closed_loop,
+            "mpc": mpc_replay,
+            "wbic": wbic_compare,
+        }[kind](**kwargs)
         queue.put((kind, result, None))
     except Exception as error:  # noqa: BLE001 (reported in the table)
         queue.put((kind, None, repr(error)))

@@ -11,5 +11,6 @@ def footfall_counts(falls) -> dict[str, dict[str, int]]:
     counts = {group: collections.Counter() for group in ("front", "hind")}
     for fall in falls:
         counts["front" if fall.leg.startswith("F") else "hind"][fall.kind] += 1
-    return {group: {kind: counter[kind] for kind in FOOTFALL_KINDS}
-            for group, counter in counts.items()}
+    return {
+        group: {kind: counter[kind] for kind in FOOTFALL_KINDS} for group, counter in counts.items()
+    }

@@ -8,18 +8,21 @@ import time
 import numpy as np
 
 
-def level_reference_scenario(scenario, *, vx: float, vy: float, start_time: float,
-                             duration: float):
+def level_reference_scenario(scenario, *, vx: float, vy: float, start_time: float, duration: float):
     """The scenario commanded at !ConstantVelocity {vx, vy} [m/s] from start_time [s] for
     duration [s], with controller.pitch_roll_heuristics and walking_plane off (so the
     reference is level)."""
     from quad_drake.planning.commands import ConstantVelocity
 
-    controller = dataclasses.replace(scenario.controller, pitch_roll_heuristics=False,
-                                     walking_plane=False)
+    controller = dataclasses.replace(
+        scenario.controller, pitch_roll_heuristics=False, walking_plane=False
+    )
     return dataclasses.replace(
-        scenario, controller=controller, duration=duration,
-        command=ConstantVelocity(vx=vx, vy=vy, wz=0.0, start_time=start_time))
+        scenario,
+        controller=controller,
+        duration=duration,
+        command=ConstantVelocity(vx=vx, vy=vy, wz=0.0, start_time=start_time),
+    )
 
 
 def measure_attitude(task: dict) -> dict:
@@ -46,8 +49,7 @@ def measure_attitude(task: dict) -> dict:
     simulator.Initialize()
     while context.get_time() < scenario.duration - 1e-9:
         simulator.AdvanceTo(min(context.get_time() + 0.25, scenario.duration))
-        if scenario.stop_on_fall and sim.fall_monitor.fall_record_output.Eval(
-                monitor_context).fell:
+        if scenario.stop_on_fall and sim.fall_monitor.fall_record_output.Eval(monitor_context).fell:
             break
     record = sim.fall_monitor.fall_record_output.Eval(monitor_context)
 
@@ -61,7 +63,7 @@ def measure_attitude(task: dict) -> dict:
         wxyz, _ = index_maps.base_pose(states[: index_maps.nq, k])
         angles = RollPitchYaw(RotationMatrix(Quaternion(wxyz / np.linalg.norm(wxyz))))
         rpy.append(angles.vector())
-        v_W = states[index_maps.nq + start_v + 3: index_maps.nq + start_v + 5, k]
+        v_W = states[index_maps.nq + start_v + 3 : index_maps.nq + start_v + 5, k]
         c, s = math.cos(angles.yaw_angle()), math.sin(angles.yaw_angle())
         v_yaw.append([c * v_W[0] + s * v_W[1], -s * v_W[0] + c * v_W[1]])
     rpy, v_yaw = np.array(rpy).reshape(-1, 3), np.array(v_yaw).reshape(-1, 2)
@@ -82,15 +84,21 @@ def measure_attitude(task: dict) -> dict:
 
     fell = bool(record.fell)
     return {
-        "vx": task["vx"], "vy": task["vy"], "fell": fell,
+        "vx": task["vx"],
+        "vy": task["vy"],
+        "fell": fell,
         "fall_reason": record.reason if fell else None,
         "fall_time_s": float(record.time) if fell else None,
         "sim_time_s": float(context.get_time()),
         "n": int(len(rpy)),
-        "pitch": mean(rpy[:, 1]), "roll": mean(rpy[:, 0]),
-        "pitch_std": std(rpy[:, 1]), "roll_std": std(rpy[:, 0]),
-        "reference_pitch": reference_pitch, "reference_roll": reference_roll,
-        "measured_vx": mean(v_yaw[:, 0]), "measured_vy": mean(v_yaw[:, 1]),
+        "pitch": mean(rpy[:, 1]),
+        "roll": mean(rpy[:, 0]),
+        "pitch_std": std(rpy[:, 1]),
+        "roll_std": std(rpy[:, 0]),
+        "reference_pitch": reference_pitch,
+        "reference_roll": reference_roll,
+        "measured_vx": mean(v_yaw[:, 0]),
+        "measured_vy": mean(v_yaw[:, 1]),
         "wall_time_s": time.perf_counter() - wall_start,
     }
 

@@ -8,8 +8,11 @@ from pathlib import Path
 from quad_drake.analysis.statistics import mcnemar_exact
 from quad_drake.analysis.sweep_plan import TRIAL_FIELDS
 
-PLAN_FIELDS = tuple(field for field in TRIAL_FIELDS
-                    if field not in ("config", "step_height", "trial", "mass_applied"))
+PLAN_FIELDS = tuple(
+    field
+    for field in TRIAL_FIELDS
+    if field not in ("config", "step_height", "trial", "mass_applied")
+)
 """The per-trial draws that must agree for two rows to be the same trial."""
 
 
@@ -30,16 +33,21 @@ def read_trials(folder: Path, config: str | None) -> tuple[dict, str]:
         config = configs[0] if len(configs) == 1 else "modified"
     if config not in configs:
         raise ValueError(f"{path} has no config {config!r} (it has {', '.join(configs)})")
-    return {(round(float(row["step_height"]), 6), int(row["trial"])): row
-            for row in rows if row["config"] == config}, config
+    return {
+        (round(float(row["step_height"]), 6), int(row["trial"])): row
+        for row in rows
+        if row["config"] == config
+    }, config
 
 
 def compare(rows_a: dict, rows_b: dict) -> list[dict]:
     """Per step height: {step_height, trials, successes_a, successes_b, only_a, only_b,
     p_value, mean_steps_difference}. Raises ValueError when the trials differ."""
     if set(rows_a) != set(rows_b):
-        raise ValueError(f"the sweeps hold different trials ({len(rows_a)} and {len(rows_b)} "
-                         "rows, or other step heights)")
+        raise ValueError(
+            f"the sweeps hold different trials ({len(rows_a)} and {len(rows_b)} "
+            "rows, or other step heights)"
+        )
     heights = sorted({height for height, _ in rows_a})
     result = []
     for height in heights:
@@ -50,17 +58,25 @@ def compare(rows_a: dict, rows_b: dict) -> list[dict]:
             a, b = rows_a[key], rows_b[key]
             for field in PLAN_FIELDS:
                 if not math.isclose(float(a[field]), float(b[field]), rel_tol=0, abs_tol=1e-9):
-                    raise ValueError(f"trial {key[1]} at {height:g} m differs in {field} "
-                                     f"({a[field]} against {b[field]}): not the same plan")
+                    raise ValueError(
+                        f"trial {key[1]} at {height:g} m differs in {field} "
+                        f"({a[field]} against {b[field]}): not the same plan"
+                    )
             success_a, success_b = a["success"] == "True", b["success"] == "True"
             counts["successes_a"] += success_a
             counts["successes_b"] += success_b
             counts["only_a"] += success_a and not success_b
             counts["only_b"] += success_b and not success_a
             steps += int(b["steps_climbed"]) - int(a["steps_climbed"])
-        result.append({"step_height": height, "trials": len(keys), **counts,
-                       "p_value": mcnemar_exact(counts["only_a"], counts["only_b"]),
-                       "mean_steps_difference": steps / len(keys)})
+        result.append(
+            {
+                "step_height": height,
+                "trials": len(keys),
+                **counts,
+                "p_value": mcnemar_exact(counts["only_a"], counts["only_b"]),
+                "mean_steps_difference": steps / len(keys),
+            }
+        )
     return result
 
 
@@ -71,12 +87,19 @@ def format_p_value(p_value: float) -> str:
 
 def comparison_markdown(result: list[dict], name_a: str, name_b: str) -> str:
     """compare's result as a Markdown table under the names of A and B."""
-    lines = [f"A = {name_a}", f"B = {name_b}", "",
-             "| step height [m] | trials | A climbs | B climbs | A only | B only | "
-             "McNemar p | steps B - A |", "|---|---|---|---|---|---|---|---|"]
+    lines = [
+        f"A = {name_a}",
+        f"B = {name_b}",
+        "",
+        "| step height [m] | trials | A climbs | B climbs | A only | B only | "
+        "McNemar p | steps B - A |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for row in result:
-        lines.append(f"| {row['step_height']:g} | {row['trials']} | {row['successes_a']} | "
-                     f"{row['successes_b']} | {row['only_a']} | {row['only_b']} | "
-                     f"{format_p_value(row['p_value'])} | "
-                     f"{row['mean_steps_difference']:+.2f} |")
+        lines.append(
+            f"| {row['step_height']:g} | {row['trials']} | {row['successes_a']} | "
+            f"{row['successes_b']} | {row['only_a']} | {row['only_b']} | "
+            f"{format_p_value(row['p_value'])} | "
+            f"{row['mean_steps_difference']:+.2f} |"
+        )
     return "\n".join(lines) + "\n"

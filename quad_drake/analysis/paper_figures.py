@@ -42,27 +42,35 @@ def plot_all(out: Path, logs: dict, reports: dict, torques: dict) -> None:
 
     from quad_drake.scenario import load_scenario
 
-    colors = {"baseline": "tab:red", "modified": "tab:blue", "heuristics off": "tab:red",
-              "heuristics on": "tab:blue"}
+    colors = {
+        "baseline": "tab:red",
+        "modified": "tab:blue",
+        "heuristics off": "tab:red",
+        "heuristics on": "tab:blue",
+    }
 
     # Fig. 4: body height vs x on the stairs, and the linear fit (the global heuristic).
     stairs = load_scenario(scenario_name="stairs_blind_15cm").terrain
     fig, ax = plt.subplots(figsize=(7, 4))
     xs = np.linspace(-0.2, 3.0, 600)
-    ax.fill_between(xs, 0, stairs.height_at(xs, np.zeros_like(xs)), color="0.85",
-                    label="stairs")
+    ax.fill_between(xs, 0, stairs.height_at(xs, np.zeros_like(xs)), color="0.85", label="stairs")
     for name in ("stairs_baseline", "stairs_modified"):
         label = comparison_run(name).label
         state = logs[name]["state"]
         ax.plot(state[:, 4], state[:, 6], color=colors[label], label=f"{label} body height")
     state = logs["stairs_modified"]["state"]
-    on_stairs = (state[:, 4] > stairs.start_x) & (state[:, 4] < stairs.start_x
-                                                  + stairs.edges_u()[-1])
+    on_stairs = (state[:, 4] > stairs.start_x) & (
+        state[:, 4] < stairs.start_x + stairs.edges_u()[-1]
+    )
     if on_stairs.sum() > 10:
         slope, intercept = np.polyfit(state[on_stairs, 4], state[on_stairs, 6], 1)
         span = state[on_stairs, 4]
-        ax.plot(span, slope * span + intercept, "k--",
-                label=f"linear fit (modified): z = {slope:.3f} x {intercept:+.3f}")
+        ax.plot(
+            span,
+            slope * span + intercept,
+            "k--",
+            label=f"linear fit (modified): z = {slope:.3f} x {intercept:+.3f}",
+        )
     ax.set_xlabel("x [m]")
     ax.set_ylabel("base height z [m]")
     ax.set_title("Fig. 4 analogue: body height vs position on 15 cm stairs")
@@ -75,33 +83,51 @@ def plot_all(out: Path, logs: dict, reports: dict, torques: dict) -> None:
         log = logs[name]
         reference = log["reference_trajectory"]
         ax.plot(log["reference_trajectory_t"], reference[:, 1], "k--", label="desired pitch")
-        ax.plot(log["state_t"], _pitch(log["state"][:, 0:4]),
-                color=colors[comparison_run(name).label], label="actual pitch")
+        ax.plot(
+            log["state_t"],
+            _pitch(log["state"][:, 0:4]),
+            color=colors[comparison_run(name).label],
+            label="actual pitch",
+        )
         command = log["command"]
         twin = ax.twinx()
         twin.plot(log["command_t"], command[:, 0], color="0.6", lw=0.8)
         twin.set_ylabel("commanded vx [m/s]", color="0.5")
         ax.set_ylabel("pitch [rad]")
-        ax.set_title(f"{comparison_run(name).label}: pitch rms error "
-                     f"{format_value(reports[name]['pitch_rms_error_rad'])} rad", fontsize=9)
+        ax.set_title(
+            f"{comparison_run(name).label}: pitch rms error "
+            f"{format_value(reports[name]['pitch_rms_error_rad'])} rad",
+            fontsize=9,
+        )
         ax.legend(loc="lower left", fontsize=8)
-    _save(fig, axes, out / "fig5_pitch_heuristics.png",
-          "Fig. 5 analogue: pitch with and without the velocity heuristics")
+    _save(
+        fig,
+        axes,
+        out / "fig5_pitch_heuristics.png",
+        "Fig. 5 analogue: pitch with and without the velocity heuristics",
+    )
 
     # Fig. 6: FR swing phase vs its contact sensor at the unseen platform.
     fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
     for ax, name in zip(axes, ("obstacle_baseline", "obstacle_modified")):
         log = logs[name]
         t = log["swing_progress_t"]
-        ax.plot(t, log["swing_progress"][:, FRONT_RIGHT], color="tab:red",
-                label="FR swing phase")
-        ax.plot(log["detected_contact_t"], log["detected_contact"][:, FRONT_RIGHT],
-                color="tab:blue", label="FR contact sensor (binarised)")
+        ax.plot(t, log["swing_progress"][:, FRONT_RIGHT], color="tab:red", label="FR swing phase")
+        ax.plot(
+            log["detected_contact_t"],
+            log["detected_contact"][:, FRONT_RIGHT],
+            color="tab:blue",
+            label="FR contact sensor (binarised)",
+        )
         ax.set_ylabel(comparison_run(name).label)
         ax.set_xlim(1.8, 3.8)
         ax.legend(loc="upper right", fontsize=8)
-    _save(fig, axes, out / "fig6_early_contact.png",
-          "Fig. 6 analogue: swing phase vs contact at an unexpected 6 cm platform")
+    _save(
+        fig,
+        axes,
+        out / "fig6_early_contact.png",
+        "Fig. 6 analogue: swing phase vs contact at an unexpected 6 cm platform",
+    )
 
     # Fig. 8: balance case, COM height vs x and the feet's vertical forces.
     fig, axes = plt.subplots(3, 1, figsize=(7, 7))
@@ -118,18 +144,30 @@ def plot_all(out: Path, logs: dict, reports: dict, torques: dict) -> None:
             ax.plot(log["foot_forces_t"], log["foot_forces"][:, leg], lw=0.8, label=leg_name)
         ax.set_ylabel(f"{comparison_run(name).label}: f_z [N]")
         ax.legend(loc="upper right", fontsize=7, ncol=4)
-    _save(fig, axes, out / "fig8_balance.png",
-          "Fig. 8 analogue: balance on a 10 cm block (right front paw)")
+    _save(
+        fig,
+        axes,
+        out / "fig8_balance.png",
+        "Fig. 8 analogue: balance on a 10 cm block (right front paw)",
+    )
 
     # Fig. 9: front-right leg joint torques in the balance case.
     fig, axes = plt.subplots(3, 1, figsize=(7, 6), sharex=True)
     for joint, ax in enumerate(axes):
         for name in ("balance_baseline", "balance_modified"):
             t = logs[name]["actuation_t"]
-            ax.plot(t, torques[name][:, FRONT_RIGHT * 3 + joint],
-                    color=colors[comparison_run(name).label],
-                    lw=0.8, label=comparison_run(name).label)
+            ax.plot(
+                t,
+                torques[name][:, FRONT_RIGHT * 3 + joint],
+                color=colors[comparison_run(name).label],
+                lw=0.8,
+                label=comparison_run(name).label,
+            )
         ax.set_ylabel(["FR hip", "FR thigh", "FR calf"][joint] + " [N m]")
         ax.legend(loc="upper right", fontsize=8)
-    _save(fig, axes, out / "fig9_torques.png",
-          "Fig. 9 analogue: front-right leg joint torques, balance case")
+    _save(
+        fig,
+        axes,
+        out / "fig9_torques.png",
+        "Fig. 9 analogue: front-right leg joint torques, balance case",
+    )

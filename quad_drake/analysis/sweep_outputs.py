@@ -10,15 +10,24 @@ import numpy as np
 from quad_drake.analysis.sweep_plan import TRIAL_FIELDS, height_key
 from quad_drake.analysis.sweep_summary import markdown_table
 
-OUTCOME_FIELDS = ["success", "fell", "fall_reason", "steps_climbed", "sim_time", "wall_time",
-                  "error"]
+OUTCOME_FIELDS = [
+    "success",
+    "fell",
+    "fall_reason",
+    "steps_climbed",
+    "sim_time",
+    "wall_time",
+    "error",
+]
 """The columns of a trial's outcome (run_trial's keys; trials.csv's last columns)."""
 
 
 def trial_file_name(row: dict) -> str:
     """The file name of one trial's resolved scenario in DIR/trials/."""
-    return (f"{row['config']}_h{height_key(float(row['step_height']))}_t{int(row['trial']):02d}"
-            ".scenario.yaml")
+    return (
+        f"{row['config']}_h{height_key(float(row['step_height']))}_t{int(row['trial']):02d}"
+        ".scenario.yaml"
+    )
 
 
 def write_trial_scenarios(out: Path, tasks) -> Path:
@@ -29,7 +38,8 @@ def write_trial_scenarios(out: Path, tasks) -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     for task in tasks:
         (folder / trial_file_name(task["row"])).write_text(
-            named_scenario_yaml("trial", task["scenario_yaml"]))
+            named_scenario_yaml("trial", task["scenario_yaml"])
+        )
     return folder
 
 
@@ -40,22 +50,29 @@ def write_scenario_next_to(path: Path, base, name: str) -> None:
     path.with_name(path.stem + ".scenario.yaml").write_text(dump_scenario(base, name))
 
 
-def write_outputs(out: Path, rows, summary: dict, *, base, name: str,
-                  header_lines) -> dict[str, Path]:
+def write_outputs(
+    out: Path, rows, summary: dict, *, base, name: str, header_lines
+) -> dict[str, Path]:
     """Writes results.json, trials.csv, table.md, success_rate.png (+ .scenario.yaml each);
     returns their paths by kind (results, csv, table, plot)."""
     out.mkdir(parents=True, exist_ok=True)
-    paths = {"results": out / "results.json", "csv": out / "trials.csv",
-             "table": out / "table.md", "plot": out / "success_rate.png"}
+    paths = {
+        "results": out / "results.json",
+        "csv": out / "trials.csv",
+        "table": out / "table.md",
+        "plot": out / "success_rate.png",
+    }
     paths["results"].write_text(json.dumps(summary, indent=2) + "\n")
     with open(paths["csv"], "w", newline="") as stream:
-        writer = csv.DictWriter(stream, fieldnames=TRIAL_FIELDS + OUTCOME_FIELDS,
-                                extrasaction="ignore")
+        writer = csv.DictWriter(
+            stream, fieldnames=TRIAL_FIELDS + OUTCOME_FIELDS, extrasaction="ignore"
+        )
         writer.writeheader()
         for row in rows:
             writer.writerow(row)
-    paths["table"].write_text("\n".join(f"{line}  " for line in header_lines) + "\n\n"
-                              + markdown_table(summary))
+    paths["table"].write_text(
+        "\n".join(f"{line}  " for line in header_lines) + "\n\n" + markdown_table(summary)
+    )
     write_plot(paths["plot"], summary, title=f"{name}")
     for path in paths.values():
         write_scenario_next_to(path, base, name)
@@ -66,6 +83,7 @@ def write_plot(path: Path, summary: dict, *, title: str) -> None:
     """Writes the success rate vs step height, one line per config with its 95 % Wilson
     intervals as bars, as a PNG."""
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -78,17 +96,25 @@ def write_plot(path: Path, summary: dict, *, title: str) -> None:
         rates = np.array([cells[h]["success_rate"] for h in heights], dtype=float)
         intervals = np.array([cells[h]["success_rate_ci95"] for h in heights], dtype=float)
         # The bars are the 95 % Wilson intervals: how far the rate may be from the measured.
-        axes.errorbar([float(h) for h in heights], rates,
-                      yerr=[rates - intervals[:, 0], intervals[:, 1] - rates], capsize=3,
-                      linestyle=line, marker=marker, markersize=size, label=f"{config}")
+        axes.errorbar(
+            [float(h) for h in heights],
+            rates,
+            yerr=[rates - intervals[:, 0], intervals[:, 1] - rates],
+            capsize=3,
+            linestyle=line,
+            marker=marker,
+            markersize=size,
+            label=f"{config}",
+        )
     trials = sorted({cell["trials"] for cells in summary.values() for cell in cells.values()})
     axes.set_xlabel("step height [m]")
     axes.set_ylabel("success rate")
     axes.set_ylim(-0.05, 1.05)
     axes.grid(True, alpha=0.3)
     axes.legend()
-    axes.set_title(f"{title}: {'/'.join(map(str, trials))} trials per point, 95 % intervals",
-                   fontsize=9)
+    axes.set_title(
+        f"{title}: {'/'.join(map(str, trials))} trials per point, 95 % intervals", fontsize=9
+    )
     figure.tight_layout()
     figure.savefig(path, dpi=120)
     plt.close(figure)

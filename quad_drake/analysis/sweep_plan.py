@@ -5,8 +5,12 @@ import dataclasses
 
 import numpy as np
 
-MODIFICATION_KEYS = ("early_contact", "walking_plane", "pitch_roll_heuristics",
-                     "global_height_heuristic")
+MODIFICATION_KEYS = (
+    "early_contact",
+    "walking_plane",
+    "pitch_roll_heuristics",
+    "global_height_heuristic",
+)
 """The paper's modifications: every one false in the baseline configuration."""
 
 CONFIGURATION_NAMES = ("baseline", "modified", "perceptive")
@@ -15,8 +19,19 @@ CONFIGURATION_NAMES = ("baseline", "modified", "perceptive")
 DEFAULT_STAIRS_DURATION = 15.0
 """Simulated time of a trial [s] whose scenario is not already a locomotion scenario."""
 
-TRIAL_FIELDS = ["config", "step_height", "trial", "trial_seed", "start_dx", "start_dy",
-                "yaw_offset_deg", "vx", "friction", "mass_factor", "mass_applied"]
+TRIAL_FIELDS = [
+    "config",
+    "step_height",
+    "trial",
+    "trial_seed",
+    "start_dx",
+    "start_dy",
+    "yaw_offset_deg",
+    "vx",
+    "friction",
+    "mass_factor",
+    "mass_applied",
+]
 """The columns of a trial's plan (trial_plan's keys; trials.csv's first columns)."""
 
 
@@ -46,8 +61,9 @@ def configuration_keys(configuration: str) -> dict[str, bool]:
         return {"baseline": False}
     if configuration == "perceptive":
         return {"baseline": False, "perception": True}
-    raise ValueError(f"unknown sweep configuration {configuration!r} (known: "
-                     f"{', '.join(CONFIGURATION_NAMES)})")
+    raise ValueError(
+        f"unknown sweep configuration {configuration!r} (known: {', '.join(CONFIGURATION_NAMES)})"
+    )
 
 
 def required_keys(configuration: str) -> tuple[str, ...]:
@@ -59,8 +75,7 @@ def required_keys(configuration: str) -> tuple[str, ...]:
 def controller_keys(configuration: str, controller) -> dict[str, bool]:
     """configuration_keys, restricted to the keys the given ControllerConfig has."""
     names = {field.name for field in dataclasses.fields(controller)}
-    return {key: value for key, value in configuration_keys(configuration).items()
-            if key in names}
+    return {key: value for key, value in configuration_keys(configuration).items() if key in names}
 
 
 def height_key(height: float) -> str:
@@ -69,8 +84,14 @@ def height_key(height: float) -> str:
     return text if abs(float(text) - height) < 1e-9 else f"{height:g}"
 
 
-def trial_plan(*, seed: int, trials: int, step_heights, configs,
-               randomization: TrialRandomization = TrialRandomization()) -> list[dict]:
+def trial_plan(
+    *,
+    seed: int,
+    trials: int,
+    step_heights,
+    configs,
+    randomization: TrialRandomization = TrialRandomization(),
+) -> list[dict]:
     """Every trial of the sweep, in order (config, height, trial).
 
     The random draws depend only on (seed, step height, trial index), not on the config:
@@ -83,20 +104,26 @@ def trial_plan(*, seed: int, trials: int, step_heights, configs,
         for height in step_heights:
             for trial in range(int(trials)):
                 sequence = np.random.SeedSequence(
-                    int(seed), spawn_key=(int(round(float(height) * 1e4)), trial))
+                    int(seed), spawn_key=(int(round(float(height) * 1e4)), trial)
+                )
                 generator = np.random.default_rng(sequence)
-                rows.append({
-                    "config": config, "step_height": float(height), "trial": trial,
-                    "trial_seed": int(generator.integers(0, 2**31 - 1)),
-                    "start_dx": float(generator.uniform(-offset, offset)),
-                    "start_dy": float(generator.uniform(-offset, offset)),
-                    "yaw_offset_deg": float(generator.uniform(-yaw, yaw)),
-                    "vx": float(generator.uniform(*randomization.forward_speed)),
-                    "friction": float(generator.uniform(*randomization.friction)),
-                    "mass_factor": float(1.0 + generator.uniform(-mass_fraction,
-                                                                 mass_fraction)),
-                    "mass_applied": True,
-                })
+                rows.append(
+                    {
+                        "config": config,
+                        "step_height": float(height),
+                        "trial": trial,
+                        "trial_seed": int(generator.integers(0, 2**31 - 1)),
+                        "start_dx": float(generator.uniform(-offset, offset)),
+                        "start_dy": float(generator.uniform(-offset, offset)),
+                        "yaw_offset_deg": float(generator.uniform(-yaw, yaw)),
+                        "vx": float(generator.uniform(*randomization.forward_speed)),
+                        "friction": float(generator.uniform(*randomization.friction)),
+                        "mass_factor": float(
+                            1.0 + generator.uniform(-mass_fraction, mass_fraction)
+                        ),
+                        "mass_applied": True,
+                    }
+                )
     return rows
 
 
@@ -113,30 +140,47 @@ def prepare_base(scenario, *, duration: float | None = None):
     else:
         command = dataclasses.replace(command, vy=0.0, wz=0.0)
     if duration is None:
-        duration = (scenario.duration if not forced_locomotion
-                    and isinstance(scenario.command, ConstantVelocity)
-                    else DEFAULT_STAIRS_DURATION)
+        duration = (
+            scenario.duration
+            if not forced_locomotion and isinstance(scenario.command, ConstantVelocity)
+            else DEFAULT_STAIRS_DURATION
+        )
     controller = dataclasses.replace(scenario.controller, mode="locomotion")
-    return dataclasses.replace(scenario, controller=controller, command=command,
-                               duration=float(duration), stop_on_fall=True)
+    return dataclasses.replace(
+        scenario,
+        controller=controller,
+        command=command,
+        duration=float(duration),
+        stop_on_fall=True,
+    )
 
 
 def trial_scenario(row: dict, base):
     """The Scenario of one trial (a row of trial_plan) over a base Scenario."""
     base = prepare_base(base, duration=base.duration)
-    controller = dataclasses.replace(base.controller,
-                                     **controller_keys(row["config"], base.controller))
-    terrain = dataclasses.replace(base.terrain, step_height=float(row["step_height"]),
-                                  step_heights=[])
+    controller = dataclasses.replace(
+        base.controller, **controller_keys(row["config"], base.controller)
+    )
+    terrain = dataclasses.replace(
+        base.terrain, step_height=float(row["step_height"]), step_heights=[]
+    )
     initial = dataclasses.replace(
-        base.initial_state, x=base.initial_state.x + row["start_dx"],
+        base.initial_state,
+        x=base.initial_state.x + row["start_dx"],
         y=base.initial_state.y + row["start_dy"],
-        yaw_deg=base.initial_state.yaw_deg + row["yaw_offset_deg"])
+        yaw_deg=base.initial_state.yaw_deg + row["yaw_offset_deg"],
+    )
     command = dataclasses.replace(base.command, vx=float(row["vx"]), vy=0.0, wz=0.0)
-    return dataclasses.replace(base, controller=controller, terrain=terrain,
-                               initial_state=initial, command=command,
-                               friction=float(row["friction"]), seed=int(row["trial_seed"]),
-                               plant_mass_scale=float(row["mass_factor"]))
+    return dataclasses.replace(
+        base,
+        controller=controller,
+        terrain=terrain,
+        initial_state=initial,
+        command=command,
+        friction=float(row["friction"]),
+        seed=int(row["trial_seed"]),
+        plant_mass_scale=float(row["mass_factor"]),
+    )
 
 
 def trial_scenario_text(row: dict, base_yaml: str) -> str:

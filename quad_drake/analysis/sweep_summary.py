@@ -22,9 +22,18 @@ def summarize(rows) -> dict:
     for row in rows:
         cell = summary.setdefault(row["config"], {}).setdefault(
             height_key(row["step_height"]),
-            {"success_rate": None, "success_rate_ci95": None, "trials": 0, "falls": 0,
-             "successes": 0, "errors": 0, "mean_steps_climbed": None, "fall_causes": {},
-             "_steps": 0})
+            {
+                "success_rate": None,
+                "success_rate_ci95": None,
+                "trials": 0,
+                "falls": 0,
+                "successes": 0,
+                "errors": 0,
+                "mean_steps_climbed": None,
+                "fall_causes": {},
+                "_steps": 0,
+            },
+        )
         cell["trials"] += 1
         cell["successes"] += bool(row.get("success"))
         cell["falls"] += bool(row.get("fell"))
@@ -49,8 +58,11 @@ def markdown_table(summary: dict) -> str:
     the falls by cause per config over every height."""
     configs = list(summary)
     heights = sorted({h for cells in summary.values() for h in cells}, key=float)
-    header = "| step height [m] | " + " | ".join(
-        f"{c} success [95 % interval] (falls)" for c in configs) + " |"
+    header = (
+        "| step height [m] | "
+        + " | ".join(f"{c} success [95 % interval] (falls)" for c in configs)
+        + " |"
+    )
     lines = [header, "|" + "---|" * (len(configs) + 1)]
     for height in heights:
         cells = []
@@ -60,8 +72,10 @@ def markdown_table(summary: dict) -> str:
                 cells.append("-")
                 continue
             low, high = cell["success_rate_ci95"]
-            text = (f"{cell['successes']}/{cell['trials']} = {100 * cell['success_rate']:.0f} % "
-                    f"[{100 * low:.0f}-{100 * high:.0f} %] ({cell['falls']} falls")
+            text = (
+                f"{cell['successes']}/{cell['trials']} = {100 * cell['success_rate']:.0f} % "
+                f"[{100 * low:.0f}-{100 * high:.0f} %] ({cell['falls']} falls"
+            )
             text += f", {cell['errors']} errors)" if cell["errors"] else ")"
             cells.append(text)
         lines.append(f"| {height} | " + " | ".join(cells) + " |")
@@ -74,8 +88,11 @@ def markdown_table(summary: dict) -> str:
             for cause, count in cell["fall_causes"].items():
                 counts[cause] = counts.get(cause, 0) + count
         if counts:
-            causes.append(f"Falls by cause, {config}: " + ", ".join(
-                f"{cause} {count}" for cause, count in ranked(counts).items()) + ".")
+            causes.append(
+                f"Falls by cause, {config}: "
+                + ", ".join(f"{cause} {count}" for cause, count in ranked(counts).items())
+                + "."
+            )
     if causes:
         lines += [""] + causes
     return "\n".join(lines) + "\n"

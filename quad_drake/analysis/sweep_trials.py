@@ -10,8 +10,15 @@ def run_trial(task: dict) -> dict:
     exception is caught and reported in error, with its traceback (the trial then counts as
     an error, not a fall)."""
     wall_start = time.perf_counter()
-    outcome = {"success": False, "fell": False, "fall_reason": None, "steps_climbed": 0,
-               "sim_time": 0.0, "wall_time": 0.0, "error": None}
+    outcome = {
+        "success": False,
+        "fell": False,
+        "fall_reason": None,
+        "steps_climbed": 0,
+        "sim_time": 0.0,
+        "wall_time": 0.0,
+        "error": None,
+    }
     try:
         from quad_drake.common.config_loading import load_typed
         from quad_drake.scenario import Scenario
@@ -19,10 +26,13 @@ def run_trial(task: dict) -> dict:
 
         scenario = load_typed(schema=Scenario, data=task["scenario_yaml"])
         report = run_scenario(scenario, task["name"], RunOptions())
-        outcome.update(success=bool(report["success"]), fell=bool(report["fell"]),
-                       fall_reason=report.get("fall_reason"),
-                       steps_climbed=int(report.get("steps_climbed", 0)),
-                       sim_time=float(report.get("sim_time_s", 0.0)))
+        outcome.update(
+            success=bool(report["success"]),
+            fell=bool(report["fell"]),
+            fall_reason=report.get("fall_reason"),
+            steps_climbed=int(report.get("steps_climbed", 0)),
+            sim_time=float(report.get("sim_time_s", 0.0)),
+        )
     except Exception as error:  # noqa: BLE001 - reported per trial, never hidden
         outcome["error"] = f"{type(error).__name__}: {error}"
         outcome["traceback"] = traceback.format_exc()

@@ -33,10 +33,12 @@ from quad_drake.analysis.benchmarks import run_isolated
 
 def main(argv: list[str] | None = None) -> int:
     """python apps/bench.py (quad-bench): 0, or 2 on bad input."""
-    parser = argparse.ArgumentParser(description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("which", nargs="?", default="all",
-                        choices=["plant", "mpc", "wbic", "loop", "map", "all"])
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "which", nargs="?", default="all", choices=["plant", "mpc", "wbic", "loop", "map", "all"]
+    )
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--sim-seconds", type=float, default=3.0)
     parser.add_argument("--loop-scenario", default="trot_flat")
@@ -51,46 +53,68 @@ def main(argv: list[str] | None = None) -> int:
     if args.which in ("mpc", "all"):
         results.update(run_isolated("mpc", sim_seconds=args.sim_seconds, repeats=args.repeats))
     if args.which in ("wbic", "all"):
-        rows = run_isolated("wbic", sim_seconds=max(args.sim_seconds, 5.0), repeats=1,
-                             scenario_name=args.loop_scenario)
+        rows = run_isolated(
+            "wbic",
+            sim_seconds=max(args.sim_seconds, 5.0),
+            repeats=1,
+            scenario_name=args.loop_scenario,
+        )
         for row in rows.values():
-            row["ratio_to_plant_only"] = (row["realtime_factor"]
-                                          / results["plant"]["realtime_factor"])
+            row["ratio_to_plant_only"] = (
+                row["realtime_factor"] / results["plant"]["realtime_factor"]
+            )
         results.update(rows)
     if args.which in ("map", "all"):
         # Perception (F5): the mapper's time per depth frame, and the closed loop with the
         # camera rendering (VTK) and the map in it.
-        loop = run_isolated("loop", sim_seconds=args.sim_seconds, repeats=args.repeats,
-                             scenario_name="stairs_perceptive_15cm")
+        loop = run_isolated(
+            "loop",
+            sim_seconds=args.sim_seconds,
+            repeats=args.repeats,
+            scenario_name="stairs_perceptive_15cm",
+        )
         loop["ratio_to_plant_only"] = loop["realtime_factor"] / results["plant"]["realtime_factor"]
         mapper = loop["timing"]["terrain_mapper"]
         results["map"] = {
-            "median_ms": mapper["median_ms"], "p99_ms": mapper["p99_ms"],
-            "count": mapper["count"], "realtime_factor": float("nan"),
+            "median_ms": mapper["median_ms"],
+            "p99_ms": mapper["p99_ms"],
+            "count": mapper["count"],
+            "realtime_factor": float("nan"),
             "peak_rss_mb": loop["peak_rss_mb"],
-            "what": "terrain_mapper update per depth frame (64x48 px, 2 m x 2 m at 2 cm)"}
+            "what": "terrain_mapper update per depth frame (64x48 px, 2 m x 2 m at 2 cm)",
+        }
         loop["what"] += " (perception on)"
         results["loop_perception"] = loop
     if args.which in ("loop", "all"):
-        loop = run_isolated("loop", sim_seconds=args.sim_seconds, repeats=args.repeats,
-                             scenario_name=args.loop_scenario)
+        loop = run_isolated(
+            "loop",
+            sim_seconds=args.sim_seconds,
+            repeats=args.repeats,
+            scenario_name=args.loop_scenario,
+        )
         loop["ratio_to_plant_only"] = loop["realtime_factor"] / results["plant"]["realtime_factor"]
         results["loop"] = loop
-    print(f"{'benchmark':<20} {'median_ms':>10} {'p99_ms':>8} {'count':>6} {'RTF':>6} "
-          f"{'ratio':>6} {'peak MB':>8}  what")
+    print(
+        f"{'benchmark':<20} {'median_ms':>10} {'p99_ms':>8} {'count':>6} {'RTF':>6} "
+        f"{'ratio':>6} {'peak MB':>8}  what"
+    )
     for name, row in results.items():
         ratio = row.get("ratio_to_plant_only", 1.0 if name == "plant" else float("nan"))
         if "pitch_rms_error_rad" in row:
-            extra = (f" | pitch {row['pitch_rms_error_rad']:.3f} roll "
-                     f"{row['roll_rms_error_rad']:.3f} rad rms, height "
-                     f"{row['base_height_rms_error_m'] * 100:.1f} cm, velocity "
-                     f"{row['velocity_tracking_rms_mps']:.3f} m/s")
+            extra = (
+                f" | pitch {row['pitch_rms_error_rad']:.3f} roll "
+                f"{row['roll_rms_error_rad']:.3f} rad rms, height "
+                f"{row['base_height_rms_error_m'] * 100:.1f} cm, velocity "
+                f"{row['velocity_tracking_rms_mps']:.3f} m/s"
+            )
             if "dynamics_plus_qp_median_ms" in row:
                 extra += f", Pinocchio+QP {row['dynamics_plus_qp_median_ms']:.3f} ms"
             row["what"] += extra
-        print(f"{name:<20} {row['median_ms']:>10.4f} {row['p99_ms']:>8.4f} {row['count']:>6d} "
-              f"{row['realtime_factor']:>6.2f} {ratio:>6.2f} {row['peak_rss_mb']:>8.0f}  "
-              f"{row['what']}")
+        print(
+            f"{name:<20} {row['median_ms']:>10.4f} {row['p99_ms']:>8.4f} {row['count']:>6d} "
+            f"{row['realtime_factor']:>6.2f} {ratio:>6.2f} {row['peak_rss_mb']:>8.0f}  "
+            f"{row['what']}"
+        )
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(results, indent=2) + "\n")

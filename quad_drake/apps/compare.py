@@ -32,38 +32,56 @@ from pathlib import Path
 
 import numpy as np
 
-from quad_drake.analysis.paper_comparison import (COMPARISON_RUNS, joint_torques,
-                                                  metrics_markdown, metrics_row, run_one)
+from quad_drake.analysis.paper_comparison import (
+    COMPARISON_RUNS,
+    joint_torques,
+    metrics_markdown,
+    metrics_row,
+    run_one,
+)
 from quad_drake.analysis.paper_figures import plot_all
 
 
 def main(argv: list[str] | None = None) -> int:
     """python apps/compare.py (quad-compare): 0, or 2 on bad input."""
-    parser = argparse.ArgumentParser(description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--out", type=Path, default=Path("out/compare"),
-                        help="output directory (default out/compare)")
-    parser.add_argument("--workers", type=int, default=None,
-                        help="parallel runs (default: one per core)")
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=Path("out/compare"),
+        help="output directory (default out/compare)",
+    )
+    parser.add_argument(
+        "--workers", type=int, default=None, help="parallel runs (default: one per core)"
+    )
     parser.add_argument("--seed", type=int, default=0, help="noise seed of every run")
     args = parser.parse_args(argv)
     if args.workers is not None and args.workers < 1:
         print(f"error: --workers: must be >= 1, got {args.workers}", file=sys.stderr)
         return 2
     args.out.mkdir(parents=True, exist_ok=True)
-    tasks = [(run.name, run.scenario, run.scenario_text, str(args.out), args.seed)
-             for run in COMPARISON_RUNS]
+    tasks = [
+        (run.name, run.scenario, run.scenario_text, str(args.out), args.seed)
+        for run in COMPARISON_RUNS
+    ]
     workers = min(args.workers or os.cpu_count() or 1, len(tasks))
     reports = {}
     with multiprocessing.get_context("spawn").Pool(workers, maxtasksperchild=1) as pool:
         for name, report in pool.imap_unordered(run_one, tasks):
             reports[name] = report
-            print(f"  {name}: {'fell (' + report['fall_reason'] + ')' if report['fell'] else 'ok'}"
-                  f", {report['sim_time_s']:.1f} s", flush=True)
+            print(
+                f"  {name}: {'fell (' + report['fall_reason'] + ')' if report['fell'] else 'ok'}"
+                f", {report['sim_time_s']:.1f} s",
+                flush=True,
+            )
     names = [run.name for run in COMPARISON_RUNS]
     logs = {name: dict(np.load(args.out / "runs" / f"{name}.npz")) for name in names}
-    torques = {run.name: joint_torques(logs[run.name], run.scenario, run.scenario_text)
-               for run in COMPARISON_RUNS}
+    torques = {
+        run.name: joint_torques(logs[run.name], run.scenario, run.scenario_text)
+        for run in COMPARISON_RUNS
+    }
     plot_all(args.out, logs, reports, torques)
     rows = [metrics_row(name, reports[name], torques[name]) for name in names]
     table = metrics_markdown(rows)

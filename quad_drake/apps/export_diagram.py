@@ -56,8 +56,7 @@ def normalized_graphviz(diagram) -> str:
         return match.group(1) + names[number] if number in names else match.group(0)
 
     # (clusters<id>in / out: a sub-Diagram's exported ports.)
-    lines = [re.sub(r"\b(clusters|s|cluster|_)(\d+)", rename, line)
-             for line in text.splitlines()]
+    lines = [re.sub(r"\b(clusters|s|cluster|_)(\d+)", rename, line) for line in text.splitlines()]
     output, edges = [], []
     for line in lines + [""]:
         if "->" in line:
@@ -84,22 +83,32 @@ def export(names, out_dir: Path) -> None:
         dot_path.write_text(dot_text)
         if dot is None:
             fail("Graphviz 'dot' not found (apt-get install graphviz) - wrote only .dot files")
-        svg = subprocess.run([dot, "-Tsvg"], input=dot_text, capture_output=True, text=True,
-                             check=True).stdout
+        svg = subprocess.run(
+            [dot, "-Tsvg"], input=dot_text, capture_output=True, text=True, check=True
+        ).stdout
         (out_dir / f"{name}.svg").write_text(svg)
         print(f"wrote {dot_path} and .svg")
 
 
 def main(argv: list[str] | None = None) -> int:
     """python apps/export_diagram.py (quad-export-diagram): 0, or 2 on bad input."""
-    parser = argparse.ArgumentParser(description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--out", type=Path, default=None,
-                        help=f"output folder (default {DEFAULT_OUT})")
-    parser.add_argument("--write-committed", action="store_true",
-                        help="write the committed diagrams/ of the checkout (tracked files)")
-    parser.add_argument("--scenario", action="append", default=None,
-                        help="only this scenario (repeatable); default: all")
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "--out", type=Path, default=None, help=f"output folder (default {DEFAULT_OUT})"
+    )
+    parser.add_argument(
+        "--write-committed",
+        action="store_true",
+        help="write the committed diagrams/ of the checkout (tracked files)",
+    )
+    parser.add_argument(
+        "--scenario",
+        action="append",
+        default=None,
+        help="only this scenario (repeatable); default: all",
+    )
     args = parser.parse_args(argv)
     names = args.scenario or scenario_names()
     unknown = sorted(set(names) - set(scenario_names()))

@@ -46,10 +46,17 @@ import sys
 import time
 from pathlib import Path
 
-from quad_drake.analysis.heuristics_fit import (experiment, heuristics_yaml_text,
-                                                identify_heuristics, paper_comparison)
-from quad_drake.analysis.heuristics_runs import (json_clean, level_reference_scenario,
-                                                 measure_attitude)
+from quad_drake.analysis.heuristics_fit import (
+    experiment,
+    heuristics_yaml_text,
+    identify_heuristics,
+    paper_comparison,
+)
+from quad_drake.analysis.heuristics_runs import (
+    json_clean,
+    level_reference_scenario,
+    measure_attitude,
+)
 from quad_drake.analysis.process_pool import results_as_completed
 
 DEFAULT_VX = "0.0,0.2,0.4,0.6,0.8"
@@ -62,17 +69,24 @@ def parse_speeds(text: str, flag: str) -> list[float]:
     from quad_drake.cli import fail, number_list
 
     limit = 3.0 if flag == "--vx" else 2.0  # what ConstantVelocity.validate accepts
-    values = number_list(text, flag=flag, example="0,0.2,0.4",
-                         in_range=lambda value: abs(value) <= limit,
-                         range_text=f"[-{limit}, {limit}] m/s")
+    values = number_list(
+        text,
+        flag=flag,
+        example="0,0.2,0.4",
+        in_range=lambda value: abs(value) <= limit,
+        range_text=f"[-{limit}, {limit}] m/s",
+    )
     if len(values) == 1:
-        fail(f"{flag}: one speed ({values[0]}) cannot give a line; give two or more, "
-             "or '' to skip this experiment")
+        fail(
+            f"{flag}: one speed ({values[0]}) cannot give a line; give two or more, "
+            "or '' to skip this experiment"
+        )
     return values
 
 
-def output_paths(robot: str, *, out: Path | None = None,
-                 write_model: bool = False) -> tuple[Path, Path]:
+def output_paths(
+    robot: str, *, out: Path | None = None, write_model: bool = False
+) -> tuple[Path, Path]:
     """(the heuristics YAML, its samples JSON) to write: next to each other at `out`; by
     default under out/heuristics/<robot>/ (relative to the working directory, never the
     checkout's tracked files); with write_model, the YAML is the controller's
@@ -90,32 +104,53 @@ def output_paths(robot: str, *, out: Path | None = None,
 
 
 def _format(value, digits=4):
-    return "n/a" if value is None or (isinstance(value, float) and not math.isfinite(value)) \
+    return (
+        "n/a"
+        if value is None or (isinstance(value, float) and not math.isfinite(value))
         else f"{value:+.{digits}f}"
+    )
 
 
 def print_table(runs: dict, vx_speeds, vy_speeds) -> None:
     """Prints one row per run of each experiment: its mean angle, spread, reference and
     measured speed, and whether it fell."""
-    print(f"{'experiment':<10} {'speed [m/s]':>11} {'mean angle [rad]':>17} {'std':>7} "
-          f"{'ref':>8} {'measured v':>10} {'n':>5}  status")
-    for axis, speeds, angle, measured in (("x", vx_speeds, "pitch", "measured_vx"),
-                                          ("y", vy_speeds, "roll", "measured_vy")):
+    print(
+        f"{'experiment':<10} {'speed [m/s]':>11} {'mean angle [rad]':>17} {'std':>7} "
+        f"{'ref':>8} {'measured v':>10} {'n':>5}  status"
+    )
+    for axis, speeds, angle, measured in (
+        ("x", vx_speeds, "pitch", "measured_vx"),
+        ("y", vy_speeds, "roll", "measured_vy"),
+    ):
         for speed in speeds:
             run = runs[(speed, 0.0) if axis == "x" else (0.0, speed)]
-            status = (f"FELL at {run['fall_time_s']:.2f} s ({run['fall_reason']}), skipped"
-                      if run["fell"] else "ok")
-            print(f"{axis + ' ' + angle:<10} {speed:>11.3f} {_format(run[angle], 5):>17} "
-                  f"{run[angle + '_std']:>7.4f} {_format(run['reference_' + angle], 3):>8} "
-                  f"{_format(run[measured], 3):>10} {run['n']:>5}  {status}")
+            status = (
+                f"FELL at {run['fall_time_s']:.2f} s ({run['fall_reason']}), skipped"
+                if run["fell"]
+                else "ok"
+            )
+            print(
+                f"{axis + ' ' + angle:<10} {speed:>11.3f} {_format(run[angle], 5):>17} "
+                f"{run[angle + '_std']:>7.4f} {_format(run['reference_' + angle], 3):>8} "
+                f"{_format(run[measured], 3):>10} {run['n']:>5}  {status}"
+            )
 
 
-def run(*, scenario_name: str = "trot_flat", scenario_file: Path | None = None,
-        scenario_text: str = "", vx_speeds: list[float] | None = None,
-        vy_speeds: list[float] | None = None, duration: float = 6.0,
-        start_time: float = 1.5, settle: float = 2.0, workers: int | None = None,
-        out: Path | None = None, write_model: bool = False,
-        command_line: str = "python apps/identify_heuristics.py") -> dict:
+def run(
+    *,
+    scenario_name: str = "trot_flat",
+    scenario_file: Path | None = None,
+    scenario_text: str = "",
+    vx_speeds: list[float] | None = None,
+    vy_speeds: list[float] | None = None,
+    duration: float = 6.0,
+    start_time: float = 1.5,
+    settle: float = 2.0,
+    workers: int | None = None,
+    out: Path | None = None,
+    write_model: bool = False,
+    command_line: str = "python apps/identify_heuristics.py",
+) -> dict:
     """Runs the experiments, fits, prints the table and writes the YAML and its samples
     JSON where output_paths says (times in s; exits 2 on bad input). Returns
     {"fit": identify_heuristics(...), "runs": [...], "out": Path, "samples": Path}."""
@@ -125,10 +160,8 @@ def run(*, scenario_name: str = "trot_flat", scenario_file: Path | None = None,
     from quad_drake.scenario import load_scenario
     from quad_drake.terrain.terrains import Flat
 
-    vx_speeds = [float(v) for v in (vx_speeds if vx_speeds is not None else
-                                    DEFAULT_VX.split(","))]
-    vy_speeds = [float(v) for v in (vy_speeds if vy_speeds is not None else
-                                    DEFAULT_VY.split(","))]
+    vx_speeds = [float(v) for v in (vx_speeds if vx_speeds is not None else DEFAULT_VX.split(","))]
+    vy_speeds = [float(v) for v in (vy_speeds if vy_speeds is not None else DEFAULT_VY.split(","))]
     if not vx_speeds and not vy_speeds:
         fail("--vx/--vy: both empty, nothing to identify")
     if start_time < 0:
@@ -136,23 +169,30 @@ def run(*, scenario_name: str = "trot_flat", scenario_file: Path | None = None,
     if settle < 0:
         fail(f"--settle: must be >= 0, got {settle}")
     if duration <= start_time + settle:
-        fail(f"--duration: {duration} s leaves no measurement window after --start-time "
-             f"{start_time} + --settle {settle} s")
+        fail(
+            f"--duration: {duration} s leaves no measurement window after --start-time "
+            f"{start_time} + --settle {settle} s"
+        )
     if workers is not None and workers < 1:
         fail(f"--workers: must be >= 1, got {workers}")
     if write_model and out is not None:
         fail("--write-model: writes models/<robot>/heuristics.yaml; give it or --out, not both")
     try:
-        base = load_scenario(scenario_name=scenario_name, scenario_file=scenario_file,
-                             scenario_text=scenario_text)
+        base = load_scenario(
+            scenario_name=scenario_name, scenario_file=scenario_file, scenario_text=scenario_text
+        )
     except ConfigError as error:
         fail(str(error))
     if base.controller.mode != "locomotion":
-        fail(f"--scenario: {scenario_name} uses controller.mode {base.controller.mode}; "
-             "the identification needs the locomotion controller")
+        fail(
+            f"--scenario: {scenario_name} uses controller.mode {base.controller.mode}; "
+            "the identification needs the locomotion controller"
+        )
     if not isinstance(base.terrain, Flat):
-        fail(f"--scenario: {scenario_name} has terrain !{type(base.terrain).__name__}; the "
-             "identification is defined on !Flat ground")
+        fail(
+            f"--scenario: {scenario_name} has terrain !{type(base.terrain).__name__}; the "
+            "identification is defined on !Flat ground"
+        )
     robot = base.robot.name
     out, samples_path = output_paths(robot, out=out, write_model=write_model)
 
@@ -160,28 +200,41 @@ def run(*, scenario_name: str = "trot_flat", scenario_file: Path | None = None,
     keys = list(dict.fromkeys(keys))  # (0, 0) serves both experiments
     tasks = []
     for vx, vy in keys:
-        configured = level_reference_scenario(base, vx=vx, vy=vy, start_time=start_time,
-                                              duration=duration)
+        configured = level_reference_scenario(
+            base, vx=vx, vy=vy, start_time=start_time, duration=duration
+        )
         try:
             configured.validate()
         except ConfigError as error:
             fail(str(error))
-        tasks.append({"scenario_yaml": dump_typed(configured), "vx": vx, "vy": vy,
-                      "measure_from": start_time + settle})
+        tasks.append(
+            {
+                "scenario_yaml": dump_typed(configured),
+                "vx": vx,
+                "vy": vy,
+                "measure_from": start_time + settle,
+            }
+        )
     workers = min(workers or os.cpu_count() or 1, len(tasks))
-    print(f"identifying heuristics: scenario {scenario_name}, robot {robot}, "
-          f"wbic {base.controller.wbic}, {len(tasks)} runs x {duration:g} s on {workers} "
-          f"worker(s); measuring over [{start_time + settle:g}, {duration:g}] s", flush=True)
+    print(
+        f"identifying heuristics: scenario {scenario_name}, robot {robot}, "
+        f"wbic {base.controller.wbic}, {len(tasks)} runs x {duration:g} s on {workers} "
+        f"worker(s); measuring over [{start_time + settle:g}, {duration:g}] s",
+        flush=True,
+    )
     wall_start = time.perf_counter()
     results = []
-    for result in results_as_completed(measure_attitude, tasks, workers=workers,
-                                       max_tasks_per_child=1):
+    for result in results_as_completed(
+        measure_attitude, tasks, workers=workers, max_tasks_per_child=1
+    ):
         results.append(result)
         if workers == 1:
             print(f"  done vx={result['vx']:g} vy={result['vy']:g}", flush=True)
         else:
-            print(f"  done vx={result['vx']:g} vy={result['vy']:g} "
-                  f"({result['wall_time_s']:.1f} s)", flush=True)
+            print(
+                f"  done vx={result['vx']:g} vy={result['vy']:g} ({result['wall_time_s']:.1f} s)",
+                flush=True,
+            )
     wall_time = time.perf_counter() - wall_start
     runs = {(r["vx"], r["vy"]): r for r in results}
 
@@ -198,12 +251,14 @@ def run(*, scenario_name: str = "trot_flat", scenario_file: Path | None = None,
     for axis in ("x", "y"):
         entry, names = fit[axis], experiment(axis)
         if entry["identified"]:
-            print(f"drift {names.angle} = {entry['slope']:+.5f} {names.speed} "
-                  f"{entry['intercept']:+.5f}   R^2 = {entry['r_squared']:.4f} "
-                  f"({len(entry['speeds'])} speeds)  ->  correction {names.slope} = "
-                  f"{-entry['slope']:+.5f} rad s/m, {names.intercept} = "
-                  f"{-entry['intercept']:+.5f} rad")
-        elif (vx_speeds if axis == "x" else vy_speeds):
+            print(
+                f"drift {names.angle} = {entry['slope']:+.5f} {names.speed} "
+                f"{entry['intercept']:+.5f}   R^2 = {entry['r_squared']:.4f} "
+                f"({len(entry['speeds'])} speeds)  ->  correction {names.slope} = "
+                f"{-entry['slope']:+.5f} rad s/m, {names.intercept} = "
+                f"{-entry['intercept']:+.5f} rad"
+            )
+        elif vx_speeds if axis == "x" else vy_speeds:
             print(f"{names.slope}, {names.intercept}: not identified ({entry['reason']})")
     print(paper_comparison(fit["heuristics"]))
     skipped = [f"vx={r['vx']:g} vy={r['vy']:g}" for r in results if r["fell"]]
@@ -214,32 +269,64 @@ def run(*, scenario_name: str = "trot_flat", scenario_file: Path | None = None,
     except ValueError as error:
         print(f"warning: the fitted values would not load as controller.heuristics ({error})")
 
-    controller_note = ("WBIC" if base.controller.wbic else "leg controller (no WBIC)") + \
-        f", estimator {base.controller.estimator}"
+    controller_note = (
+        "WBIC" if base.controller.wbic else "leg controller (no WBIC)"
+    ) + f", estimator {base.controller.estimator}"
     plant = base.plant_config
-    plant_note = (f"{1e3 * plant.time_step:g} ms step, {plant.contact_model} contact, "
-                  f"{plant.discrete_contact_approximation} approximation")
+    plant_note = (
+        f"{1e3 * plant.time_step:g} ms step, {plant.contact_model} contact, "
+        f"{plant.discrete_contact_approximation} approximation"
+    )
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(heuristics_yaml_text(
-        fit=fit, scenario_name=scenario_name, robot=robot, vx_speeds=vx_speeds,
-        vy_speeds=vy_speeds, skipped=skipped, command=command_line,
-        controller_note=controller_note, plant_note=plant_note))
+    out.write_text(
+        heuristics_yaml_text(
+            fit=fit,
+            scenario_name=scenario_name,
+            robot=robot,
+            vx_speeds=vx_speeds,
+            vy_speeds=vy_speeds,
+            skipped=skipped,
+            command=command_line,
+            controller_note=controller_note,
+            plant_note=plant_note,
+        )
+    )
     samples_path.parent.mkdir(parents=True, exist_ok=True)
-    samples_path.write_text(json.dumps(json_clean({
-        "command": command_line, "scenario": scenario_name, "scenario_text": scenario_text,
-        "robot": robot, "wbic": base.controller.wbic, "plant": plant_note,
-        "duration_s": duration, "start_time_s": start_time,
-        "measure_from_s": start_time + settle,
-        "wall_time_s": wall_time, "fit": fit, "samples": samples}), indent=2) + "\n")
+    samples_path.write_text(
+        json.dumps(
+            json_clean(
+                {
+                    "command": command_line,
+                    "scenario": scenario_name,
+                    "scenario_text": scenario_text,
+                    "robot": robot,
+                    "wbic": base.controller.wbic,
+                    "plant": plant_note,
+                    "duration_s": duration,
+                    "start_time_s": start_time,
+                    "measure_from_s": start_time + settle,
+                    "wall_time_s": wall_time,
+                    "fit": fit,
+                    "samples": samples,
+                }
+            ),
+            indent=2,
+        )
+        + "\n"
+    )
     print(f"wrote {out} and {samples_path} ({wall_time:.0f} s wall)")
     if write_model:
-        print(f"the controller loads {out} (controller.heuristics_file: robot) when "
-              "controller.pitch_roll_heuristics is on: every later run with the heuristics "
-              "uses these coefficients")
+        print(
+            f"the controller loads {out} (controller.heuristics_file: robot) when "
+            "controller.pitch_roll_heuristics is on: every later run with the heuristics "
+            "uses these coefficients"
+        )
     else:
-        print(f"models/{robot}/heuristics.yaml, the controller's, is unchanged: try this fit "
-              f"with --scenario-text 'controller: {{pitch_roll_heuristics: true, "
-              f"heuristics_file: {out}}}', or write it there with --write-model")
+        print(
+            f"models/{robot}/heuristics.yaml, the controller's, is unchanged: try this fit "
+            f"with --scenario-text 'controller: {{pitch_roll_heuristics: true, "
+            f"heuristics_file: {out}}}', or write it there with --write-model"
+        )
     return {"fit": fit, "runs": results, "out": out, "samples": samples_path}
 
 
@@ -249,8 +336,11 @@ def join_negative_lists(argv: list[str]) -> list[str]:
     while index < len(argv):
         item = argv[index]
         following = argv[index + 1] if index + 1 < len(argv) else ""
-        if item in ("--vx", "--vy") and following.startswith("-") and \
-                following[1:2] in tuple("0123456789."):
+        if (
+            item in ("--vx", "--vy")
+            and following.startswith("-")
+            and following[1:2] in tuple("0123456789.")
+        ):
             joined.append(f"{item}={following}")
             index += 2
             continue
@@ -262,42 +352,77 @@ def join_negative_lists(argv: list[str]) -> list[str]:
 def main(argv: list[str] | None = None) -> int:
     """python apps/identify_heuristics.py (quad-identify-heuristics): 0, or 2 on bad input."""
     argv = sys.argv[1:] if argv is None else list(argv)
-    parser = argparse.ArgumentParser(description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--scenario", default="trot_flat",
-                        help="scenario whose robot and controller are identified (its "
-                             "command is replaced; default trot_flat)")
-    parser.add_argument("--scenario-file", type=Path, default=None,
-                        help="YAML file of named scenarios (default: apps/scenarios.yaml)")
-    parser.add_argument("--scenario-text", default="",
-                        help="YAML merged over the scenario, e.g. 'controller: {wbic: false}'")
-    parser.add_argument("--vx", default=DEFAULT_VX,
-                        help=f"X experiment speeds [m/s], comma list ('' skips; default "
-                             f"{DEFAULT_VX})")
-    parser.add_argument("--vy", default=DEFAULT_VY,
-                        help=f"Y experiment speeds [m/s], comma list ('' skips; default "
-                             f"{DEFAULT_VY})")
-    parser.add_argument("--duration", type=float, default=6.0,
-                        help="simulated seconds per run (default 6)")
-    parser.add_argument("--start-time", type=float, default=1.5,
-                        help="the command starts here [s] (default 1.5)")
-    parser.add_argument("--settle", type=float, default=2.0,
-                        help="measure from start time + settle [s] (default 2)")
-    parser.add_argument("--workers", type=int, default=None,
-                        help="parallel runs (default: os.cpu_count())")
-    parser.add_argument("--out", type=Path, default=None,
-                        help="YAML to write (default out/heuristics/<robot>/heuristics.yaml); "
-                             "the samples go next to it as <stem>.samples.json")
-    parser.add_argument("--write-model", action="store_true",
-                        help="write models/<robot>/heuristics.yaml, the file the controller "
-                             "loads (a tracked file: every later run with the heuristics "
-                             "changes)")
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "--scenario",
+        default="trot_flat",
+        help="scenario whose robot and controller are identified (its "
+        "command is replaced; default trot_flat)",
+    )
+    parser.add_argument(
+        "--scenario-file",
+        type=Path,
+        default=None,
+        help="YAML file of named scenarios (default: apps/scenarios.yaml)",
+    )
+    parser.add_argument(
+        "--scenario-text",
+        default="",
+        help="YAML merged over the scenario, e.g. 'controller: {wbic: false}'",
+    )
+    parser.add_argument(
+        "--vx",
+        default=DEFAULT_VX,
+        help=f"X experiment speeds [m/s], comma list ('' skips; default {DEFAULT_VX})",
+    )
+    parser.add_argument(
+        "--vy",
+        default=DEFAULT_VY,
+        help=f"Y experiment speeds [m/s], comma list ('' skips; default {DEFAULT_VY})",
+    )
+    parser.add_argument(
+        "--duration", type=float, default=6.0, help="simulated seconds per run (default 6)"
+    )
+    parser.add_argument(
+        "--start-time", type=float, default=1.5, help="the command starts here [s] (default 1.5)"
+    )
+    parser.add_argument(
+        "--settle", type=float, default=2.0, help="measure from start time + settle [s] (default 2)"
+    )
+    parser.add_argument(
+        "--workers", type=int, default=None, help="parallel runs (default: os.cpu_count())"
+    )
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="YAML to write (default out/heuristics/<robot>/heuristics.yaml); "
+        "the samples go next to it as <stem>.samples.json",
+    )
+    parser.add_argument(
+        "--write-model",
+        action="store_true",
+        help="write models/<robot>/heuristics.yaml, the file the controller "
+        "loads (a tracked file: every later run with the heuristics "
+        "changes)",
+    )
     args = parser.parse_args(join_negative_lists(argv))
     vx_speeds = parse_speeds(args.vx, "--vx")
     vy_speeds = parse_speeds(args.vy, "--vy")
-    run(scenario_name=args.scenario, scenario_file=args.scenario_file,
-        scenario_text=args.scenario_text, vx_speeds=vx_speeds, vy_speeds=vy_speeds,
-        duration=args.duration, start_time=args.start_time, settle=args.settle,
-        workers=args.workers, out=args.out, write_model=args.write_model,
-        command_line=shlex.join(["python", "apps/identify_heuristics.py", *argv]))
+    run(
+        scenario_name=args.scenario,
+        scenario_file=args.scenario_file,
+        scenario_text=args.scenario_text,
+        vx_speeds=vx_speeds,
+        vy_speeds=vy_speeds,
+        duration=args.duration,
+        start_time=args.start_time,
+        settle=args.settle,
+        workers=args.workers,
+        out=args.out,
+        write_model=args.write_model,
+        command_line=shlex.join(["python", "apps/identify_heuristics.py", *argv]),
+    )
     return 0

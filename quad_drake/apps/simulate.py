@@ -21,20 +21,26 @@ def run(*, scenario, name: str, options: RunOptions) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     """python apps/simulate.py (quad-simulate): 0, or 2 on bad input."""
-    parser = argparse.ArgumentParser(description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     add_scenario_arguments(parser)
-    parser.add_argument("--realtime", action="store_true",
-                        help="pace the simulation at real time (for watching)")
+    parser.add_argument(
+        "--realtime", action="store_true", help="pace the simulation at real time (for watching)"
+    )
     args = parser.parse_args(argv)
     scenario = scenario_from_arguments(args)
     meshcat = None
     if args.meshcat or args.html:
         meshcat = start_meshcat(announce=args.meshcat)
     options = RunOptions(
-        meshcat=meshcat, html_path=args.html, report_path=args.report, logs_path=args.logs,
+        meshcat=meshcat,
+        html_path=args.html,
+        report_path=args.report,
+        logs_path=args.logs,
         realtime_rate=1.0 if args.realtime else 0.0,
-        progress=not args.quiet and sys.stderr.isatty() and scenario.duration > 3.0)
+        progress=not args.quiet and sys.stderr.isatty() and scenario.duration > 3.0,
+    )
     report = run(scenario=scenario, name=args.scenario, options=options)
     print(verdict(report))
     if args.report:

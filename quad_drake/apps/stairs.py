@@ -32,11 +32,16 @@ def run(*, scenario, name: str, options: RunOptions) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     """python apps/stairs.py (quad-stairs): 0, or 2 on bad input."""
-    parser = argparse.ArgumentParser(description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     add_scenario_arguments(parser, default_scenario=DEFAULT_SCENARIO, meshcat_default=True)
-    parser.add_argument("--out", type=Path, default=Path("out"),
-                        help="folder for the replay, report and resolved scenario")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=Path("out"),
+        help="folder for the replay, report and resolved scenario",
+    )
     parser.add_argument("--fast", action="store_true", help="do not pace at real time")
     args = parser.parse_args(argv)
     scenario = scenario_from_arguments(args)
@@ -45,9 +50,13 @@ def main(argv: list[str] | None = None) -> int:
     meshcat = start_meshcat(announce=args.meshcat)
     interactive = sys.stdin.isatty() and sys.stdout.isatty()
     options = RunOptions(
-        meshcat=meshcat, html_path=html_path, report_path=report_path, logs_path=args.logs,
+        meshcat=meshcat,
+        html_path=html_path,
+        report_path=report_path,
+        logs_path=args.logs,
         realtime_rate=0.0 if args.fast else 1.0,
-        progress=not args.quiet and sys.stderr.isatty())
+        progress=not args.quiet and sys.stderr.isatty(),
+    )
     report = run(scenario=scenario, name=args.scenario, options=options)
     print(f"replay: {html_path}")
     print(f"report: {report_path}")

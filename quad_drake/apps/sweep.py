@@ -64,9 +64,16 @@ from pathlib import Path
 
 from quad_drake.analysis.process_pool import results_as_completed
 from quad_drake.analysis.sweep_outputs import write_outputs, write_trial_scenarios
-from quad_drake.analysis.sweep_plan import (CONFIGURATION_NAMES, configuration_keys,
-                                            controller_keys, height_key, prepare_base,
-                                            required_keys, trial_plan, trial_scenario_text)
+from quad_drake.analysis.sweep_plan import (
+    CONFIGURATION_NAMES,
+    configuration_keys,
+    controller_keys,
+    height_key,
+    prepare_base,
+    required_keys,
+    trial_plan,
+    trial_scenario_text,
+)
 from quad_drake.analysis.sweep_summary import markdown_table, summarize
 from quad_drake.analysis.sweep_trials import run_trial
 
@@ -75,8 +82,13 @@ def parse_heights(text: str) -> list[float]:
     """The --step-heights comma list [m] (exits 2 on bad input)."""
     from quad_drake.cli import fail, number_list
 
-    heights = number_list(text, flag="--step-heights", example="0.10,0.15",
-                          in_range=lambda value: 0.0 < value <= 0.5, range_text="(0, 0.5] m")
+    heights = number_list(
+        text,
+        flag="--step-heights",
+        example="0.10,0.15",
+        in_range=lambda value: 0.0 < value <= 0.5,
+        range_text="(0, 0.5] m",
+    )
     if not heights:
         fail("--step-heights: empty (expected a comma list, e.g. 0.10,0.15)")
     return heights
@@ -91,8 +103,10 @@ def parse_configs(text: str) -> list[str]:
         if not item:
             continue
         if item not in CONFIGURATION_NAMES:
-            fail(f"--configs: unknown configuration '{item}' (known: "
-                 f"{', '.join(CONFIGURATION_NAMES)})")
+            fail(
+                f"--configs: unknown configuration '{item}' (known: "
+                f"{', '.join(CONFIGURATION_NAMES)})"
+            )
         if item not in configs:
             configs.append(item)
     if not configs:
@@ -100,10 +114,20 @@ def parse_configs(text: str) -> list[str]:
     return configs
 
 
-def run(*, scenario_name: str, scenario_file: Path | None = None, scenario_text: str = "",
-        step_heights: list[float], trials: int, configs: list[str], seed: int | None = None,
-        workers: int | None = None, duration: float | None = None, out: Path,
-        command_line: str = "python apps/sweep.py") -> dict:
+def run(
+    *,
+    scenario_name: str,
+    scenario_file: Path | None = None,
+    scenario_text: str = "",
+    step_heights: list[float],
+    trials: int,
+    configs: list[str],
+    seed: int | None = None,
+    workers: int | None = None,
+    duration: float | None = None,
+    out: Path,
+    command_line: str = "python apps/sweep.py",
+) -> dict:
     """Plans, runs, summarizes, prints and writes the sweep (exits 2 on bad input). Returns
     {"rows", "summary", "paths", "wall_time", "errors"} (wall_time in s)."""
     from quad_drake.cli import fail
@@ -118,21 +142,27 @@ def run(*, scenario_name: str, scenario_file: Path | None = None, scenario_text:
     if duration is not None and not duration > 0:
         fail(f"--duration: must be > 0, got {duration}")
     try:
-        loaded = load_scenario(scenario_name=scenario_name, scenario_file=scenario_file,
-                               scenario_text=scenario_text)
+        loaded = load_scenario(
+            scenario_name=scenario_name, scenario_file=scenario_file, scenario_text=scenario_text
+        )
     except ConfigError as error:
         fail(str(error))
     if not isinstance(loaded.terrain, Stairs):
-        fail(f"--scenario: {scenario_name} has terrain !{type(loaded.terrain).__name__}; the "
-             "sweep varies the step height of !Stairs")
+        fail(
+            f"--scenario: {scenario_name} has terrain !{type(loaded.terrain).__name__}; the "
+            "sweep varies the step height of !Stairs"
+        )
     for config in configs:
         for key in required_keys(config):
             if key not in controller_keys(config, loaded.controller):
-                fail(f"--configs: {config} needs controller.{key}, which ControllerConfig "
-                     "does not have yet")
+                fail(
+                    f"--configs: {config} needs controller.{key}, which ControllerConfig "
+                    "does not have yet"
+                )
         try:
-            dataclasses.replace(loaded.controller,
-                                **controller_keys(config, loaded.controller)).validate()
+            dataclasses.replace(
+                loaded.controller, **controller_keys(config, loaded.controller)
+            ).validate()
         except ValueError as error:
             fail(f"--configs: {config}: {error}")
     seed = loaded.seed if seed is None else int(seed)
@@ -146,89 +176,153 @@ def run(*, scenario_name: str, scenario_file: Path | None = None, scenario_text:
             load_typed(schema=Scenario, data=text).validate()
         except ConfigError as error:
             fail(f"--step-heights: {row['step_height']} gives an invalid scenario ({error})")
-        tasks.append({"row": row, "scenario_yaml": text,
-                      "name": f"{scenario_name}/{row['config']}/h{row['step_height']:g}"
-                              f"/t{row['trial']}"})
+        tasks.append(
+            {
+                "row": row,
+                "scenario_yaml": text,
+                "name": f"{scenario_name}/{row['config']}/h{row['step_height']:g}/t{row['trial']}",
+            }
+        )
     write_trial_scenarios(Path(out), tasks)
     workers = min(workers or os.cpu_count() or 1, len(tasks))
-    skipped = sorted({key for config in configs for key in configuration_keys(config)
-                      if key not in controller_keys(config, base.controller)})
-    print(f"sweep: scenario {scenario_name} (robot {base.robot.name}), configs "
-          f"{','.join(configs)}, heights {','.join(height_key(h) for h in step_heights)}, "
-          f"{trials} trial(s) each = {len(tasks)} runs x {base.duration:g} s on {workers} "
-          f"worker(s), seed {seed}", flush=True)
+    skipped = sorted(
+        {
+            key
+            for config in configs
+            for key in configuration_keys(config)
+            if key not in controller_keys(config, base.controller)
+        }
+    )
+    print(
+        f"sweep: scenario {scenario_name} (robot {base.robot.name}), configs "
+        f"{','.join(configs)}, heights {','.join(height_key(h) for h in step_heights)}, "
+        f"{trials} trial(s) each = {len(tasks)} runs x {base.duration:g} s on {workers} "
+        f"worker(s), seed {seed}",
+        flush=True,
+    )
     if skipped:
-        print(f"note: controller key(s) not in ControllerConfig yet, not set: "
-              f"{', '.join(skipped)}", flush=True)
+        print(
+            f"note: controller key(s) not in ControllerConfig yet, not set: {', '.join(skipped)}",
+            flush=True,
+        )
 
     wall_start = time.perf_counter()
     results = []
     for result in results_as_completed(run_trial, tasks, workers=workers):
         results.append(result)
-        status = ("ERROR " + result["error"] if result["error"] else
-                  "success" if result["success"] else
-                  f"fell ({result['fall_reason']})" if result["fell"] else "no goal")
-        print(f"  [{len(results)}/{len(tasks)}] {result['config']} h={result['step_height']:g} "
-              f"trial {result['trial']}: {status}, {result['steps_climbed']} steps, "
-              f"{result['sim_time']:.1f} s sim in {result['wall_time']:.1f} s", flush=True)
+        status = (
+            "ERROR " + result["error"]
+            if result["error"]
+            else "success"
+            if result["success"]
+            else f"fell ({result['fall_reason']})"
+            if result["fell"]
+            else "no goal"
+        )
+        print(
+            f"  [{len(results)}/{len(tasks)}] {result['config']} h={result['step_height']:g} "
+            f"trial {result['trial']}: {status}, {result['steps_climbed']} steps, "
+            f"{result['sim_time']:.1f} s sim in {result['wall_time']:.1f} s",
+            flush=True,
+        )
     wall_time = time.perf_counter() - wall_start
     order = {(r["config"], r["step_height"], r["trial"]): i for i, r in enumerate(rows)}
     results.sort(key=lambda r: order[(r["config"], r["step_height"], r["trial"])])
     summary = summarize(results)
-    header = [f"Sweep: `{command_line}`",
-              f"scenario {scenario_name}, robot {base.robot.name}, seed {seed}, "
-              f"{base.duration:g} s per trial, wall {wall_time:.0f} s on {workers} worker(s).",
-              "Randomised per trial (paired across configs): start +-5 cm, yaw +-5 deg, "
-              "vx 0.2-0.4 m/s, friction 0.6-1.0, plant mass +-10 %."]
+    header = [
+        f"Sweep: `{command_line}`",
+        f"scenario {scenario_name}, robot {base.robot.name}, seed {seed}, "
+        f"{base.duration:g} s per trial, wall {wall_time:.0f} s on {workers} worker(s).",
+        "Randomised per trial (paired across configs): start +-5 cm, yaw +-5 deg, "
+        "vx 0.2-0.4 m/s, friction 0.6-1.0, plant mass +-10 %.",
+    ]
     table = markdown_table(summary)
     print()
     print(table, end="")
-    paths = write_outputs(Path(out), results, summary, base=base, name=scenario_name,
-                          header_lines=header)
+    paths = write_outputs(
+        Path(out), results, summary, base=base, name=scenario_name, header_lines=header
+    )
     errors = [r for r in results if r["error"]]
     for r in errors:
-        print(f"trial error ({r['config']} h={r['step_height']:g} t{r['trial']}):\n"
-              f"{r.get('traceback', r['error'])}", file=sys.stderr)
-    print(f"wrote {', '.join(str(p) for p in paths.values())} "
-          f"({wall_time:.0f} s wall)")
-    return {"rows": results, "summary": summary, "paths": paths, "wall_time": wall_time,
-            "errors": len(errors)}
+        print(
+            f"trial error ({r['config']} h={r['step_height']:g} t{r['trial']}):\n"
+            f"{r.get('traceback', r['error'])}",
+            file=sys.stderr,
+        )
+    print(f"wrote {', '.join(str(p) for p in paths.values())} ({wall_time:.0f} s wall)")
+    return {
+        "rows": results,
+        "summary": summary,
+        "paths": paths,
+        "wall_time": wall_time,
+        "errors": len(errors),
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
     """python apps/sweep.py (quad-sweep): 0 when every trial ran, 1 when one raised, 2 on
     bad input."""
     argv = sys.argv[1:] if argv is None else list(argv)
-    parser = argparse.ArgumentParser(description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--scenario", default="stairs_blind_15cm",
-                        help="a !Stairs scenario (default stairs_blind_15cm)")
-    parser.add_argument("--scenario-file", type=Path, default=None,
-                        help="YAML file of named scenarios (default: apps/scenarios.yaml)")
-    parser.add_argument("--scenario-text", default="",
-                        help="YAML merged over the scenario, e.g. 'robot: {name: go1}'")
-    parser.add_argument("--step-heights", default="0.05,0.10,0.15,0.18",
-                        help="comma list of rises [m] (default 0.05,0.10,0.15,0.18)")
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "--scenario",
+        default="stairs_blind_15cm",
+        help="a !Stairs scenario (default stairs_blind_15cm)",
+    )
+    parser.add_argument(
+        "--scenario-file",
+        type=Path,
+        default=None,
+        help="YAML file of named scenarios (default: apps/scenarios.yaml)",
+    )
+    parser.add_argument(
+        "--scenario-text",
+        default="",
+        help="YAML merged over the scenario, e.g. 'robot: {name: go1}'",
+    )
+    parser.add_argument(
+        "--step-heights",
+        default="0.05,0.10,0.15,0.18",
+        help="comma list of rises [m] (default 0.05,0.10,0.15,0.18)",
+    )
     parser.add_argument("--trials", type=int, default=5, help="trials per config and height")
-    parser.add_argument("--configs", default="baseline,modified",
-                        help=f"comma list from {', '.join(CONFIGURATION_NAMES)} (default "
-                             "baseline,modified)")
-    parser.add_argument("--seed", type=int, default=None,
-                        help="plan seed (default: the scenario's seed)")
-    parser.add_argument("--workers", type=int, default=None,
-                        help="parallel processes (default: os.cpu_count())")
-    parser.add_argument("--duration", type=float, default=None,
-                        help="simulated seconds per trial (default: see the module doc; 15 "
-                             "for a scenario not already a locomotion scenario)")
+    parser.add_argument(
+        "--configs",
+        default="baseline,modified",
+        help=f"comma list from {', '.join(CONFIGURATION_NAMES)} (default baseline,modified)",
+    )
+    parser.add_argument(
+        "--seed", type=int, default=None, help="plan seed (default: the scenario's seed)"
+    )
+    parser.add_argument(
+        "--workers", type=int, default=None, help="parallel processes (default: os.cpu_count())"
+    )
+    parser.add_argument(
+        "--duration",
+        type=float,
+        default=None,
+        help="simulated seconds per trial (default: see the module doc; 15 "
+        "for a scenario not already a locomotion scenario)",
+    )
     parser.add_argument("--out", type=Path, required=True, help="output directory")
     args = parser.parse_args(argv)
     heights = parse_heights(args.step_heights)
     configs = parse_configs(args.configs)
-    result = run(scenario_name=args.scenario, scenario_file=args.scenario_file,
-                 scenario_text=args.scenario_text, step_heights=heights, trials=args.trials,
-                 configs=configs, seed=args.seed, workers=args.workers,
-                 duration=args.duration, out=args.out,
-                 command_line=shlex.join(["python", "apps/sweep.py", *argv]))
+    result = run(
+        scenario_name=args.scenario,
+        scenario_file=args.scenario_file,
+        scenario_text=args.scenario_text,
+        step_heights=heights,
+        trials=args.trials,
+        configs=configs,
+        seed=args.seed,
+        workers=args.workers,
+        duration=args.duration,
+        out=args.out,
+        command_line=shlex.join(["python", "apps/sweep.py", *argv]),
+    )
     if result["errors"]:
         print(f"error: {result['errors']} trial(s) raised (see above)", file=sys.stderr)
         return 1

@@ -29,8 +29,9 @@ from quad_drake.cli import fail
 
 def main(argv: list[str] | None = None) -> int:
     """python apps/sweep_diff.py (quad-sweep-diff): 0, or 2 on bad input or other trials."""
-    parser = argparse.ArgumentParser(description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("dir_a", type=Path, help="the first sweep's output directory")
     parser.add_argument("dir_b", type=Path, help="the second sweep's, same trials")
     parser.add_argument("--config-a", default=None, help="configuration compared in DIR_A")
@@ -38,8 +39,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=None, help="also write the table here")
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     read = {}
-    for flag, folder, config in (("DIR_A", args.dir_a, args.config_a),
-                                 ("DIR_B", args.dir_b, args.config_b)):
+    for flag, folder, config in (
+        ("DIR_A", args.dir_a, args.config_a),
+        ("DIR_B", args.dir_b, args.config_b),
+    ):
         try:
             read[flag] = read_trials(folder, config)
         except ValueError as error:
@@ -49,8 +52,7 @@ def main(argv: list[str] | None = None) -> int:
         result = compare(rows_a, rows_b)
     except ValueError as error:
         fail(f"DIR_B: {error}")
-    table = comparison_markdown(result, f"{args.dir_a} ({config_a})",
-                                f"{args.dir_b} ({config_b})")
+    table = comparison_markdown(result, f"{args.dir_a} ({config_a})", f"{args.dir_b} ({config_b})")
     print(table, end="")
     if args.out is not None:
         args.out.write_text(table)

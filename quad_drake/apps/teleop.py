@@ -25,20 +25,29 @@ def run(*, scenario, name: str, options: RunOptions) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     """python apps/teleop.py (quad-teleop): 0, or 2 on bad input."""
-    parser = argparse.ArgumentParser(description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     add_scenario_arguments(parser, default_scenario="teleop", meshcat_default=True)
     args = parser.parse_args(argv)
     scenario = scenario_from_arguments(args)
     if not isinstance(scenario.command, Teleop):
-        fail(f"--scenario: '{args.scenario}' is not driven from the browser "
-             "(its command must be !Teleop)")
+        fail(
+            f"--scenario: '{args.scenario}' is not driven from the browser "
+            "(its command must be !Teleop)"
+        )
     meshcat = start_meshcat(announce=True)
-    print("Keys: W/S forward/back, A/D left/right, Q/E turn, space stop (or a gamepad).",
-          flush=True)
-    options = RunOptions(meshcat=meshcat, html_path=args.html, report_path=args.report,
-                         logs_path=args.logs, realtime_rate=1.0,
-                         progress=not args.quiet and sys.stderr.isatty())
+    print(
+        "Keys: W/S forward/back, A/D left/right, Q/E turn, space stop (or a gamepad).", flush=True
+    )
+    options = RunOptions(
+        meshcat=meshcat,
+        html_path=args.html,
+        report_path=args.report,
+        logs_path=args.logs,
+        realtime_rate=1.0,
+        progress=not args.quiet and sys.stderr.isatty(),
+    )
     try:
         report = run(scenario=scenario, name=args.scenario, options=options)
         print(verdict(report))

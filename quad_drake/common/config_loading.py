@@ -74,8 +74,7 @@ def _check(node, annotation, default, path: str):
                     names = ", ".join(f"!{option.__name__}" for option in options)
                     raise ConfigError(f"{key}: needs a type tag, one of {names}")
                 node.tag = f"!{type(default).__name__}"
-            chosen = next((option for option in options
-                           if option.__name__ == node.tag[1:]), None)
+            chosen = next((option for option in options if option.__name__ == node.tag[1:]), None)
             if chosen is None:
                 names = ", ".join(f"!{option.__name__}" for option in options)
                 raise ConfigError(f"{key}: unknown type {node.tag} (choose one of {names})")
@@ -85,14 +84,14 @@ def _check(node, annotation, default, path: str):
         if len(options) == 1:
             _check(node, options[0], default, path)
         return
-    if origin in (list, typing.List):
+    if origin in (list, list):
         if not isinstance(node, yaml.SequenceNode):
             raise ConfigError(f"{key}: expected a list, got {_describe(node)}")
         (item_type,) = typing.get_args(annotation) or (typing.Any,)
         for index, item in enumerate(node.value):
             _check(item, item_type, None, f"{path}[{index}]")
         return
-    if origin in (dict, typing.Dict):
+    if origin in (dict, dict):
         if not isinstance(node, yaml.MappingNode):
             raise ConfigError(f"{key}: expected a mapping, got {_describe(node)}")
         return
@@ -107,8 +106,12 @@ def _check(node, annotation, default, path: str):
             str: kind == "str",
         }[annotation]
         if not ok:
-            wanted = {float: "a number", int: "a whole number", bool: "true or false",
-                      str: "a string"}[annotation]
+            wanted = {
+                float: "a number",
+                int: "a whole number",
+                bool: "true or false",
+                str: "a string",
+            }[annotation]
             raise ConfigError(f"{key}: expected {wanted}, got {_describe(node)}")
         return
     if _fields(annotation):

@@ -10,7 +10,6 @@ field, whether or not it declares a range.
 import dataclasses
 import math
 import numbers
-import typing
 
 RANGE = "range"
 """The dataclass field metadata key that holds a field's Range."""
@@ -33,10 +32,20 @@ class Range:
 
     def describe(self) -> str:
         """The range in words, e.g. 'in (0, 0.1] s' or '>= 0 N'."""
-        low = (f"[{self.minimum:g}" if self.minimum is not None
-               else f"({self.greater_than:g}" if self.greater_than is not None else None)
-        high = (f"{self.maximum:g}]" if self.maximum is not None
-                else f"{self.less_than:g})" if self.less_than is not None else None)
+        low = (
+            f"[{self.minimum:g}"
+            if self.minimum is not None
+            else f"({self.greater_than:g}"
+            if self.greater_than is not None
+            else None
+        )
+        high = (
+            f"{self.maximum:g}]"
+            if self.maximum is not None
+            else f"{self.less_than:g})"
+            if self.less_than is not None
+            else None
+        )
         kind = "an integer" if self.integer else "a number"
         if low and high:
             words = f"{kind} in {low}, {high}"
@@ -55,21 +64,40 @@ class Range:
             return False
         if self.integer and value != int(value):
             return False
-        return not ((self.minimum is not None and value < self.minimum)
-                    or (self.maximum is not None and value > self.maximum)
-                    or (self.greater_than is not None and value <= self.greater_than)
-                    or (self.less_than is not None and value >= self.less_than))
+        return not (
+            (self.minimum is not None and value < self.minimum)
+            or (self.maximum is not None and value > self.maximum)
+            or (self.greater_than is not None and value <= self.greater_than)
+            or (self.less_than is not None and value >= self.less_than)
+        )
 
 
-def parameter(default=dataclasses.MISSING, *, default_factory=dataclasses.MISSING,
-              minimum: float | None = None, maximum: float | None = None,
-              greater_than: float | None = None, less_than: float | None = None,
-              integer: bool = False, unit: str = ""):
+def parameter(
+    default=dataclasses.MISSING,
+    *,
+    default_factory=dataclasses.MISSING,
+    minimum: float | None = None,
+    maximum: float | None = None,
+    greater_than: float | None = None,
+    less_than: float | None = None,
+    integer: bool = False,
+    unit: str = "",
+):
     """A dataclass field with its Range (dataclasses.field with RANGE metadata)."""
     return dataclasses.field(
-        default=default, default_factory=default_factory,
-        metadata={RANGE: Range(minimum=minimum, maximum=maximum, greater_than=greater_than,
-                               less_than=less_than, integer=integer, unit=unit)})
+        default=default,
+        default_factory=default_factory,
+        metadata={
+            RANGE: Range(
+                minimum=minimum,
+                maximum=maximum,
+                greater_than=greater_than,
+                less_than=less_than,
+                integer=integer,
+                unit=unit,
+            )
+        },
+    )
 
 
 def validate_fields(params, prefix: str) -> None:
@@ -109,7 +137,7 @@ def require_finite(value, key: str) -> None:
         require_finite(getattr(value, name), f"{key}.{name}" if key else name)
 
 
-def _field_names(value) -> typing.List[str]:
+def _field_names(value) -> list[str]:
     if dataclasses.is_dataclass(value):
         return [field.name for field in dataclasses.fields(value)]
     if hasattr(type(value), "__fields__"):  # Drake's bound config structs

@@ -24,8 +24,9 @@ class ContactForceLimits:
     def validate(self, prefix: str = "controller.force_limits."):
         validate_fields(self, prefix)
         if self.fz_max <= self.fz_min:
-            raise ValueError(f"{prefix}fz_max: must be > fz_min ({self.fz_min}), "
-                             f"got {self.fz_max!r}")
+            raise ValueError(
+                f"{prefix}fz_max: must be > fz_min ({self.fz_min}), got {self.fz_max!r}"
+            )
 
     def friction_rows(self) -> np.ndarray:
         """The pyramid's rows A (4 x 3) of A f <= 0 for one foot's force."""

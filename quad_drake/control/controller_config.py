@@ -98,14 +98,14 @@ class ControllerConfig:
     swing: SwingParams = dataclasses.field(default_factory=SwingParams)
     stand: StandControllerParams = dataclasses.field(default_factory=StandControllerParams)
     schedule: GaitTiming = dataclasses.field(default_factory=GaitTiming)
-    kalman: LinearKalmanFilterParams = dataclasses.field(
-        default_factory=LinearKalmanFilterParams)
+    kalman: LinearKalmanFilterParams = dataclasses.field(default_factory=LinearKalmanFilterParams)
     body: BodyReferenceParams = dataclasses.field(default_factory=BodyReferenceParams)
     footstep: FootstepPlannerParams = dataclasses.field(default_factory=FootstepPlannerParams)
     mpc: ConvexMpcParams = dataclasses.field(default_factory=ConvexMpcParams)
     legs: LegControllerParams = dataclasses.field(default_factory=LegControllerParams)
     whole_body: WholeBodyControllerParams = dataclasses.field(
-        default_factory=WholeBodyControllerParams)
+        default_factory=WholeBodyControllerParams
+    )
     heuristics: PitchRollHeuristics = dataclasses.field(default_factory=PitchRollHeuristics)
     heuristics_file: str = "robot"
     terrain_map: TerrainMapParams = dataclasses.field(default_factory=TerrainMapParams)
@@ -115,20 +115,38 @@ class ControllerConfig:
 
     def validate(self):
         if self.mode not in CONTROLLER_MODES:
-            raise ValueError(f"controller.mode: unknown mode '{self.mode}' "
-                             f"(choose one of {', '.join(CONTROLLER_MODES)})")
+            raise ValueError(
+                f"controller.mode: unknown mode '{self.mode}' "
+                f"(choose one of {', '.join(CONTROLLER_MODES)})"
+            )
         if self.estimator not in ESTIMATORS:
-            raise ValueError(f"controller.estimator: unknown estimator '{self.estimator}' "
-                             f"(choose one of {', '.join(ESTIMATORS)})")
+            raise ValueError(
+                f"controller.estimator: unknown estimator '{self.estimator}' "
+                f"(choose one of {', '.join(ESTIMATORS)})"
+            )
         validate_fields(self, "controller.")
-        for part in (self.force_limits, self.swing, self.stand, self.kalman, self.body,
-                     self.footstep, self.mpc, self.legs, self.whole_body, self.heuristics,
-                     self.terrain_map, self.contact, self.speed_limit,
-                     self.mass):
+        for part in (
+            self.force_limits,
+            self.swing,
+            self.stand,
+            self.kalman,
+            self.body,
+            self.footstep,
+            self.mpc,
+            self.legs,
+            self.whole_body,
+            self.heuristics,
+            self.terrain_map,
+            self.contact,
+            self.speed_limit,
+            self.mass,
+        ):
             part.validate()
         if self.speed_limit.enabled and not self.perception:
-            raise ValueError("controller.speed_limit.max_speed: needs controller.perception "
-                             "(the limit reads the elevation map)")
+            raise ValueError(
+                "controller.speed_limit.max_speed: needs controller.perception "
+                "(the limit reads the elevation map)"
+            )
         self.schedule_params().validate()
 
     def resolved(self) -> "ControllerConfig":
@@ -138,16 +156,24 @@ class ControllerConfig:
             return self
         from quad_drake.common.config_loading import load_typed
 
-        return load_typed(schema=ControllerConfig, data=BASELINE_FILE.read_text(),
-                          defaults=copy.deepcopy(self), path="controller")
+        return load_typed(
+            schema=ControllerConfig,
+            data=BASELINE_FILE.read_text(),
+            defaults=copy.deepcopy(self),
+            path="controller",
+        )
 
     def schedule_params(self) -> GaitSchedulerParams:
         """The scheduler's parameters, each from its one place in the YAML (controller.gait,
         controller.period, controller.schedule, controller.mpc)."""
         return GaitSchedulerParams(
-            gait=self.gait, cycle_duration=self.schedule.cycle_duration,
-            start_time=self.schedule.start_time, period=self.period,
-            mpc_dt=self.mpc.dt, horizon_steps=self.mpc.horizon_steps,
+            gait=self.gait,
+            cycle_duration=self.schedule.cycle_duration,
+            start_time=self.schedule.start_time,
+            period=self.period,
+            mpc_dt=self.mpc.dt,
+            horizon_steps=self.mpc.horizon_steps,
             early_contact_min_progress=self.schedule.early_contact_min_progress,
             late_contact_min_progress=self.schedule.late_contact_min_progress,
-            liftoff_max_wait=self.schedule.liftoff_max_wait)
+            liftoff_max_wait=self.schedule.liftoff_max_wait,
+        )

@@ -27,8 +27,15 @@ from quad_drake.planning.global_height import GlobalHeightLine
 from quad_drake.planning.speed_limit import TerrainSpeedLimit
 from quad_drake.terrain.terrain_mapper import TerrainMapper
 
-SENSOR_INPUTS = ("joint_positions", "joint_velocities", "imu_orientation",
-                 "imu_angular_velocity", "imu_acceleration", "foot_forces", "command")
+SENSOR_INPUTS = (
+    "joint_positions",
+    "joint_velocities",
+    "imu_orientation",
+    "imu_angular_velocity",
+    "imu_acceleration",
+    "foot_forces",
+    "command",
+)
 """The controller Diagram's inputs from the robot and the operator (plus depth_image with
 perception; plant_state instead of the IMU with the ground-truth estimator)."""
 
@@ -50,9 +57,15 @@ class _Parts:
     speed_limit: object = None
 
 
-def make_controller_diagram(*, robot, config: ControllerConfig, start: StartOnMap | None = None,
-                            global_height_line: GlobalHeightLine | None = None,
-                            ground_truth_estimator=None, camera=None):
+def make_controller_diagram(
+    *,
+    robot,
+    config: ControllerConfig,
+    start: StartOnMap | None = None,
+    global_height_line: GlobalHeightLine | None = None,
+    ground_truth_estimator=None,
+    camera=None,
+):
     """The controller for `config` (resolved: with `baseline`, control/baseline.yaml laid
     over it). start: where the robot starts (the Kalman filter's initial estimate);
     global_height_line: the known obstacle's ground line (with global_height_heuristic);
@@ -72,8 +85,9 @@ def make_controller_diagram(*, robot, config: ControllerConfig, start: StartOnMa
         _add_stand(builder, robot=robot, config=config)
     else:
         if config.perception and camera is None:
-            raise ValueError("controller.perception: needs the depth camera's parameters "
-                             "(sensors.depth_camera)")
+            raise ValueError(
+                "controller.perception: needs the depth camera's parameters (sensors.depth_camera)"
+            )
         parts = _Parts()
         _add_contact_and_gait(builder, parts, robot, config)
         _add_estimator(builder, parts, robot, config, start, ground_truth_estimator)
@@ -89,8 +103,9 @@ def make_controller_diagram(*, robot, config: ControllerConfig, start: StartOnMa
 
 
 def _add_stand(builder, *, robot, config):
-    stand = builder.AddSystem(StandController(robot=robot, params=config.stand,
-                                              period=config.period))
+    stand = builder.AddSystem(
+        StandController(robot=robot, params=config.stand, period=config.period)
+    )
     builder.ExportInput(stand.joint_positions_input, "joint_positions")
     builder.ExportInput(stand.joint_velocities_input, "joint_velocities")
     builder.ExportOutput(stand.motor_command_output, "motor_command")
@@ -99,11 +114,16 @@ def _add_stand(builder, *, robot, config):
 def _add_contact_and_gait(builder, parts, robot, config):
     """Which feet touch the ground (foot sensors, paper 3.4), and when each leg should
     (paper 3.5; with early contact, eq. 9, a sensed touchdown starts the stance)."""
-    parts.contact = builder.AddSystem(ContactDetector(robot=robot, params=config.contact,
-                                                      period=config.period))
-    parts.gait = builder.AddSystem(GaitScheduler(
-        params=config.schedule_params(), early_contact=config.early_contact,
-        late_contact=config.early_contact))
+    parts.contact = builder.AddSystem(
+        ContactDetector(robot=robot, params=config.contact, period=config.period)
+    )
+    parts.gait = builder.AddSystem(
+        GaitScheduler(
+            params=config.schedule_params(),
+            early_contact=config.early_contact,
+            late_contact=config.early_contact,
+        )
+    )
     builder.Connect(parts.contact.contact_output, parts.gait.detected_contact_input)
 
 
@@ -112,8 +132,9 @@ def _add_estimator(builder, parts, robot, config, start, ground_truth_estimator)
     if ground_truth_estimator is not None:
         parts.estimator = builder.AddSystem(ground_truth_estimator)
         return
-    parts.estimator = builder.AddSystem(LinearKalmanFilter(
-        robot=robot, params=config.kalman, start=start, period=config.period))
+    parts.estimator = builder.AddSystem(
+        LinearKalmanFilter(robot=robot, params=config.kalman, start=start, period=config.period)
+    )
     builder.Connect(parts.gait.contact_output, parts.estimator.contact_input)
     builder.Connect(parts.gait.stance_progress_output, parts.estimator.stance_progress_input)
 
@@ -121,15 +142,22 @@ def _add_estimator(builder, parts, robot, config, start, ground_truth_estimator)
 def _add_body_reference(builder, parts, robot, config, global_height_line):
     """Where the body should go: the command integrated over the horizon, with the walking
     plane (eq. 6-8), the heuristics (3.3) or the global height line (Fig. 4)."""
-    parts.body = builder.AddSystem(BodyReference(
-        robot=robot, params=config.body, horizon_steps=config.mpc.horizon_steps,
-        mpc_dt=config.mpc.dt, walking_plane=config.walking_plane,
-        heuristics=config.heuristics if config.pitch_roll_heuristics else None,
-        global_height=global_height_line if config.global_height_heuristic else None,
-        period=config.period))
+    parts.body = builder.AddSystem(
+        BodyReference(
+            robot=robot,
+            params=config.body,
+            horizon_steps=config.mpc.horizon_steps,
+            mpc_dt=config.mpc.dt,
+            walking_plane=config.walking_plane,
+            heuristics=config.heuristics if config.pitch_roll_heuristics else None,
+            global_height=global_height_line if config.global_height_heuristic else None,
+            period=config.period,
+        )
+    )
     builder.Connect(parts.estimator.GetOutputPort("base_state"), parts.body.base_state_input)
-    builder.Connect(parts.estimator.GetOutputPort("foot_positions"),
-                    parts.body.foot_positions_input)
+    builder.Connect(
+        parts.estimator.GetOutputPort("foot_positions"), parts.body.foot_positions_input
+    )
     builder.Connect(parts.gait.contact_output, parts.body.contact_input)
 
 
@@ -137,9 +165,11 @@ def _add_footsteps(builder, parts, robot, config, camera):
     """Where the swing feet land (Raibert, eq. 10); with perception, moved off the mapped
     edges (Fig. 7) by the head camera's elevation map."""
     connect = builder.Connect
-    footsteps = parts.footsteps = builder.AddSystem(FootstepPlanner(
-        robot=robot, params=config.footstep, terrain_map=config.perception,
-        period=config.period))
+    footsteps = parts.footsteps = builder.AddSystem(
+        FootstepPlanner(
+            robot=robot, params=config.footstep, terrain_map=config.perception, period=config.period
+        )
+    )
     connect(parts.estimator.GetOutputPort("base_state"), footsteps.base_state_input)
     connect(parts.estimator.GetOutputPort("foot_positions"), footsteps.foot_positions_input)
     connect(parts.gait.contact_output, footsteps.contact_input)
@@ -148,8 +178,9 @@ def _add_footsteps(builder, parts, robot, config, camera):
     connect(parts.gait.stance_duration_output, footsteps.stance_duration_input)
     if not config.perception:
         return
-    mapper = parts.mapper = builder.AddSystem(TerrainMapper(camera=camera,
-                                                            params=config.terrain_map))
+    mapper = parts.mapper = builder.AddSystem(
+        TerrainMapper(camera=camera, params=config.terrain_map)
+    )
     connect(parts.estimator.GetOutputPort("base_state"), mapper.base_state_input)
     connect(parts.estimator.GetOutputPort("foot_positions"), mapper.foot_positions_input)
     connect(mapper.terrain_map_output, footsteps.terrain_map_input)
@@ -158,8 +189,7 @@ def _add_footsteps(builder, parts, robot, config, camera):
     if config.speed_limit.enabled:
         # Slower where the map shows steps.
         parts.speed_limit = builder.AddSystem(TerrainSpeedLimit(params=config.speed_limit))
-        connect(parts.estimator.GetOutputPort("base_state"),
-                parts.speed_limit.base_state_input)
+        connect(parts.estimator.GetOutputPort("base_state"), parts.speed_limit.base_state_input)
         connect(mapper.terrain_map_output, parts.speed_limit.terrain_map_input)
 
 
@@ -167,9 +197,11 @@ def _add_mpc(builder, parts, robot, config):
     """The ground reaction forces over the horizon (convex MPC, eq. 1-4); with the weighing
     (ours), for the mass the robot measured while it stood."""
     connect = builder.Connect
-    mpc = parts.mpc = builder.AddSystem(ConvexMpc(
-        robot=robot, params=config.mpc, force_limits=config.force_limits,
-        period=config.period))
+    mpc = parts.mpc = builder.AddSystem(
+        ConvexMpc(
+            robot=robot, params=config.mpc, force_limits=config.force_limits, period=config.period
+        )
+    )
     connect(parts.body.mpc_state_output, mpc.base_state_input)
     connect(parts.body.reference_trajectory_output, mpc.reference_trajectory_input)
     # Lever arms: stance feet where they are, swing feet where they will land (the MPC plans
@@ -177,9 +209,14 @@ def _add_mpc(builder, parts, robot, config):
     connect(parts.footsteps.footholds_output, mpc.foot_positions_input)
     connect(parts.gait.contact_table_output, mpc.contact_table_input)
     if config.mass.enabled:
-        parts.weighing = builder.AddSystem(MassEstimator(
-            robot=robot, params=config.mass, start_time=config.schedule.start_time,
-            period=config.period))
+        parts.weighing = builder.AddSystem(
+            MassEstimator(
+                robot=robot,
+                params=config.mass,
+                start_time=config.schedule.start_time,
+                period=config.period,
+            )
+        )
         connect(parts.contact.contact_output, parts.weighing.contact_input)
         connect(parts.weighing.mass_scale_output, mpc.mass_scale_input)
 
@@ -190,8 +227,9 @@ def _add_swing_and_legs(builder, parts, robot, config):
     and stance -J^T f."""
     connect = builder.Connect
     base_state = parts.estimator.GetOutputPort("base_state")
-    swing = parts.swing = builder.AddSystem(SwingController(
-        robot=robot, params=config.swing, period=config.period))
+    swing = parts.swing = builder.AddSystem(
+        SwingController(robot=robot, params=config.swing, period=config.period)
+    )
     connect(base_state, swing.base_state_input)
     connect(parts.gait.contact_output, swing.contact_input)
     connect(parts.gait.swing_progress_output, swing.swing_progress_input)
@@ -203,15 +241,21 @@ def _add_swing_and_legs(builder, parts, robot, config):
         # (A state output: the scheduler sees the last tick's reference, no loop.)
         connect(swing.swing_reference_output, parts.gait.swing_reference_input)
     if config.wbic:
-        legs = parts.legs = builder.AddSystem(WholeBodyController(
-            robot=robot, params=config.whole_body, force_limits=config.force_limits,
-            period=config.period))
+        legs = parts.legs = builder.AddSystem(
+            WholeBodyController(
+                robot=robot,
+                params=config.whole_body,
+                force_limits=config.force_limits,
+                period=config.period,
+            )
+        )
         connect(parts.body.desired_state_output, legs.body_reference_input)
         if parts.weighing is not None:
             connect(parts.weighing.mass_scale_output, legs.mass_scale_input)
     else:
-        legs = parts.legs = builder.AddSystem(LegController(
-            robot=robot, params=config.legs, period=config.period))
+        legs = parts.legs = builder.AddSystem(
+            LegController(robot=robot, params=config.legs, period=config.period)
+        )
     connect(base_state, legs.GetInputPort("base_state"))
     connect(parts.gait.contact_output, legs.GetInputPort("contact"))
     connect(swing.foot_references_output, legs.GetInputPort("foot_references"))
@@ -227,10 +271,10 @@ def _export_inputs(builder, parts, config, *, ground_truth: bool):
             builder.ConnectInput(name, port)
 
     joint_readers = [parts.swing, parts.legs] + ([] if ground_truth else [parts.estimator])
-    export("joint_positions", *[system.GetInputPort("joint_positions")
-                                for system in joint_readers])
-    export("joint_velocities", *[system.GetInputPort("joint_velocities")
-                                 for system in joint_readers])
+    export("joint_positions", *[system.GetInputPort("joint_positions") for system in joint_readers])
+    export(
+        "joint_velocities", *[system.GetInputPort("joint_velocities") for system in joint_readers]
+    )
     accelerometers = []
     if ground_truth:
         export("plant_state", parts.estimator.GetInputPort("plant_state"))
@@ -250,8 +294,11 @@ def _export_inputs(builder, parts, config, *, ground_truth: bool):
             builder.Connect(parts.speed_limit.command_output, port)
         command_readers = [parts.speed_limit.command_input]
     export("command", *command_readers)
-    export("foot_forces", parts.contact.foot_forces_input,
-           *([] if parts.weighing is None else [parts.weighing.foot_forces_input]))
+    export(
+        "foot_forces",
+        parts.contact.foot_forces_input,
+        *([] if parts.weighing is None else [parts.weighing.foot_forces_input]),
+    )
     if parts.mapper is not None:
         export("depth_image", parts.mapper.depth_input)
 

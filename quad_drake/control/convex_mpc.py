@@ -33,12 +33,7 @@ import time
 
 import numpy as np
 import scipy.sparse
-from pydrake.solvers import (
-    ClarabelSolver,
-    MathematicalProgram,
-    OsqpSolver,
-    SolverOptions,
-)
+from pydrake.solvers import ClarabelSolver, MathematicalProgram, OsqpSolver, SolverOptions
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from quad_drake.common.parameters import parameter, validate_fields
@@ -92,7 +87,8 @@ class ConvexMpcParams:
     horizon_steps: int = parameter(10, minimum=1, integer=True)
     dt: float = parameter(0.03, greater_than=0.0, maximum=0.2, unit="s")
     state_weights: list[float] = parameter(
-        default_factory=lambda: list(DEFAULT_STATE_WEIGHTS), minimum=0.0)
+        default_factory=lambda: list(DEFAULT_STATE_WEIGHTS), minimum=0.0
+    )
     force_weight: float = parameter(1e-5, greater_than=0.0, unit="1/N^2")
     inertia_scale: float = parameter(2.5, greater_than=0.0)
 
@@ -100,8 +96,10 @@ class ConvexMpcParams:
         prefix = "controller.mpc."
         validate_fields(self, prefix)
         if len(self.state_weights) != STATE_SIZE:
-            raise ValueError(f"{prefix}state_weights: must have 12 values (roll, pitch, yaw, "
-                             f"x, y, z, wx, wy, wz, vx, vy, vz), got {len(self.state_weights)}")
+            raise ValueError(
+                f"{prefix}state_weights: must have 12 values (roll, pitch, yaw, "
+                f"x, y, z, wx, wy, wz, vx, vy, vz), got {len(self.state_weights)}"
+            )
 
 
 @dataclasses.dataclass
@@ -146,15 +144,23 @@ class ConvexMpcProblem:
     `solve` only calls UpdateCoefficients and set_bounds on them.
     """
 
-    def __init__(self, *, mass: float, inertia_B, params: ConvexMpcParams,
-                 force_limits: ContactForceLimits, solver: str = "clarabel"):
+    def __init__(
+        self,
+        *,
+        mass: float,
+        inertia_B,
+        params: ConvexMpcParams,
+        force_limits: ContactForceLimits,
+        solver: str = "clarabel",
+    ):
         """mass [kg], inertia_B [kg m^2] (3x3, about the COM in the body frame); solver: one
         of SOLVERS."""
         params.validate()
         force_limits.validate()
         if solver not in SOLVERS:
-            raise ValueError(f"solver: unknown solver '{solver}' (choose one of "
-                             f"{', '.join(SOLVERS)})")
+            raise ValueError(
+                f"solver: unknown solver '{solver}' (choose one of {', '.join(SOLVERS)})"
+            )
         self.params = params
         self.force_limits = force_limits
         self.solver = solver
@@ -165,27 +171,38 @@ class ConvexMpcProblem:
         n = self.horizon_steps
         self.num_variables = FORCE_SIZE * n
         self._weights = np.tile(np.asarray(params.state_weights, dtype=float), n)
-        self._k_index, self._j_index = np.tril_indices(n)      # pairs k >= j
-        self._j_upper, self._l_upper = np.triu_indices(n)      # pairs j <= l
+        self._k_index, self._j_index = np.tril_indices(n)  # pairs k >= j
+        self._j_upper, self._l_upper = np.triu_indices(n)  # pairs j <= l
         self._alpha = params.force_weight
         # Friction pyramid, per leg: rows a with a f <= 0.
         self._cone_leg = force_limits.friction_rows()
         self._cone = scipy.sparse.kron(
-            scipy.sparse.identity(NUM_LEGS * n), self._cone_leg, format="csc")
+            scipy.sparse.identity(NUM_LEGS * n), self._cone_leg, format="csc"
+        )
 
         self.prog = MathematicalProgram()
         self.forces_variables = self.prog.NewContinuousVariables(self.num_variables, "f")
         self._cost = self.prog.AddQuadraticCost(
-            np.eye(self.num_variables), np.zeros(self.num_variables), self.forces_variables,
-            is_convex=True)
+            np.eye(self.num_variables),
+            np.zeros(self.num_variables),
+            self.forces_variables,
+            is_convex=True,
+        )
         self._friction = self.prog.AddLinearConstraint(
-            self._cone, np.full(self._cone.shape[0], -np.inf),
-            np.zeros(self._cone.shape[0]), self.forces_variables)
+            self._cone,
+            np.full(self._cone.shape[0], -np.inf),
+            np.zeros(self._cone.shape[0]),
+            self.forces_variables,
+        )
         self._friction_lower = np.full(self._cone.shape[0], -np.inf)
         self._bounds = self.prog.AddBoundingBoxConstraint(
-            np.zeros(self.num_variables), np.zeros(self.num_variables), self.forces_variables)
-        for binding, name in ((self._cost, "tracking_cost"), (self._friction, "friction"),
-                              (self._bounds, "force_bounds")):
+            np.zeros(self.num_variables), np.zeros(self.num_variables), self.forces_variables
+        )
+        for binding, name in (
+            (self._cost, "tracking_cost"),
+            (self._friction, "friction"),
+            (self._bounds, "force_bounds"),
+        ):
             binding.evaluator().set_description(name)
 
         if solver == "osqp":
@@ -194,8 +211,12 @@ class ConvexMpcProblem:
             # Tighter than OSQP's 1e-3 defaults: the forces must carry m g to ~1e-4.
             # Polishing off: it prints to stdout when no constraint is active (standing).
             # A trot needs 200-800 iterations; more than 4000 is reported as a failure.
-            for name, value in (("eps_abs", 1e-6), ("eps_rel", 1e-6), ("polishing", 0),
-                                ("max_iter", 4000)):
+            for name, value in (
+                ("eps_abs", 1e-6),
+                ("eps_rel", 1e-6),
+                ("polishing", 0),
+                ("max_iter", 4000),
+            ):
                 self._solver_options.SetOption(OsqpSolver.id(), name, value)
         else:
             self._solver = ClarabelSolver()
@@ -231,8 +252,8 @@ class ConvexMpcProblem:
         inertia_W_inv = np.linalg.inv(rotation @ self.inertia_B @ rotation.T)
         B = np.zeros((13, FORCE_SIZE))
         for leg in range(NUM_LEGS):
-            B[6:9, 3 * leg:3 * leg + 3] = inertia_W_inv @ _skew(r_feet[leg])
-            B[9:12, 3 * leg:3 * leg + 3] = np.eye(3) / self.mass
+            B[6:9, 3 * leg : 3 * leg + 3] = inertia_W_inv @ _skew(r_feet[leg])
+            B[9:12, 3 * leg : 3 * leg + 3] = np.eye(3) / self.mass
         return A, B
 
     def discrete_dynamics(self, r_feet, yaw: float, dt: float | None = None):
@@ -261,8 +282,11 @@ class ConvexMpcProblem:
         # A^3 = 0, so A_d^j = expm(A j dt) = I + A j dt + A^2 (j dt)^2 / 2.
         steps = dt * np.arange(n + 1)
         A2 = A @ A
-        powers = (np.eye(13)[None] + steps[:, None, None] * A[None]
-                  + (steps[:, None, None] ** 2 / 2) * A2[None])          # (N+1, 13, 13)
+        powers = (
+            np.eye(13)[None]
+            + steps[:, None, None] * A[None]
+            + (steps[:, None, None] ** 2 / 2) * A2[None]
+        )  # (N+1, 13, 13)
         # B_d per step (r may vary along the horizon).
         _, rotation = self.attitude_maps(yaw)
         # (mass_scale: the weighed robot's mass and inertia relative to the model's.)
@@ -275,12 +299,12 @@ class ConvexMpcProblem:
         skews[..., 1, 2] = -r_feet[..., 0]
         skews[..., 2, 0] = -r_feet[..., 1]
         skews[..., 2, 1] = r_feet[..., 0]
-        angular = inertia_W_inv[None, None] @ skews                      # (N, 4, 3, 3)
+        angular = inertia_W_inv[None, None] @ skews  # (N, 4, 3, 3)
         B[:, 6:9, :] = angular.transpose(0, 2, 1, 3).reshape(n, 3, FORCE_SIZE)
         B[:, 9:12, :] = np.tile(np.eye(3) / (self.mass * mass_scale), (1, NUM_LEGS))[None]
-        B_d = B * dt + (A[None] @ B) * (dt * dt / 2)                     # (N, 13, 12)
-        D = powers[:n, None, :STATE_SIZE, :] @ B_d[None]                 # (N, N, 12, 12)
-        free = powers[1:, :STATE_SIZE, :] @ np.append(x0, GRAVITY)        # (N, 12)
+        B_d = B * dt + (A[None] @ B) * (dt * dt / 2)  # (N, 13, 12)
+        D = powers[:n, None, :STATE_SIZE, :] @ B_d[None]  # (N, N, 12, 12)
+        free = powers[1:, :STATE_SIZE, :] @ np.append(x0, GRAVITY)  # (N, 12)
         return free, D, powers[:n, :STATE_SIZE, :STATE_SIZE]
 
     def condensed_matrices(self, x0, r_feet, yaw: float):
@@ -288,18 +312,24 @@ class ConvexMpcProblem:
         `solve` works on blocks). r_feet: N x 4 x 3 or 4 x 3."""
         n = self.horizon_steps
         free, D, _ = self._prediction_blocks(
-            np.asarray(x0, dtype=float), self._r_feet_per_step(r_feet), yaw)
+            np.asarray(x0, dtype=float), self._r_feet_per_step(r_feet), yaw
+        )
         B_qp = np.zeros((n, n, STATE_SIZE, FORCE_SIZE))
         B_qp[self._k_index, self._j_index] = D[self._k_index - self._j_index, self._j_index]
-        return (free.reshape(-1),
-                B_qp.transpose(0, 2, 1, 3).reshape(n * STATE_SIZE, n * FORCE_SIZE))
+        return (
+            free.reshape(-1),
+            B_qp.transpose(0, 2, 1, 3).reshape(n * STATE_SIZE, n * FORCE_SIZE),
+        )
 
     def qp_matrices(self, x0, x_reference, r_feet, yaw: float):
         """Hessian H and gradient g of the cost 0.5 U^T H U + g^T U (+ const):
         H = 2 (B_qp^T Q B_qp + alpha I), g = 2 B_qp^T Q (A_qp x0 - X_ref)."""
         hessian, gradient, _, _ = self._qp(
-            np.asarray(x0, dtype=float), np.asarray(x_reference, dtype=float).reshape(
-                self.horizon_steps, STATE_SIZE), self._r_feet_per_step(r_feet), yaw)
+            np.asarray(x0, dtype=float),
+            np.asarray(x_reference, dtype=float).reshape(self.horizon_steps, STATE_SIZE),
+            self._r_feet_per_step(r_feet),
+            yaw,
+        )
         return hessian, gradient
 
     def _qp(self, x0, x_reference, r_feet, yaw, mass_scale=1.0):
@@ -314,9 +344,9 @@ class ConvexMpcProblem:
         free, D, powers = self._prediction_blocks(x0, r_feet, yaw, mass_scale)
         weights = self._weights[:STATE_SIZE]
         weighted_powers = powers * weights[None, :, None]
-        G = np.cumsum(powers.transpose(0, 2, 1) @ weighted_powers, axis=0)   # (N, 12, 12)
-        B_steps = D[0]                                                     # (N, 12, 12)
-        C = G[::-1] @ B_steps                                # C[l] = G_(N-1-l) B_l
+        G = np.cumsum(powers.transpose(0, 2, 1) @ weighted_powers, axis=0)  # (N, 12, 12)
+        B_steps = D[0]  # (N, 12, 12)
+        C = G[::-1] @ B_steps  # C[l] = G_(N-1-l) B_l
         j_index, l_index = self._j_upper, self._l_upper
         blocks = D[l_index - j_index, j_index].transpose(0, 2, 1) @ C[l_index]
         H = np.zeros((n, n, FORCE_SIZE, FORCE_SIZE))
@@ -350,8 +380,9 @@ class ConvexMpcProblem:
 
     # ----- solve ---------------------------------------------------------------------------
 
-    def solve(self, x0, x_reference, r_feet, contact_table, yaw: float, *,
-              mass_scale: float = 1.0) -> ConvexMpcSolution:
+    def solve(
+        self, x0, x_reference, r_feet, contact_table, yaw: float, *, mass_scale: float = 1.0
+    ) -> ConvexMpcSolution:
         """Solves the QP for the current state (see class and module docstrings).
 
         x0: 12-state [roll, pitch, yaw, p_WCom, w_WB (W), v_WCom (W)].
@@ -369,15 +400,23 @@ class ConvexMpcProblem:
         x_reference = np.array(x_reference, dtype=float).reshape(n, STATE_SIZE)
         r_feet = self._r_feet_per_step(r_feet)
         stance = np.asarray(contact_table, dtype=float).reshape(n, NUM_LEGS)
-        finite = (np.all(np.isfinite(x0)) and np.all(np.isfinite(x_reference))
-                  and np.all(np.isfinite(r_feet)) and np.all(np.isfinite(stance))
-                  and math.isfinite(yaw) and math.isfinite(mass_scale) and mass_scale > 0)
+        finite = (
+            np.all(np.isfinite(x0))
+            and np.all(np.isfinite(x_reference))
+            and np.all(np.isfinite(r_feet))
+            and np.all(np.isfinite(stance))
+            and math.isfinite(yaw)
+            and math.isfinite(mass_scale)
+            and mass_scale > 0
+        )
         if not finite:
-            return ConvexMpcSolution(False, None, None, time.perf_counter() - start,
-                                     "non-finite input")
+            return ConvexMpcSolution(
+                False, None, None, time.perf_counter() - start, "non-finite input"
+            )
         stance = stance > 0.5
-        x_reference[:, 2] = x0[2] + np.remainder(x_reference[:, 2] - x0[2] + np.pi,
-                                                 2 * np.pi) - np.pi
+        x_reference[:, 2] = (
+            x0[2] + np.remainder(x_reference[:, 2] - x0[2] + np.pi, 2 * np.pi) - np.pi
+        )
 
         hessian, gradient, free, D = self._qp(x0, x_reference, r_feet, yaw, mass_scale)
 
@@ -396,8 +435,11 @@ class ConvexMpcProblem:
             # 5.1 ms -> 1.5 ms).
             swing = np.flatnonzero(~stance_variables)
             if swing.size:
-                diagonal_scale = (float(np.mean(np.diag(hessian)[stance_variables]))
-                                  if swing.size < self.num_variables else 1.0)
+                diagonal_scale = (
+                    float(np.mean(np.diag(hessian)[stance_variables]))
+                    if swing.size < self.num_variables
+                    else 1.0
+                )
                 hessian[swing, :] = 0.0
                 hessian[:, swing] = 0.0
                 hessian[swing, swing] = diagonal_scale
@@ -408,27 +450,45 @@ class ConvexMpcProblem:
             # which keeps them out of the solver's KKT system.
             self._friction.evaluator().set_bounds(
                 self._friction_lower,
-                np.where(np.repeat(stance.reshape(-1), len(self._cone_leg)), 0.0, np.inf))
+                np.where(np.repeat(stance.reshape(-1), len(self._cone_leg)), 0.0, np.inf),
+            )
             try:
                 result = self._solver.Solve(self.prog, None, self._solver_options)
             except RuntimeError as error:  # e.g. the solver rejecting numerical data
-                return ConvexMpcSolution(False, None, None, time.perf_counter() - start,
-                                         f"{self.solver}: {error}")
+                return ConvexMpcSolution(
+                    False, None, None, time.perf_counter() - start, f"{self.solver}: {error}"
+                )
             status = f"{self.solver}: {result.get_solution_result()}"
             forces = result.get_x_val() if result.is_success() else None
         if forces is None or not np.all(np.isfinite(forces)):
-            return ConvexMpcSolution(False, None, None, time.perf_counter() - start,
-                                     status if forces is None else status + " (non-finite)")
+            return ConvexMpcSolution(
+                False,
+                None,
+                None,
+                time.perf_counter() - start,
+                status if forces is None else status + " (non-finite)",
+            )
         projected = self._project_onto_constraints(forces, stance_variables)
         correction = float(np.max(np.abs(projected - forces)))
         if correction > MAX_CONSTRAINT_CORRECTION:
-            return ConvexMpcSolution(False, None, None, time.perf_counter() - start,
-                                     f"{status} (constraints violated by {correction:.3g} N)",
-                                     correction)
+            return ConvexMpcSolution(
+                False,
+                None,
+                None,
+                time.perf_counter() - start,
+                f"{status} (constraints violated by {correction:.3g} N)",
+                correction,
+            )
         forces = projected
         predicted = self._predict(free, D, forces)
-        return ConvexMpcSolution(True, forces.reshape(n, FORCE_SIZE), predicted,
-                                 time.perf_counter() - start, status, correction)
+        return ConvexMpcSolution(
+            True,
+            forces.reshape(n, FORCE_SIZE),
+            predicted,
+            time.perf_counter() - start,
+            status,
+            correction,
+        )
 
     def _project_onto_constraints(self, forces, stance_variables):
         """Removes the solvers' residual constraint violation (OSQP: ~1e-5 N; interior
@@ -452,10 +512,16 @@ class ConvexMpcProblem:
         # P: upper triangle of the stance block, compressed by column.
         P = scipy.sparse.csc_matrix(
             (hessian[index[rows], index[columns]], rows, column_starts),
-            shape=(index.size, index.size))
-        solver = clarabel.DefaultSolver(P, gradient[index], A, b,
-                                        [clarabel.NonnegativeConeT(A.shape[0])],
-                                        self._clarabel_settings)
+            shape=(index.size, index.size),
+        )
+        solver = clarabel.DefaultSolver(
+            P,
+            gradient[index],
+            A,
+            b,
+            [clarabel.NonnegativeConeT(A.shape[0])],
+            self._clarabel_settings,
+        )
         solution = solver.solve()
         status = f"clarabel_direct: {solution.status}"
         if solution.status != clarabel.SolverStatus.Solved:
@@ -472,7 +538,7 @@ class ConvexMpcProblem:
             A = scipy.sparse.kron(scipy.sparse.identity(num_stance), leg_rows, format="csc")
             b = np.tile(leg_bounds, num_stance)
             size = 3 * num_stance
-            columns, rows = np.tril_indices(size)   # column-major upper triangle
+            columns, rows = np.tril_indices(size)  # column-major upper triangle
             column_starts = np.concatenate([[0], np.cumsum(np.arange(1, size + 1))])
             self._clarabel_cache[num_stance] = (A, b, columns, rows, column_starts)
         return self._clarabel_cache[num_stance]
@@ -521,8 +587,9 @@ class ConvexMpc(LeafSystem):
     m g / 4 upward on each foot.
     """
 
-    def __init__(self, *, robot, params: ConvexMpcParams, force_limits: ContactForceLimits,
-                 period: float):
+    def __init__(
+        self, *, robot, params: ConvexMpcParams, force_limits: ContactForceLimits, period: float
+    ):
         """period [s]: the controller's rate, at which a change of the gait's contact is
         checked for (to re-plan at once)."""
         super().__init__()
@@ -531,12 +598,16 @@ class ConvexMpc(LeafSystem):
         self._params = params
         self._n = n = params.horizon_steps
         self.problem = ConvexMpcProblem(
-            mass=robot.mass, inertia_B=params.inertia_scale * robot.trunk_inertia_B,
-            params=params, force_limits=force_limits)
+            mass=robot.mass,
+            inertia_B=params.inertia_scale * robot.trunk_inertia_B,
+            params=params,
+            force_limits=force_limits,
+        )
 
         self.base_state_input = self.DeclareVectorInputPort("base_state", STATE_SIZE)
         self.reference_trajectory_input = self.DeclareVectorInputPort(
-            "reference_trajectory", n * STATE_SIZE)
+            "reference_trajectory", n * STATE_SIZE
+        )
         self.foot_positions_input = self.DeclareVectorInputPort("foot_positions", FORCE_SIZE)
         self.contact_table_input = self.DeclareVectorInputPort("contact_table", n * NUM_LEGS)
         self.mass_scale_input = self.DeclareVectorInputPort("mass_scale", 1)
@@ -557,10 +628,14 @@ class ConvexMpc(LeafSystem):
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._calc_maybe_replan)
 
         self.foot_forces_output = self.DeclareVectorOutputPort(
-            "foot_forces", FORCE_SIZE, self._calc_foot_forces,
-            prerequisites_of_calc={self.time_ticket(), self.xd_ticket()})
+            "foot_forces",
+            FORCE_SIZE,
+            self._calc_foot_forces,
+            prerequisites_of_calc={self.time_ticket(), self.xd_ticket()},
+        )
         self.predicted_trajectory_output = self.DeclareStateOutputPort(
-            "predicted_trajectory", self._predicted)
+            "predicted_trajectory", self._predicted
+        )
         self.statistics_output = self.DeclareStateOutputPort("statistics", self._statistics)
 
     def _steps_since_plan(self, context) -> int:
@@ -571,8 +646,11 @@ class ConvexMpc(LeafSystem):
     def _calc_maybe_replan(self, context, state):
         plan_time = context.get_discrete_state(self._plan_time).GetAtIndex(0)
         due = context.get_time() - plan_time >= self._params.dt - 1e-9
-        planned = context.get_discrete_state(self._plan_contact).get_value().reshape(
-            self._n, NUM_LEGS)[self._steps_since_plan(context)]
+        planned = (
+            context.get_discrete_state(self._plan_contact)
+            .get_value()
+            .reshape(self._n, NUM_LEGS)[self._steps_since_plan(context)]
+        )
         now = self.contact_table_input.Eval(context)[:NUM_LEGS]
         if due or np.any(planned != now):
             self._solve(context, state)
@@ -584,15 +662,25 @@ class ConvexMpc(LeafSystem):
         p_WF = self.foot_positions_input.Eval(context).reshape(NUM_LEGS, 3)
         contact_table = self.contact_table_input.Eval(context).reshape(n, NUM_LEGS)
         solution = self.problem.solve(
-            x0, x_reference, p_WF - x0[3:6], contact_table,
+            x0,
+            x_reference,
+            p_WF - x0[3:6],
+            contact_table,
             float(x0[2]) if np.isfinite(x0[2]) else 0.0,
-            mass_scale=(float(self.mass_scale_input.Eval(context)[0])
-                        if self.mass_scale_input.HasValue(context) else 1.0))
+            mass_scale=(
+                float(self.mass_scale_input.Eval(context)[0])
+                if self.mass_scale_input.HasValue(context)
+                else 1.0
+            ),
+        )
 
         statistics = context.get_discrete_state(self._statistics).get_value().copy()
         statistics[0] += 1
-        if (solution.success and np.all(np.isfinite(solution.forces))
-                and np.all(np.isfinite(solution.predicted_states))):
+        if (
+            solution.success
+            and np.all(np.isfinite(solution.forces))
+            and np.all(np.isfinite(solution.predicted_states))
+        ):
             forces = solution.forces.reshape(-1)
             predicted = solution.predicted_states.reshape(-1)
             plan_time = context.get_time()
@@ -600,10 +688,12 @@ class ConvexMpc(LeafSystem):
             statistics[1] += 1
             shift = self._steps_since_plan(context)
             old_plan_time = context.get_discrete_state(self._plan_time).GetAtIndex(0)
-            forces = self._shifted(context.get_discrete_state(self._plan).get_value(),
-                                   shift, FORCE_SIZE)
-            predicted = self._shifted(context.get_discrete_state(self._predicted).get_value(),
-                                      shift, STATE_SIZE)
+            forces = self._shifted(
+                context.get_discrete_state(self._plan).get_value(), shift, FORCE_SIZE
+            )
+            predicted = self._shifted(
+                context.get_discrete_state(self._predicted).get_value(), shift, STATE_SIZE
+            )
             plan_time = old_plan_time + shift * self._params.dt
         state.get_mutable_vector(self._plan).SetFromVector(forces)
         if plan_time == context.get_time():

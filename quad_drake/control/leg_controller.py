@@ -17,8 +17,8 @@ import numpy as np
 import pinocchio
 from pydrake.systems.framework import LeafSystem
 
-from quad_drake.common.rates import CONTROL_PERIOD
 from quad_drake.common.parameters import parameter, validate_fields
+from quad_drake.common.rates import CONTROL_PERIOD
 from quad_drake.common.rotations import cross_rows, rotation_from_quaternion
 from quad_drake.common.timing import timed
 from quad_drake.control import motor_command
@@ -69,8 +69,7 @@ class LegController(LeafSystem):
     finite holds the previous one.
     """
 
-    def __init__(self, *, robot, params: LegControllerParams,
-                 period: float = CONTROL_PERIOD):
+    def __init__(self, *, robot, params: LegControllerParams, period: float = CONTROL_PERIOD):
         super().__init__()
         params.validate()
         self.set_name("leg_controller")
@@ -90,7 +89,8 @@ class LegController(LeafSystem):
         self._command = self.DeclareDiscreteState(motor_command.MOTOR_COMMAND_SIZE)
         self.DeclareInitializationDiscreteUpdateEvent(self._calc_update)
         self.DeclarePeriodicDiscreteUpdateEvent(
-            period, 0.0, timed("leg_controller")(self._calc_update))
+            period, 0.0, timed("leg_controller")(self._calc_update)
+        )
         self.motor_command_output = self.DeclareStateOutputPort("motor_command", self._command)
 
     def _calc_update(self, context, state):
@@ -111,8 +111,9 @@ class LegController(LeafSystem):
         references = self.foot_references_input.Eval(context).reshape(3, 4, 3)
         p_ref, v_ref = references[0], references[1]
         forces_W = self.foot_forces_input.Eval(context).reshape(4, 3)
-        swing_force_W = (self._params.kp_swing * (p_ref - p_WF)
-                         + self._params.kd_swing * (v_ref - v_WF))
+        swing_force_W = self._params.kp_swing * (p_ref - p_WF) + self._params.kd_swing * (
+            v_ref - v_WF
+        )
         force_B = np.where(contact[:, None], -forces_W, swing_force_W) @ R_WB
         tau = np.einsum("lji,lj->li", jacobians, force_B).reshape(12)
         tau += self._leg_gravity_torques(base[0:4], q)
@@ -140,5 +141,6 @@ class LegController(LeafSystem):
         q[6] = quaternion_wxyz[0]
         q[self._pinocchio_q_joints] = joint_positions
         gravity = pinocchio.computeGeneralizedGravity(
-            self._pinocchio_model, self._pinocchio_data, q)
+            self._pinocchio_model, self._pinocchio_data, q
+        )
         return gravity[self._pinocchio_v_joints]

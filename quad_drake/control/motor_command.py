@@ -13,11 +13,18 @@ MOTOR_COMMAND_SIZE = 60
 
 
 def pack(q_desired, v_desired, kp, kd, tau_feedforward) -> np.ndarray:
-    return np.concatenate([q_desired, v_desired, np.broadcast_to(kp, (12,)),
-                           np.broadcast_to(kd, (12,)), tau_feedforward])
+    return np.concatenate(
+        [
+            q_desired,
+            v_desired,
+            np.broadcast_to(kp, (12,)),
+            np.broadcast_to(kd, (12,)),
+            tau_feedforward,
+        ]
+    )
 
 
 def unpack(command):
     """(q_des, v_des, kp, kd, tau_ff), each 12."""
     command = np.asarray(command)
-    return tuple(command[12 * k: 12 * (k + 1)] for k in range(5))
+    return tuple(command[12 * k : 12 * (k + 1)] for k in range(5))

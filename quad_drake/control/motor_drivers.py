@@ -46,19 +46,23 @@ class MotorDrivers(LeafSystem):
         self._order = index_maps.actuator_from_project
         self._limits = robot.torque_limits * config.torque_limit_fraction
         self.motor_command_input = self.DeclareVectorInputPort(
-            "motor_command", motor_command.MOTOR_COMMAND_SIZE)
+            "motor_command", motor_command.MOTOR_COMMAND_SIZE
+        )
         self.plant_state_input = self.DeclareVectorInputPort(
-            "plant_state", index_maps.nq + index_maps.nv)
+            "plant_state", index_maps.nq + index_maps.nv
+        )
         self.actuation_output = self.DeclareVectorOutputPort(
-            "actuation", 12, timed("motor_drivers")(self._calc_actuation))
+            "actuation", 12, timed("motor_drivers")(self._calc_actuation)
+        )
 
     def joint_torques(self, context) -> np.ndarray:
         """The drivers' torques in project order (before reordering for the plant)."""
         q_desired, v_desired, kp, kd, tau = motor_command.unpack(
-            self.motor_command_input.Eval(context))
+            self.motor_command_input.Eval(context)
+        )
         x = self.plant_state_input.Eval(context)
         q = self._index_maps.joint_positions(x[: self._index_maps.nq])
-        v = self._index_maps.joint_velocities(x[self._index_maps.nq:])
+        v = self._index_maps.joint_velocities(x[self._index_maps.nq :])
         torque = kp * (q_desired - q) + kd * (v_desired - v) + tau
         return np.clip(torque, -self._limits, self._limits)
 

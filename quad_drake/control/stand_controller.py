@@ -71,8 +71,7 @@ class StandController(LeafSystem):
     `period`.
     """
 
-    def __init__(self, *, robot, params: StandControllerParams,
-                 period: float = CONTROL_PERIOD):
+    def __init__(self, *, robot, params: StandControllerParams, period: float = CONTROL_PERIOD):
         super().__init__()
         self._period = period
         self.set_name("stand_controller")
@@ -86,7 +85,8 @@ class StandController(LeafSystem):
         self._command = self.DeclareDiscreteState(motor_command.MOTOR_COMMAND_SIZE)
         self.DeclareInitializationDiscreteUpdateEvent(self._calc_initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(
-            self._period, 0.0, timed("stand_controller")(self._calc_update))
+            self._period, 0.0, timed("stand_controller")(self._calc_update)
+        )
         self.motor_command_output = self.DeclareStateOutputPort("motor_command", self._command)
 
     def _calc_initialize(self, context, state):
@@ -116,7 +116,8 @@ class StandController(LeafSystem):
         # tau_leg = -J^T [0, 0, f]: minus f times the Jacobian's z row.
         tau = (-jacobians[:, 2, :] * self._weight_distribution(p_BF)[:, None]).reshape(12)
         state.get_mutable_vector(self._command).SetFromVector(
-            motor_command.pack(q_desired, v_desired, self._params.kp, self._params.kd, tau))
+            motor_command.pack(q_desired, v_desired, self._params.kp, self._params.kd, tau)
+        )
 
     def _weight_distribution(self, p_BF) -> np.ndarray:
         p_BC = self._robot.p_BCom_nominal

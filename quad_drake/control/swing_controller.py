@@ -77,8 +77,10 @@ class SwingParams:
     def validate(self, prefix: str = "controller.swing."):
         validate_fields(self, prefix)
         if not self.touchdown_depth < self.height:
-            raise ValueError(f"{prefix}touchdown_depth: must be < height ({self.height} m), "
-                             f"got {self.touchdown_depth!r}")
+            raise ValueError(
+                f"{prefix}touchdown_depth: must be < height ({self.height} m), "
+                f"got {self.touchdown_depth!r}"
+            )
 
 
 @dataclasses.dataclass
@@ -99,8 +101,20 @@ class SwingPlan:
     ok: bool = True
 
 
-def plan_swing(*, params: SwingParams, p_WF, v_WF, stance, was_stance, latch_previous,
-               progress, duration, footholds, swing_heights, lift_fractions) -> SwingPlan:
+def plan_swing(
+    *,
+    params: SwingParams,
+    p_WF,
+    v_WF,
+    stance,
+    was_stance,
+    latch_previous,
+    progress,
+    duration,
+    footholds,
+    swing_heights,
+    lift_fractions,
+) -> SwingPlan:
     """The swing references and the new latch (module docstring, steps 1-4). p_WF, v_WF,
     footholds: 4x3 [m, m/s]; stance, was_stance: 4 bools; progress in [0, 1] (1: reaching),
     duration [s], swing_heights [m], lift_fractions: 4 each."""
@@ -110,8 +124,9 @@ def plan_swing(*, params: SwingParams, p_WF, v_WF, stance, was_stance, latch_pre
     # reach's start (the reference would sit at the swing's end from its first tick).
     was_reaching = (latch_previous[12:16] >= REACHING) & (progress < 1.0)
     restart = stance | was_stance | was_reaching
-    liftoff = latch_liftoff(latch_previous[:12].reshape(4, 3), p_WF, stance,
-                            was_stance | was_reaching)
+    liftoff = latch_liftoff(
+        latch_previous[:12].reshape(4, 3), p_WF, stance, was_stance | was_reaching
+    )
     swing_start = np.where(restart, 0.0, latch_previous[12:16])
     # The lift-off height survives a stub restart: the apex stays above it.
     liftoff_z = np.where(restart, p_WF[:, 2], latch_previous[16:20])
@@ -127,20 +142,26 @@ def plan_swing(*, params: SwingParams, p_WF, v_WF, stance, was_stance, latch_pre
         apex = np.maximum(liftoff_z[swing_legs], targets_W[:, 2]) + swing_heights[swing_legs]
         height = np.maximum(apex - np.maximum(liftoff[swing_legs, 2], targets_W[:, 2]), 0.0)
         p_swing, v_swing, a_swing = swing_reference(
-            liftoff[swing_legs], targets_W, height,
+            liftoff[swing_legs],
+            targets_W,
+            height,
             np.clip((s_swing - start) / (1.0 - start), 0.0, 1.0),
             np.maximum(duration[swing_legs] * (1.0 - start), 1e-3),
             lift_fraction=np.where(restarted, STUB_LIFT_FRACTION, lift_fractions[swing_legs]),
-            rise_fraction=RISE_FRACTION)
+            rise_fraction=RISE_FRACTION,
+        )
         if params.stub_distance > 0:
             lag = p_swing[:, :2] - p_WF[swing_legs, :2]
             distance = np.sqrt(np.sum(lag**2, axis=1))
             direction = lag / np.maximum(distance, 1e-9)[:, None]
             speed = np.sum(v_WF[swing_legs, :2] * direction, axis=1)
             # Blocked: far behind its reference, not moving towards it, below the apex.
-            stubbed = ((distance > params.stub_distance) & (speed < 0.1)
-                       & (p_WF[swing_legs, 2] < apex - 0.02)
-                       & (s_swing < 1.0 - RISE_FRACTION))
+            stubbed = (
+                (distance > params.stub_distance)
+                & (speed < 0.1)
+                & (p_WF[swing_legs, 2] < apex - 0.02)
+                & (s_swing < 1.0 - RISE_FRACTION)
+            )
             if stubbed.any():
                 legs = swing_legs[stubbed]
                 back = lag[stubbed] / distance[stubbed, None] * STUB_BACKOFF
@@ -155,15 +176,21 @@ def plan_swing(*, params: SwingParams, p_WF, v_WF, stance, was_stance, latch_pre
             began = legs[swing_start[legs] < REACHING]
             liftoff[began] = p_WF[began]
             swing_start[began] = REACHING
-            p_reach, v_reach, a_reach = reach_down(p_WF[legs], params.reach_speed,
-                                                   hold_xy=liftoff[legs, :2])
-            p_swing[reaching], v_swing[reaching], a_swing[reaching] = (
-                p_reach, v_reach, a_reach)
+            p_reach, v_reach, a_reach = reach_down(
+                p_WF[legs], params.reach_speed, hold_xy=liftoff[legs, :2]
+            )
+            p_swing[reaching], v_swing[reaching], a_swing[reaching] = (p_reach, v_reach, a_reach)
         p_ref[swing_legs] = p_swing
         v_ref[swing_legs] = v_swing
         a_ref[swing_legs] = a_swing
-    return SwingPlan(p_WF=p_WF, v_WF=v_WF, p_ref=p_ref, v_ref=v_ref, a_ref=a_ref,
-                     latch=np.concatenate([liftoff.reshape(12), swing_start, liftoff_z]))
+    return SwingPlan(
+        p_WF=p_WF,
+        v_WF=v_WF,
+        p_ref=p_ref,
+        v_ref=v_ref,
+        a_ref=a_ref,
+        latch=np.concatenate([liftoff.reshape(12), swing_start, liftoff_z]),
+    )
 
 
 class SwingController(LeafSystem):
@@ -220,16 +247,22 @@ class SwingController(LeafSystem):
         self._previous_contact = self.DeclareDiscreteState(np.ones(4))
         self._reference = self.DeclareDiscreteState(12)
         self._plan = self.DeclareCacheEntry(
-            "swing_plan", ValueProducer(
+            "swing_plan",
+            ValueProducer(
                 allocate=lambda: AbstractValue.Make(object()),
-                calc=lambda context, value: value.set_value(self.calc_plan(context))))
+                calc=lambda context, value: value.set_value(self.calc_plan(context)),
+            ),
+        )
         self.DeclareInitializationDiscreteUpdateEvent(self._calc_update)
         self.DeclarePeriodicDiscreteUpdateEvent(
-            period, 0.0, timed("swing_controller")(self._calc_update))
+            period, 0.0, timed("swing_controller")(self._calc_update)
+        )
         self.foot_references_output = self.DeclareVectorOutputPort(
-            "foot_references", 36, self._calc_foot_references)
+            "foot_references", 36, self._calc_foot_references
+        )
         self.swing_reference_output = self.DeclareStateOutputPort(
-            "swing_reference", self._reference)
+            "swing_reference", self._reference
+        )
 
     def calc_plan(self, context) -> SwingPlan:
         """This tick's plan from the inputs and the latch in `context` (not changed)."""
@@ -240,14 +273,32 @@ class SwingController(LeafSystem):
         duration = self.swing_duration_input.Eval(context)
         footholds = self.footholds_input.Eval(context)
         latch = context.get_discrete_state(self._latch).get_value()
-        heights = (self.swing_heights_input.Eval(context)
-                   if self.swing_heights_input.HasValue(context) else np.full(4, -1.0))
-        fractions = (self.swing_lift_fractions_input.Eval(context)
-                     if self.swing_lift_fractions_input.HasValue(context)
-                     else np.full(4, -1.0))
-        finite = math.isfinite(float(np.concatenate(
-            [base, joint_positions, joint_velocities, progress, duration, footholds, heights,
-             fractions]).sum()))
+        heights = (
+            self.swing_heights_input.Eval(context)
+            if self.swing_heights_input.HasValue(context)
+            else np.full(4, -1.0)
+        )
+        fractions = (
+            self.swing_lift_fractions_input.Eval(context)
+            if self.swing_lift_fractions_input.HasValue(context)
+            else np.full(4, -1.0)
+        )
+        finite = math.isfinite(
+            float(
+                np.concatenate(
+                    [
+                        base,
+                        joint_positions,
+                        joint_velocities,
+                        progress,
+                        duration,
+                        footholds,
+                        heights,
+                        fractions,
+                    ]
+                ).sum()
+            )
+        )
         try:
             state = self._dynamics.state(base, joint_positions, joint_velocities)
         except ValueError:
@@ -257,16 +308,25 @@ class SwingController(LeafSystem):
         p_WF, v_WF = self._dynamics.feet(state.q, state.v)
         params = self._params
         plan = plan_swing(
-            params=params, p_WF=p_WF, v_WF=v_WF,
+            params=params,
+            p_WF=p_WF,
+            v_WF=v_WF,
             stance=self.contact_input.Eval(context) > 0.5,
             was_stance=context.get_discrete_state(self._previous_contact).get_value() > 0.5,
-            latch_previous=latch, progress=progress, duration=duration, footholds=footholds,
+            latch_previous=latch,
+            progress=progress,
+            duration=duration,
+            footholds=footholds,
             swing_heights=np.where(np.asarray(heights) > 0, heights, params.height),
-            lift_fractions=np.where(np.asarray(fractions) >= 0,
-                                    np.minimum(fractions, MAX_LIFT_FRACTION),
-                                    params.lift_fraction))
-        if not math.isfinite(float(np.concatenate(
-                [plan.p_ref, plan.v_ref, plan.a_ref], axis=None).sum())):
+            lift_fractions=np.where(
+                np.asarray(fractions) >= 0,
+                np.minimum(fractions, MAX_LIFT_FRACTION),
+                params.lift_fraction,
+            ),
+        )
+        if not math.isfinite(
+            float(np.concatenate([plan.p_ref, plan.v_ref, plan.a_ref], axis=None).sum())
+        ):
             return self._no_plan(context, latch)
         return plan
 
@@ -274,8 +334,15 @@ class SwingController(LeafSystem):
         """The feet at rest where the last reference put them, the latch kept."""
         reference = context.get_discrete_state(self._reference).get_value().reshape(4, 3)
         zero = np.zeros((4, 3))
-        return SwingPlan(p_WF=reference, v_WF=zero, p_ref=reference, v_ref=zero, a_ref=zero,
-                         latch=latch, ok=False)
+        return SwingPlan(
+            p_WF=reference,
+            v_WF=zero,
+            p_ref=reference,
+            v_ref=zero,
+            a_ref=zero,
+            latch=latch,
+            ok=False,
+        )
 
     def _calc_update(self, context, state):
         plan = self._plan.Eval(context)
@@ -283,10 +350,12 @@ class SwingController(LeafSystem):
             return
         state.get_mutable_vector(self._latch).SetFromVector(plan.latch)
         state.get_mutable_vector(self._previous_contact).SetFromVector(
-            (self.contact_input.Eval(context) > 0.5).astype(float))
+            (self.contact_input.Eval(context) > 0.5).astype(float)
+        )
         state.get_mutable_vector(self._reference).SetFromVector(plan.p_ref.reshape(12))
 
     def _calc_foot_references(self, context, output):
         plan = self._plan.Eval(context)
-        output.SetFromVector(np.concatenate(
-            [plan.p_ref.reshape(12), plan.v_ref.reshape(12), plan.a_ref.reshape(12)]))
+        output.SetFromVector(
+            np.concatenate([plan.p_ref.reshape(12), plan.v_ref.reshape(12), plan.a_ref.reshape(12)])
+        )

@@ -32,8 +32,9 @@ def _segment(s, start, span):
     return b, np.where(inside, db / span, 0.0), np.where(inside, ddb / span**2, 0.0)
 
 
-def swing_reference(p0, pf, height, s, duration, *, lift_fraction: float = 0.0,
-                    rise_fraction: float = 0.5):
+def swing_reference(
+    p0, pf, height, s, duration, *, lift_fraction: float = 0.0, rise_fraction: float = 0.5
+):
     """(p, v, a) of the swing foot, each (..., 3), world frame.
 
     p0, pf: lift-off and foothold (..., 3); height: apex above max(z0, zf);
@@ -80,5 +81,4 @@ def reach_down(p_WF, speed: float, hold_xy=None):
 def latch_liftoff(liftoff_previous, p_WF, stance, was_stance) -> np.ndarray:
     """The swing start points (4x3): a leg in stance, or in stance at the previous tick (it
     is lifting off now), starts from where its foot is; a leg in swing keeps its point."""
-    return np.where((np.asarray(stance) | np.asarray(was_stance))[:, None], p_WF,
-                    liftoff_previous)
+    return np.where((np.asarray(stance) | np.asarray(was_stance))[:, None], p_WF, liftoff_previous)

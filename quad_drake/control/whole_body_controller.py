@@ -62,10 +62,10 @@ class WholeBodyControllerParams:
     kd_body_position: float = parameter(10.0, minimum=0.0, unit="1/s")
     kp_swing: float = parameter(300.0, minimum=0.0, unit="1/s^2")
     kd_swing: float = parameter(20.0, minimum=0.0, unit="1/s")
-    weight_delta_a: list[float] = parameter(default_factory=lambda: [10.0] * 6,
-                                            greater_than=0.0)
-    weight_delta_f: list[float] = parameter(default_factory=lambda: [0.01] * 3,
-                                            greater_than=0.0, unit="1/N^2")
+    weight_delta_a: list[float] = parameter(default_factory=lambda: [10.0] * 6, greater_than=0.0)
+    weight_delta_f: list[float] = parameter(
+        default_factory=lambda: [0.01] * 3, greater_than=0.0, unit="1/N^2"
+    )
     kp_joint_swing: float = parameter(20.0, minimum=0.0, unit="N m/rad")
     kd_joint_swing: float = parameter(0.8, minimum=0.0, unit="N m s/rad")
     kp_joint_stance: float = parameter(3.0, minimum=0.0, unit="N m/rad")
@@ -75,8 +75,10 @@ class WholeBodyControllerParams:
         validate_fields(self, prefix)
         for name, size in (("weight_delta_a", 6), ("weight_delta_f", 3)):
             if len(getattr(self, name)) not in (1, size):
-                raise ValueError(f"{prefix}{name}: must have {size} values (or 1), "
-                                 f"got {len(getattr(self, name))}")
+                raise ValueError(
+                    f"{prefix}{name}: must have {size} values (or 1), "
+                    f"got {len(getattr(self, name))}"
+                )
 
     def q1(self) -> np.ndarray:
         """Q1's diagonal (6)."""
@@ -173,8 +175,14 @@ class WholeBodyController(LeafSystem):
     of QP solves (ticks where the closed form was infeasible) is `qp_solve_count(context)`.
     """
 
-    def __init__(self, *, robot, params: WholeBodyControllerParams,
-                 force_limits: ContactForceLimits, period: float = CONTROL_PERIOD):
+    def __init__(
+        self,
+        *,
+        robot,
+        params: WholeBodyControllerParams,
+        force_limits: ContactForceLimits,
+        period: float = CONTROL_PERIOD,
+    ):
         super().__init__()
         params.validate()
         force_limits.validate()
@@ -194,7 +202,8 @@ class WholeBodyController(LeafSystem):
         self.foot_references_input = self.DeclareVectorInputPort("foot_references", 36)
         self.foot_forces_input = self.DeclareVectorInputPort("foot_forces", 12)
         self.body_reference_input = self.DeclareVectorInputPort(
-            "body_reference", BODY_REFERENCE_SIZE)
+            "body_reference", BODY_REFERENCE_SIZE
+        )
         self.mass_scale_input = self.DeclareVectorInputPort("mass_scale", 1)
 
         self._command = self.DeclareDiscreteState(motor_command.MOTOR_COMMAND_SIZE)
@@ -202,7 +211,8 @@ class WholeBodyController(LeafSystem):
         self._qp_solves = self.DeclareDiscreteState(1)
         self.DeclareInitializationDiscreteUpdateEvent(self._calc_update)
         self.DeclarePeriodicDiscreteUpdateEvent(
-            period, 0.0, timed("whole_body_controller")(self._calc_update))
+            period, 0.0, timed("whole_body_controller")(self._calc_update)
+        )
         self.motor_command_output = self.DeclareStateOutputPort("motor_command", self._command)
         self.statistics_output = self.DeclareStateOutputPort("statistics", self._statistics)
 
@@ -216,21 +226,36 @@ class WholeBodyController(LeafSystem):
 
     def calc_solution(self, context) -> WholeBodyControllerSolution:
         """Runs one tick's math on `context` (inputs and state) without changing it."""
-        inputs = [port.Eval(context) for port in (
-            self.base_state_input, self.joint_positions_input, self.joint_velocities_input,
-            self.contact_input, self.foot_references_input, self.foot_forces_input,
-            self.body_reference_input)]
-        mass_scale = (float(self.mass_scale_input.Eval(context)[0])
-                      if self.mass_scale_input.HasValue(context) else 1.0)
-        if not (math.isfinite(float(np.concatenate(inputs).sum()))
-                and math.isfinite(mass_scale) and mass_scale > 0):
+        inputs = [
+            port.Eval(context)
+            for port in (
+                self.base_state_input,
+                self.joint_positions_input,
+                self.joint_velocities_input,
+                self.contact_input,
+                self.foot_references_input,
+                self.foot_forces_input,
+                self.body_reference_input,
+            )
+        ]
+        mass_scale = (
+            float(self.mass_scale_input.Eval(context)[0])
+            if self.mass_scale_input.HasValue(context)
+            else 1.0
+        )
+        if not (
+            math.isfinite(float(np.concatenate(inputs).sum()))
+            and math.isfinite(mass_scale)
+            and mass_scale > 0
+        ):
             return WholeBodyControllerSolution("hold: non-finite input")
         try:
             solution = self._calc_tick(*inputs, mass_scale)
         except (ValueError, np.linalg.LinAlgError, FloatingPointError) as error:
             return WholeBodyControllerSolution(f"hold: {type(error).__name__}: {error}")
-        if not math.isfinite(float(np.concatenate(
-                (solution.tau, solution.q_desired, solution.v_desired)).sum())):
+        if not math.isfinite(
+            float(np.concatenate((solution.tau, solution.q_desired, solution.v_desired)).sum())
+        ):
             return WholeBodyControllerSolution("hold: non-finite result")
         return solution
 
@@ -242,7 +267,8 @@ class WholeBodyController(LeafSystem):
             statistics[1] += 1
         if solution.status.startswith(("clarabel", "fallback: clarabel")):
             state.get_mutable_vector(self._qp_solves).SetAtIndex(
-                0, self.qp_solve_count(context) + 1)
+                0, self.qp_solve_count(context) + 1
+            )
         if solution.tau is not None:  # (on a hold the command keeps its value)
             if solution.saturated:
                 statistics[2] += 1
@@ -250,8 +276,9 @@ class WholeBodyController(LeafSystem):
             stance_joints = np.repeat(solution.stance, 3)
             kp = np.where(stance_joints, params.kp_joint_stance, params.kp_joint_swing)
             kd = np.where(stance_joints, params.kd_joint_stance, params.kd_joint_swing)
-            state.get_mutable_vector(self._command).SetFromVector(motor_command.pack(
-                solution.q_desired, solution.v_desired, kp, kd, solution.tau))
+            state.get_mutable_vector(self._command).SetFromVector(
+                motor_command.pack(solution.q_desired, solution.v_desired, kp, kd, solution.tau)
+            )
         state.get_mutable_vector(self._statistics).SetFromVector(statistics)
 
     def _tasks(self, robot_state, terms, stance, references, body_reference):
@@ -259,26 +286,59 @@ class WholeBodyController(LeafSystem):
         params, nv = self._params, self._dynamics.nv
         R_WB, w_W = robot_state.R_WB, robot_state.w_W
         tasks = [
-            body_orientation_task(R_WB=R_WB, w_W=w_W, rpy_ref=body_reference[0:3],
-                                  w_ref=body_reference[6:9], kp=params.kp_body_orientation,
-                                  kd=params.kd_body_orientation, nv=nv),
-            body_position_task(R_WB=R_WB, p_WB=robot_state.p_WB, w_W=w_W,
-                               v_W=robot_state.v_W, p_BC=self._p_BC,
-                               p_ref=body_reference[3:6], v_ref=body_reference[9:12],
-                               kp=params.kp_body_position, kd=params.kd_body_position, nv=nv)]
+            body_orientation_task(
+                R_WB=R_WB,
+                w_W=w_W,
+                rpy_ref=body_reference[0:3],
+                w_ref=body_reference[6:9],
+                kp=params.kp_body_orientation,
+                kd=params.kd_body_orientation,
+                nv=nv,
+            ),
+            body_position_task(
+                R_WB=R_WB,
+                p_WB=robot_state.p_WB,
+                w_W=w_W,
+                v_W=robot_state.v_W,
+                p_BC=self._p_BC,
+                p_ref=body_reference[3:6],
+                v_ref=body_reference[9:12],
+                kp=params.kp_body_position,
+                kd=params.kd_body_position,
+                nv=nv,
+            ),
+        ]
         swing = ~stance
         if swing.any():
             p_ref, v_ref, a_ref = references
             v_WF = (terms.J_feet @ robot_state.v).reshape(4, 3)
-            tasks.append(foot_task(
-                J_feet=terms.J_feet, J_feet_dot_v=terms.J_feet_dot_v,
-                rows=np.flatnonzero(np.repeat(swing, 3)), p_WF=terms.p_WF[swing],
-                v_WF=v_WF[swing], p_ref=p_ref[swing], v_ref=v_ref[swing],
-                a_ref=a_ref[swing], kp=params.kp_swing, kd=params.kd_swing))
+            tasks.append(
+                foot_task(
+                    J_feet=terms.J_feet,
+                    J_feet_dot_v=terms.J_feet_dot_v,
+                    rows=np.flatnonzero(np.repeat(swing, 3)),
+                    p_WF=terms.p_WF[swing],
+                    v_WF=v_WF[swing],
+                    p_ref=p_ref[swing],
+                    v_ref=v_ref[swing],
+                    a_ref=a_ref[swing],
+                    kp=params.kp_swing,
+                    kd=params.kd_swing,
+                )
+            )
         return tasks
 
-    def _calc_tick(self, base, joint_positions, joint_velocities, contact, foot_references,
-                   forces_mpc, body_reference, mass_scale=1.0) -> WholeBodyControllerSolution:
+    def _calc_tick(
+        self,
+        base,
+        joint_positions,
+        joint_velocities,
+        contact,
+        foot_references,
+        forces_mpc,
+        body_reference,
+        mass_scale=1.0,
+    ) -> WholeBodyControllerSolution:
         robot_state = self._dynamics.state(base, joint_positions, joint_velocities)
         terms = self._terms(robot_state.q, robot_state.v)
         M, Minv, h = terms.M, terms.Minv, terms.h
@@ -291,7 +351,8 @@ class WholeBodyController(LeafSystem):
         tasks = self._tasks(robot_state, terms, stance, references, body_reference)
         J_c = terms.J_feet[stance_rows]
         qddot_cmd, delta_q, qdot_cmd = self._hierarchy(
-            Minv, J_c, terms.J_feet_dot_v[stance_rows], tasks)
+            Minv, J_c, terms.J_feet_dot_v[stance_rows], tasks
+        )
 
         f_mpc = forces_mpc[stance_rows]
         delta_a, delta_f, status = self._solve_qp(M, h, qddot_cmd, J_c, f_mpc)
@@ -303,13 +364,30 @@ class WholeBodyController(LeafSystem):
         tau = np.minimum(np.maximum(tau_unclamped, -self._torque_limits), self._torque_limits)
         forces_W = np.zeros(12)
         forces_W[stance_rows] = f_stance
-        q_desired = np.minimum(np.maximum(joint_positions + delta_q[v_joints],
-                                          self._joint_lower), self._joint_upper)
+        q_desired = np.minimum(
+            np.maximum(joint_positions + delta_q[v_joints], self._joint_lower), self._joint_upper
+        )
         p_ref = np.where(stance[:, None], terms.p_WF, references[0])
         return WholeBodyControllerSolution(
-            status=status, stance=stance, qddot_cmd=qddot_cmd, qddot=qddot, delta_q=delta_q,
-            qdot_cmd=qdot_cmd, delta_a=delta_a, delta_f=delta_f,
-            forces_W=forces_W.reshape(4, 3), tau_unclamped=tau_unclamped, tau=tau,
-            q_desired=q_desired, v_desired=qdot_cmd[v_joints], p_WF=terms.p_WF, p_ref=p_ref,
-            q=robot_state.q, v=robot_state.v, M=M, h=h, J_feet=terms.J_feet,
-            J_feet_dot_v=terms.J_feet_dot_v)
+            status=status,
+            stance=stance,
+            qddot_cmd=qddot_cmd,
+            qddot=qddot,
+            delta_q=delta_q,
+            qdot_cmd=qdot_cmd,
+            delta_a=delta_a,
+            delta_f=delta_f,
+            forces_W=forces_W.reshape(4, 3),
+            tau_unclamped=tau_unclamped,
+            tau=tau,
+            q_desired=q_desired,
+            v_desired=qdot_cmd[v_joints],
+            p_WF=terms.p_WF,
+            p_ref=p_ref,
+            q=robot_state.q,
+            v=robot_state.v,
+            M=M,
+            h=h,
+            J_feet=terms.J_feet,
+            J_feet_dot_v=terms.J_feet_dot_v,
+        )

@@ -79,33 +79,40 @@ class ContactDetectorParams:
 
     def validate(self):
         if self.mode not in MODES:
-            raise ValueError(f"controller.contact.mode: unknown mode {self.mode!r} "
-                             f"(choose one of {', '.join(MODES)})")
+            raise ValueError(
+                f"controller.contact.mode: unknown mode {self.mode!r} "
+                f"(choose one of {', '.join(MODES)})"
+            )
         if not (math.isfinite(self.on_threshold) and self.on_threshold > 0):
-            raise ValueError(f"controller.contact.on_threshold: must be > 0 N, "
-                             f"got {self.on_threshold}")
+            raise ValueError(
+                f"controller.contact.on_threshold: must be > 0 N, got {self.on_threshold}"
+            )
         if not (math.isfinite(self.off_threshold) and self.off_threshold >= 0):
-            raise ValueError(f"controller.contact.off_threshold: must be >= 0 N, "
-                             f"got {self.off_threshold}")
+            raise ValueError(
+                f"controller.contact.off_threshold: must be >= 0 N, got {self.off_threshold}"
+            )
         if not self.off_threshold < self.on_threshold:
             raise ValueError(
                 f"controller.contact.off_threshold: must be < on_threshold "
-                f"({self.on_threshold} N), got {self.off_threshold}")
+                f"({self.on_threshold} N), got {self.off_threshold}"
+            )
         for key in ("debounce_on_ticks", "debounce_off_ticks"):
             value = getattr(self, key)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"controller.contact.{key}: must be an integer >= 1, "
-                                 f"got {value!r}")
+                raise ValueError(
+                    f"controller.contact.{key}: must be an integer >= 1, got {value!r}"
+                )
         if not (math.isfinite(self.observer_gain) and self.observer_gain > 0):
-            raise ValueError(f"controller.contact.observer_gain: must be > 0 1/s, "
-                             f"got {self.observer_gain}")
+            raise ValueError(
+                f"controller.contact.observer_gain: must be > 0 1/s, got {self.observer_gain}"
+            )
 
 
 # Layout of the momentum observer's discrete state.
-_OFFSET = slice(0, 12)      # p_0 + integral of (tau + h + r), joint rows
-_RESIDUAL = slice(12, 24)   # r at the last tick
-_BIAS = slice(24, 36)       # h = C^T v - g at the last tick
-_STARTED = 36               # 1 once the observer has been initialised
+_OFFSET = slice(0, 12)  # p_0 + integral of (tau + h + r), joint rows
+_RESIDUAL = slice(12, 24)  # r at the last tick
+_BIAS = slice(24, 36)  # h = C^T v - g at the last tick
+_STARTED = 36  # 1 once the observer has been initialised
 _OBSERVER_SIZE = 37
 
 
@@ -147,15 +154,15 @@ class ContactDetector(LeafSystem):
     and contact is 0 until then.
     """
 
-    def __init__(self, *, robot, params: ContactDetectorParams,
-                 period: float = CONTROL_PERIOD):
+    def __init__(self, *, robot, params: ContactDetectorParams, period: float = CONTROL_PERIOD):
         super().__init__()
         self._period = period
         if params.observer_gain * period > 1.0:
             raise ValueError(
                 f"controller.contact.observer_gain: observer_gain * controller.period must be "
                 f"<= 1 (gain <= {1.0 / period:g} 1/s at period {period}), "
-                f"got {params.observer_gain}")
+                f"got {params.observer_gain}"
+            )
         params.validate()
         self.set_name("contact_detector")
         self._robot = robot
@@ -166,8 +173,7 @@ class ContactDetector(LeafSystem):
 
         self.foot_forces_input = self.DeclareVectorInputPort("foot_forces", NUM_LEGS)
         self.joint_positions_input = self.DeclareVectorInputPort("joint_positions", NUM_JOINTS)
-        self.joint_velocities_input = self.DeclareVectorInputPort(
-            "joint_velocities", NUM_JOINTS)
+        self.joint_velocities_input = self.DeclareVectorInputPort("joint_velocities", NUM_JOINTS)
         self.joint_torques_input = self.DeclareVectorInputPort("joint_torques", NUM_JOINTS)
         self.base_state_input = self.DeclareVectorInputPort("base_state", BASE_STATE_SIZE)
 
@@ -181,11 +187,13 @@ class ContactDetector(LeafSystem):
         if not self._momentum:
             self.DeclareInitializationDiscreteUpdateEvent(self._calc_initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(
-            self._period, 0.0, timed("contact_detector")(self._calc_update))
+            self._period, 0.0, timed("contact_detector")(self._calc_update)
+        )
 
         self.contact_output = self.DeclareStateOutputPort("contact", self._contact_index)
         self.contact_force_filtered_output = self.DeclareStateOutputPort(
-            "contact_force_filtered", self._force_index)
+            "contact_force_filtered", self._force_index
+        )
 
     @property
     def params(self) -> ContactDetectorParams:
@@ -200,7 +208,8 @@ class ContactDetector(LeafSystem):
     def _write_start(self, discrete_state, force):
         discrete_state.get_mutable_vector(self._force_index).SetFromVector(force)
         discrete_state.get_mutable_vector(self._contact_index).SetFromVector(
-            (force >= self._params.on_threshold).astype(float))
+            (force >= self._params.on_threshold).astype(float)
+        )
         discrete_state.get_mutable_vector(self._count_index).SetZero()
 
     def _calc_update(self, context, discrete_state):
@@ -214,7 +223,9 @@ class ContactDetector(LeafSystem):
         contact, count = hysteresis_step(
             context.get_discrete_state(self._contact_index).get_value(),
             context.get_discrete_state(self._count_index).get_value(),
-            force, self._params)
+            force,
+            self._params,
+        )
         discrete_state.get_mutable_vector(self._force_index).SetFromVector(force)
         discrete_state.get_mutable_vector(self._contact_index).SetFromVector(contact)
         discrete_state.get_mutable_vector(self._count_index).SetFromVector(count)
@@ -294,9 +305,13 @@ class ContactDetector(LeafSystem):
         pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
         offset = np.array([0.0, 0.0, -self._foot_radius])
-        skew = np.array([[0.0, -offset[2], offset[1]],
-                         [offset[2], 0.0, -offset[0]],
-                         [-offset[1], offset[0], 0.0]])
+        skew = np.array(
+            [
+                [0.0, -offset[2], offset[1]],
+                [offset[2], 0.0, -offset[0]],
+                [-offset[1], offset[0], 0.0],
+            ]
+        )
         jacobians = np.empty((NUM_LEGS, 3, model.nv))
         for leg, frame in enumerate(self._foot_frames):
             J = pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)
@@ -307,9 +322,9 @@ class ContactDetector(LeafSystem):
         jacobians = self.foot_point_jacobians(q)
         forces = np.empty(NUM_LEGS)
         for leg in range(NUM_LEGS):
-            columns = self._v_rows[3 * leg:3 * leg + 3]
+            columns = self._v_rows[3 * leg : 3 * leg + 3]
             J = jacobians[leg][:, columns]  # 3x3: foot point velocity in W per joint rate
-            r_leg = residual[3 * leg:3 * leg + 3]
+            r_leg = residual[3 * leg : 3 * leg + 3]
             # J^T f = r (least squares, truncating the singular direction of a straight
             # knee).
             f_W = np.linalg.lstsq(J.T, r_leg, rcond=1e-6)[0]

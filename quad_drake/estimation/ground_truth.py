@@ -39,35 +39,50 @@ class GroundTruthEstimator(LeafSystem):
         self.set_name("state_estimator_ground_truth")
         self._plant = plant
         self._index_maps = IndexMaps(robot=robot, plant=plant, model_instance=model_instance)
-        self._foot_frames = [plant.GetFrameByName(name, model_instance)
-                             for name in robot.foot_frame_names]
+        self._foot_frames = [
+            plant.GetFrameByName(name, model_instance) for name in robot.foot_frame_names
+        ]
         # A scratch context for the kinematics queries (a cache, not state of this system).
         self._plant_context = plant.CreateDefaultContext()
         self._nq = plant.num_positions()
         self.plant_state_input = self.DeclareVectorInputPort(
-            "plant_state", plant.num_positions() + plant.num_velocities())
+            "plant_state", plant.num_positions() + plant.num_velocities()
+        )
         self.base_state_output = self.DeclareVectorOutputPort(
-            "base_state", BASE_STATE_SIZE, self._calc_base_state)
+            "base_state", BASE_STATE_SIZE, self._calc_base_state
+        )
         self.foot_positions_output = self.DeclareVectorOutputPort(
-            "foot_positions", 3 * NUM_LEGS, self._calc_foot_positions)
+            "foot_positions", 3 * NUM_LEGS, self._calc_foot_positions
+        )
         self.covariance_diagonal_output = self.DeclareVectorOutputPort(
-            "covariance_diagonal", STATE_SIZE, self._calc_covariance_diagonal,
-            prerequisites_of_calc={self.nothing_ticket()})
+            "covariance_diagonal",
+            STATE_SIZE,
+            self._calc_covariance_diagonal,
+            prerequisites_of_calc={self.nothing_ticket()},
+        )
 
     def _calc_base_state(self, context, output: BasicVector):
         state = self.plant_state_input.Eval(context)
-        quaternion_wxyz, p_WB = self._index_maps.base_pose(state[:self._nq])
+        quaternion_wxyz, p_WB = self._index_maps.base_pose(state[: self._nq])
         start = self._index_maps.drake_v_base
-        v = state[self._nq:]
-        output.SetFromVector(np.concatenate([
-            quaternion_wxyz / np.linalg.norm(quaternion_wxyz), p_WB, v[start:start + 6]]))
+        v = state[self._nq :]
+        output.SetFromVector(
+            np.concatenate(
+                [quaternion_wxyz / np.linalg.norm(quaternion_wxyz), p_WB, v[start : start + 6]]
+            )
+        )
 
     def _calc_foot_positions(self, context, output: BasicVector):
         state = self.plant_state_input.Eval(context)
-        self._plant.SetPositions(self._plant_context, state[:self._nq])
-        output.SetFromVector(np.concatenate([
-            frame.CalcPoseInWorld(self._plant_context).translation()
-            for frame in self._foot_frames]))
+        self._plant.SetPositions(self._plant_context, state[: self._nq])
+        output.SetFromVector(
+            np.concatenate(
+                [
+                    frame.CalcPoseInWorld(self._plant_context).translation()
+                    for frame in self._foot_frames
+                ]
+            )
+        )
 
     def _calc_covariance_diagonal(self, context, output: BasicVector):
         output.SetFromVector(np.zeros(STATE_SIZE))

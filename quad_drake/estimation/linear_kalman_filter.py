@@ -109,8 +109,7 @@ class LinearKalmanFilterParams:
     process_noise_velocity: float = parameter(0.1, greater_than=0.0, unit="m/s/sqrt(s)")
     process_noise_foot: float = parameter(0.045, greater_than=0.0, unit="m/sqrt(s)")
     measurement_noise_kinematic_position: float = parameter(0.03, greater_than=0.0, unit="m")
-    measurement_noise_kinematic_velocity: float = parameter(0.3, greater_than=0.0,
-                                                            unit="m/s")
+    measurement_noise_kinematic_velocity: float = parameter(0.3, greater_than=0.0, unit="m/s")
     measurement_noise_foot_height: float = parameter(0.03, greater_than=0.0, unit="m")
     trust_window: float = parameter(0.2, minimum=0.0, maximum=0.5)
 
@@ -180,9 +179,15 @@ class LinearKalmanFilter(LeafSystem):
     t = k period, k >= 1, each update fusing the inputs at that instant.
     """
 
-    def __init__(self, *, robot, params: LinearKalmanFilterParams,
-                 start: StartOnMap | None = None, rolling_feet: bool = True,
-                 period: float = CONTROL_PERIOD):
+    def __init__(
+        self,
+        *,
+        robot,
+        params: LinearKalmanFilterParams,
+        start: StartOnMap | None = None,
+        rolling_feet: bool = True,
+        period: float = CONTROL_PERIOD,
+    ):
         """start: where the robot starts (default: the origin on ground at 0 m);
         rolling_feet: planted feet roll (module docstring; false: still, the Cheetah's)."""
         super().__init__()
@@ -214,13 +219,15 @@ class LinearKalmanFilter(LeafSystem):
         for leg in range(NUM_LEGS):
             rows = slice(3 * leg, 3 * leg + 3)
             self._H[rows, 0:3] = -np.eye(3)
-            self._H[rows, 6 + 3 * leg:9 + 3 * leg] = np.eye(3)
-            self._H[12 + 3 * leg:15 + 3 * leg, 3:6] = np.eye(3)
+            self._H[rows, 6 + 3 * leg : 9 + 3 * leg] = np.eye(3)
+            self._H[12 + 3 * leg : 15 + 3 * leg, 3:6] = np.eye(3)
             self._H[24 + leg, 6 + 3 * leg + 2] = 1.0
-        self._Q_base = np.concatenate([
-            np.full(3, params.process_noise_position**2 * dt),
-            np.full(3, params.process_noise_velocity**2 * dt),
-        ])
+        self._Q_base = np.concatenate(
+            [
+                np.full(3, params.process_noise_position**2 * dt),
+                np.full(3, params.process_noise_velocity**2 * dt),
+            ]
+        )
         self._Q_foot = params.process_noise_foot**2 * dt
         self._R_position = params.measurement_noise_kinematic_position**2
         self._R_velocity = params.measurement_noise_kinematic_velocity**2
@@ -230,8 +237,7 @@ class LinearKalmanFilter(LeafSystem):
 
         # Discrete state (defaults: nominal stance at the initial position, before the
         # first measurement arrives).
-        default_x, default_P = self._initial_estimate(
-            np.eye(3), robot.nominal_joint_positions)
+        default_x, default_P = self._initial_estimate(np.eye(3), robot.nominal_joint_positions)
         self._filter_state = self.DeclareDiscreteState(default_x)
         self._covariance = self.DeclareDiscreteState(default_P.reshape(-1))
         # The IMU's attitude and w_WB in W at the last update (for base_state).
@@ -243,20 +249,27 @@ class LinearKalmanFilter(LeafSystem):
         self._initialized = self.DeclareDiscreteState(np.zeros(1))
 
         self.DeclareInitializationDiscreteUpdateEvent(self._calc_initialize)
-        self.DeclarePeriodicDiscreteUpdateEvent(
-            dt, dt, timed("state_estimator")(self._calc_update))
+        self.DeclarePeriodicDiscreteUpdateEvent(dt, dt, timed("state_estimator")(self._calc_update))
 
         filter_ticket = self.discrete_state_ticket(self._filter_state)
         self.base_state_output = self.DeclareVectorOutputPort(
-            "base_state", BASE_STATE_SIZE, self._calc_base_state,
-            prerequisites_of_calc={filter_ticket,
-                                   self.discrete_state_ticket(self._attitude)})
+            "base_state",
+            BASE_STATE_SIZE,
+            self._calc_base_state,
+            prerequisites_of_calc={filter_ticket, self.discrete_state_ticket(self._attitude)},
+        )
         self.foot_positions_output = self.DeclareVectorOutputPort(
-            "foot_positions", 3 * NUM_LEGS, self._calc_foot_positions,
-            prerequisites_of_calc={filter_ticket})
+            "foot_positions",
+            3 * NUM_LEGS,
+            self._calc_foot_positions,
+            prerequisites_of_calc={filter_ticket},
+        )
         self.covariance_diagonal_output = self.DeclareVectorOutputPort(
-            "covariance_diagonal", STATE_SIZE, self._calc_covariance_diagonal,
-            prerequisites_of_calc={self.discrete_state_ticket(self._covariance)})
+            "covariance_diagonal",
+            STATE_SIZE,
+            self._calc_covariance_diagonal,
+            prerequisites_of_calc={self.discrete_state_ticket(self._covariance)},
+        )
 
     # ----- events ---------------------------------------------------------------------------
 
@@ -293,7 +306,8 @@ class LinearKalmanFilter(LeafSystem):
         discrete_state.get_mutable_vector(self._covariance).SetFromVector(P.reshape(-1))
         discrete_state.get_mutable_vector(self._touchdown_heights).SetFromVector(x[8::3])
         discrete_state.get_mutable_vector(self._previous_contact).SetFromVector(
-            (inputs["contact"] >= 0.5).astype(float))
+            (inputs["contact"] >= 0.5).astype(float)
+        )
         self._write_attitude(discrete_state, inputs)
         discrete_state.get_mutable_vector(self._initialized).SetFromVector([1.0])
 
@@ -304,17 +318,22 @@ class LinearKalmanFilter(LeafSystem):
         base_z = start.ground_height + self._robot.foot_radius - float(p_rel_W[:, 2].min())
         p_WB = np.array([start.x, start.y, base_z])
         x = np.concatenate([p_WB, np.zeros(3), (p_WB + p_rel_W).reshape(-1)])
-        P = np.diag(np.concatenate([
-            np.full(3, INITIAL_POSITION_STD**2),
-            np.full(3, INITIAL_VELOCITY_STD**2),
-            np.full(3 * NUM_LEGS, INITIAL_POSITION_STD**2),
-        ]))
+        P = np.diag(
+            np.concatenate(
+                [
+                    np.full(3, INITIAL_POSITION_STD**2),
+                    np.full(3, INITIAL_VELOCITY_STD**2),
+                    np.full(3 * NUM_LEGS, INITIAL_POSITION_STD**2),
+                ]
+            )
+        )
         return x, P
 
     def _write_attitude(self, discrete_state, inputs):
         w_WB_W = inputs["R_WB"] @ inputs["gyro"]
         discrete_state.get_mutable_vector(self._attitude).SetFromVector(
-            np.concatenate([inputs["quaternion"], w_WB_W]))
+            np.concatenate([inputs["quaternion"], w_WB_W])
+        )
 
     def _calc_update(self, context, discrete_state):
         inputs = self._read_inputs(context)
@@ -324,8 +343,7 @@ class LinearKalmanFilter(LeafSystem):
             self._initialize(inputs, discrete_state)
             return EventStatus.Succeeded()
         x = context.get_discrete_state(self._filter_state).get_value().copy()
-        P = context.get_discrete_state(self._covariance).get_value().reshape(
-            STATE_SIZE, STATE_SIZE)
+        P = context.get_discrete_state(self._covariance).get_value().reshape(STATE_SIZE, STATE_SIZE)
         heights = context.get_discrete_state(self._touchdown_heights).get_value().copy()
         previous_contact = context.get_discrete_state(self._previous_contact).get_value() >= 0.5
         result = self._filter_step(x, P, heights, previous_contact, inputs)
@@ -336,7 +354,8 @@ class LinearKalmanFilter(LeafSystem):
         discrete_state.get_mutable_vector(self._covariance).SetFromVector(P.reshape(-1))
         discrete_state.get_mutable_vector(self._touchdown_heights).SetFromVector(heights)
         discrete_state.get_mutable_vector(self._previous_contact).SetFromVector(
-            contact.astype(float))
+            contact.astype(float)
+        )
         self._write_attitude(discrete_state, inputs)
         return EventStatus.Succeeded()
 
@@ -360,8 +379,9 @@ class LinearKalmanFilter(LeafSystem):
         # Measurements.
         p_BF = foot_positions_in_base(self._robot, inputs["q"])
         jacobians = leg_jacobians_in_base(self._robot, inputs["q"])
-        v_rel_B = (np.einsum("lij,lj->li", jacobians, inputs["dq"].reshape(NUM_LEGS, 3))
-                   + cross_rows(inputs["gyro"], p_BF))
+        v_rel_B = np.einsum(
+            "lij,lj->li", jacobians, inputs["dq"].reshape(NUM_LEGS, 3)
+        ) + cross_rows(inputs["gyro"], p_BF)
         p_rel_W = p_BF @ R_WB.T
 
         # A foot touching down: latch its height, from the kinematics and the predicted base
@@ -377,13 +397,14 @@ class LinearKalmanFilter(LeafSystem):
         weight = trust[:, None]
         velocity_measured = (1.0 - weight) * x[3:6] + weight * v_base_W
         height_measured = (1.0 - trust) * x[8::3] + trust * heights
-        y = np.concatenate([p_rel_W.reshape(-1), velocity_measured.reshape(-1),
-                            height_measured])
-        R = np.concatenate([
-            np.full(12, self._R_position),
-            np.repeat(self._R_velocity * suspicion, 3),
-            self._R_height * suspicion,
-        ])
+        y = np.concatenate([p_rel_W.reshape(-1), velocity_measured.reshape(-1), height_measured])
+        R = np.concatenate(
+            [
+                np.full(12, self._R_position),
+                np.repeat(self._R_velocity * suspicion, 3),
+                self._R_height * suspicion,
+            ]
+        )
 
         # Correct.
         H = self._H
@@ -411,8 +432,7 @@ class LinearKalmanFilter(LeafSystem):
         w_B[:, 1] += pitch_rate * np.cos(q[:, 0])
         w_B[:, 2] += pitch_rate * np.sin(q[:, 0])
         w_W = w_B @ R_WB.T
-        return self._foot_radius * np.stack(
-            [w_W[:, 1], -w_W[:, 0], np.zeros(NUM_LEGS)], axis=1)
+        return self._foot_radius * np.stack([w_W[:, 1], -w_W[:, 0], np.zeros(NUM_LEGS)], axis=1)
 
     # ----- outputs --------------------------------------------------------------------------
 
@@ -426,4 +446,4 @@ class LinearKalmanFilter(LeafSystem):
 
     def _calc_covariance_diagonal(self, context, output: BasicVector):
         P = context.get_discrete_state(self._covariance).get_value()
-        output.SetFromVector(P[::STATE_SIZE + 1])
+        output.SetFromVector(P[:: STATE_SIZE + 1])

@@ -67,8 +67,14 @@ class MassEstimator(LeafSystem):
     mass_scale (1): m_hat / m_model, 1 until the window ends.
     """
 
-    def __init__(self, *, robot, params: MassEstimatorParams, start_time: float,
-                 period: float = CONTROL_PERIOD):
+    def __init__(
+        self,
+        *,
+        robot,
+        params: MassEstimatorParams,
+        start_time: float,
+        period: float = CONTROL_PERIOD,
+    ):
         """start_time [s]: when the gait starts (the stand, and the window, end)."""
         super().__init__()
         self._period = period
@@ -85,7 +91,8 @@ class MassEstimator(LeafSystem):
         self._scale = self.DeclareDiscreteState(np.ones(1))
         if params.enabled:
             self.DeclarePeriodicDiscreteUpdateEvent(
-                self._period, 0.0, timed("mass_estimator")(self._calc_update))
+                self._period, 0.0, timed("mass_estimator")(self._calc_update)
+            )
         self.mass_scale_output = self.DeclareStateOutputPort("mass_scale", self._scale)
 
     def _calc_update(self, context, state):
@@ -94,17 +101,28 @@ class MassEstimator(LeafSystem):
         sums = context.get_discrete_state(self._sums).get_value()
         if window_start <= time < window_end:
             if np.all(self.contact_input.Eval(context) > 0.5):
-                state.get_mutable_vector(self._sums).SetFromVector(sums + [
-                    float(np.sum(self.foot_forces_input.Eval(context))),
-                    float(np.linalg.norm(self.imu_acceleration_input.Eval(context))), 1.0])
+                state.get_mutable_vector(self._sums).SetFromVector(
+                    sums
+                    + [
+                        float(np.sum(self.foot_forces_input.Eval(context))),
+                        float(np.linalg.norm(self.imu_acceleration_input.Eval(context))),
+                        1.0,
+                    ]
+                )
         elif time >= window_end and sums[2] > 0:
-            state.get_mutable_vector(self._scale).SetFromVector([mass_scale(
-                sums[0], sums[1], model_mass=self._model_mass, max_deviation=MAX_DEVIATION)])
+            state.get_mutable_vector(self._scale).SetFromVector(
+                [
+                    mass_scale(
+                        sums[0], sums[1], model_mass=self._model_mass, max_deviation=MAX_DEVIATION
+                    )
+                ]
+            )
             state.get_mutable_vector(self._sums).SetFromVector(np.zeros(3))
 
 
-def mass_scale(summed_force: float, summed_acceleration: float, *, model_mass: float,
-               max_deviation: float) -> float:
+def mass_scale(
+    summed_force: float, summed_acceleration: float, *, model_mass: float, max_deviation: float
+) -> float:
     """m_hat / m_model with m_hat = summed_force / summed_acceleration (module docstring),
     clamped to 1 +- max_deviation; 1 when there is no acceleration to divide by."""
     if not summed_acceleration > 0:

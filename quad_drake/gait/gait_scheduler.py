@@ -115,50 +115,62 @@ class GaitSchedulerParams:
         """gait_names: the names `gait` may take (the library's; a GaitScheduler built with
         its own list of gaits passes their names)."""
         if self.gait not in gait_names:
-            raise ValueError(f"controller.gait: unknown gait {self.gait!r} "
-                             f"(choose one of {', '.join(gait_names)})")
+            raise ValueError(
+                f"controller.gait: unknown gait {self.gait!r} "
+                f"(choose one of {', '.join(gait_names)})"
+            )
         if not 0 < self.period <= 0.02:
             raise ValueError(f"controller.period: must be in (0, 0.02] s, got {self.period}")
         if not self.cycle_duration > 0:
             raise ValueError(
-                f"controller.schedule.cycle_duration: must be > 0, got {self.cycle_duration}")
+                f"controller.schedule.cycle_duration: must be > 0, got {self.cycle_duration}"
+            )
         if self.cycle_duration < 4 * self.period:
-            raise ValueError("controller.schedule.cycle_duration: must be at least 4 periods, "
-                             f"got {self.cycle_duration}")
+            raise ValueError(
+                "controller.schedule.cycle_duration: must be at least 4 periods, "
+                f"got {self.cycle_duration}"
+            )
         if not (math.isfinite(self.start_time) and self.start_time >= 0):
             raise ValueError(f"controller.schedule.start_time: must be >= 0, got {self.start_time}")
         if not self.mpc_dt >= self.period:
             raise ValueError(
-                f"controller.mpc.dt: must be >= period ({self.period}), got {self.mpc_dt}")
+                f"controller.mpc.dt: must be >= period ({self.period}), got {self.mpc_dt}"
+            )
         if not isinstance(self.horizon_steps, int) or self.horizon_steps < 1:
-            raise ValueError("controller.mpc.horizon_steps: must be an integer >= 1, "
-                             f"got {self.horizon_steps!r}")
+            raise ValueError(
+                f"controller.mpc.horizon_steps: must be an integer >= 1, got {self.horizon_steps!r}"
+            )
         if not 0 <= self.late_contact_min_progress < 1:
-            raise ValueError("controller.schedule.late_contact_min_progress: must be in "
-                             f"[0, 1), got {self.late_contact_min_progress}")
+            raise ValueError(
+                "controller.schedule.late_contact_min_progress: must be in "
+                f"[0, 1), got {self.late_contact_min_progress}"
+            )
         if not (math.isfinite(self.liftoff_max_wait) and self.liftoff_max_wait >= 0):
-            raise ValueError("controller.schedule.liftoff_max_wait: must be >= 0 s, "
-                             f"got {self.liftoff_max_wait}")
+            raise ValueError(
+                f"controller.schedule.liftoff_max_wait: must be >= 0 s, got {self.liftoff_max_wait}"
+            )
         if not 0 < self.early_contact_min_progress <= 1:
-            raise ValueError("controller.schedule.early_contact_min_progress: must be in "
-                             f"(0, 1], got {self.early_contact_min_progress}")
+            raise ValueError(
+                "controller.schedule.early_contact_min_progress: must be in "
+                f"(0, 1], got {self.early_contact_min_progress}"
+            )
 
 
 # Layout of the discrete state (one vector).
-_TIME = 0          # time of the tick this state describes [s]
-_PHASE = 1         # gait phase p in [0, 1)
-_ACTIVE = 2        # index of the active gait in `gaits`; -1 = the stand before start_time
-_PENDING = 3       # index of the commanded gait (== _ACTIVE when no switch is pending)
-_CYCLE = 4         # cycle duration of the active gait [s]
-_OFFSETS = slice(5, 9)        # per-leg stance offsets (eq. 9 modifies them per leg)
-_FRACTIONS = slice(9, 13)     # per-leg stance fractions (idem)
-_HELD = slice(13, 17)         # 1: leg held in stance until its next scheduled lift-off
-_HOLD_START = slice(17, 21)   # phase at which the hold started
+_TIME = 0  # time of the tick this state describes [s]
+_PHASE = 1  # gait phase p in [0, 1)
+_ACTIVE = 2  # index of the active gait in `gaits`; -1 = the stand before start_time
+_PENDING = 3  # index of the commanded gait (== _ACTIVE when no switch is pending)
+_CYCLE = 4  # cycle duration of the active gait [s]
+_OFFSETS = slice(5, 9)  # per-leg stance offsets (eq. 9 modifies them per leg)
+_FRACTIONS = slice(9, 13)  # per-leg stance fractions (idem)
+_HELD = slice(13, 17)  # 1: leg held in stance until its next scheduled lift-off
+_HOLD_START = slice(17, 21)  # phase at which the hold started
 _HOLD_LENGTH = slice(21, 25)  # length of the hold, fraction of the cycle, in (0, 1]
-_EARLY = slice(25, 29)        # 1: leg touched down early, offset/fraction modified (eq. 9)
-_REACHING = slice(29, 33)     # 1: planned in stance, no contact sensed: reaching down
+_EARLY = slice(25, 29)  # 1: leg touched down early, offset/fraction modified (eq. 9)
+_REACHING = slice(29, 33)  # 1: planned in stance, no contact sensed: reaching down
 _REFERENCE_Z = slice(33, 37)  # each foot's swing reference height at the last tick [m]
-_WAITED = slice(37, 41)       # 1: lift-off postponed for support, fraction lengthened
+_WAITED = slice(37, 41)  # 1: lift-off postponed for support, fraction lengthened
 _STATE_SIZE = 41
 
 _STAND_INDEX = -1
@@ -216,8 +228,14 @@ class GaitScheduler(LeafSystem):
       `contact`.
     """
 
-    def __init__(self, *, params: GaitSchedulerParams, gaits=None, early_contact: bool = False,
-                 late_contact: bool = False):
+    def __init__(
+        self,
+        *,
+        params: GaitSchedulerParams,
+        gaits=None,
+        early_contact: bool = False,
+        late_contact: bool = False,
+    ):
         """gaits: the gaits gait_command indexes (a list of gaits.Gait, each with its own
         cycle duration); default the one library gait params.gait with
         params.cycle_duration. The (first) gait named params.gait runs when gait_command
@@ -242,12 +260,15 @@ class GaitScheduler(LeafSystem):
             gait.validate()
             swings = gait.swing_durations()
             if np.any((swings > 0) & (swings < params.period)):
-                raise ValueError(f"controller.gait: gait {gait.name!r} has a swing shorter "
-                                 "than one period")
+                raise ValueError(
+                    f"controller.gait: gait {gait.name!r} has a swing shorter than one period"
+                )
         self._boundaries_of = [self._boundaries(gait) for gait in self._gaits]
         # Ticks (after the state's tick) at which the contact table's rows are planned.
-        self._table_ticks = [int(math.floor(k * params.mpc_dt / params.period + 1e-6))
-                             for k in range(params.horizon_steps)]
+        self._table_ticks = [
+            int(math.floor(k * params.mpc_dt / params.period + 1e-6))
+            for k in range(params.horizon_steps)
+        ]
 
         initial = np.zeros(_STATE_SIZE)
         initial[_ACTIVE] = _STAND_INDEX
@@ -259,31 +280,41 @@ class GaitScheduler(LeafSystem):
 
         self.gait_command_input = self.DeclareVectorInputPort("gait_command", 1)
         self.detected_contact_input = self.DeclareVectorInputPort("detected_contact", NUM_LEGS)
-        self.swing_reference_input = self.DeclareVectorInputPort(
-            "swing_reference", 3 * NUM_LEGS)
+        self.swing_reference_input = self.DeclareVectorInputPort("swing_reference", 3 * NUM_LEGS)
         self.touchdown_gate_input = self.DeclareVectorInputPort("touchdown_gate", NUM_LEGS)
         self.DeclareInitializationDiscreteUpdateEvent(self._calc_initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(
-            params.period, 0.0, timed("gait_scheduler")(self._calc_update))
+            params.period, 0.0, timed("gait_scheduler")(self._calc_update)
+        )
 
         state_only = {self.discrete_state_ticket(self._state_index)}
         self.contact_output = self.DeclareVectorOutputPort(
-            "contact", NUM_LEGS, self._calc_contact, prerequisites_of_calc=state_only)
+            "contact", NUM_LEGS, self._calc_contact, prerequisites_of_calc=state_only
+        )
         self.swing_progress_output = self.DeclareVectorOutputPort(
-            "swing_progress", NUM_LEGS, self._calc_swing_progress,
-            prerequisites_of_calc=state_only)
+            "swing_progress", NUM_LEGS, self._calc_swing_progress, prerequisites_of_calc=state_only
+        )
         self.stance_progress_output = self.DeclareVectorOutputPort(
-            "stance_progress", NUM_LEGS, self._calc_stance_progress,
-            prerequisites_of_calc=state_only)
+            "stance_progress",
+            NUM_LEGS,
+            self._calc_stance_progress,
+            prerequisites_of_calc=state_only,
+        )
         self.swing_duration_output = self.DeclareVectorOutputPort(
-            "swing_duration", NUM_LEGS, self._calc_swing_duration,
-            prerequisites_of_calc=state_only)
+            "swing_duration", NUM_LEGS, self._calc_swing_duration, prerequisites_of_calc=state_only
+        )
         self.stance_duration_output = self.DeclareVectorOutputPort(
-            "stance_duration", NUM_LEGS, self._calc_stance_duration,
-            prerequisites_of_calc=state_only)
+            "stance_duration",
+            NUM_LEGS,
+            self._calc_stance_duration,
+            prerequisites_of_calc=state_only,
+        )
         self.contact_table_output = self.DeclareVectorOutputPort(
-            "contact_table", params.horizon_steps * NUM_LEGS, self._calc_contact_table,
-            prerequisites_of_calc=state_only)
+            "contact_table",
+            params.horizon_steps * NUM_LEGS,
+            self._calc_contact_table,
+            prerequisites_of_calc=state_only,
+        )
 
     # Read-only views of the state (for tests, logging and plots).
 
@@ -333,8 +364,9 @@ class GaitScheduler(LeafSystem):
         x = self._state(context)
         time, pending = context.get_time(), self._command(context, x)
         detected = None
-        if ((self._early_contact or self._late_contact)
-                and self.detected_contact_input.HasValue(context)):
+        if (self._early_contact or self._late_contact) and self.detected_contact_input.HasValue(
+            context
+        ):
             detected = np.asarray(self.detected_contact_input.Eval(context)) > 0.5
         x_next = self._advance(x, time, pending)
         if detected is not None and self._late_contact and self._params.liftoff_max_wait > 0:
@@ -354,7 +386,8 @@ class GaitScheduler(LeafSystem):
                     # Where the map says the foot is not on the ground (a step's nose, a
                     # riser's face), its contact is no touchdown.
                     touching = touching & (
-                        np.asarray(self.touchdown_gate_input.Eval(context)) > 0.5)
+                        np.asarray(self.touchdown_gate_input.Eval(context)) > 0.5
+                    )
                 self._touch_down_early(x_next, touching)
             if self._late_contact:
                 self._reach_for_late_contact(x_next, detected)
@@ -366,8 +399,10 @@ class GaitScheduler(LeafSystem):
         value = float(self.gait_command_input.Eval(context)[0])
         index = int(round(value)) if math.isfinite(value) else -1
         if not 0 <= index < len(self._gaits) or abs(value - index) > 1e-6:
-            raise ValueError(f"gait_scheduler.gait_command: {value} is not an index into the "
-                             f"scheduler's {len(self._gaits)} gaits")
+            raise ValueError(
+                f"gait_scheduler.gait_command: {value} is not an index into the "
+                f"scheduler's {len(self._gaits)} gaits"
+            )
         return index
 
     # The schedule (pure functions of the state; the update and the table share them).
@@ -404,8 +439,7 @@ class GaitScheduler(LeafSystem):
         x[_PHASE] = phase
         x[_HELD] = held
         x[_PENDING] = pending
-        if (pending != active and self._switch_allowed(time)
-                and np.all(contact_old | contact_new)):
+        if pending != active and self._switch_allowed(time) and np.all(contact_old | contact_new):
             self._start_gait(x, pending, contact_old, phase)
         return x
 
@@ -414,15 +448,16 @@ class GaitScheduler(LeafSystem):
         if index == _STAND_INDEX:
             return np.zeros(NUM_LEGS), np.ones(NUM_LEGS)
         gait = self._gaits[index]
-        return (np.asarray(gait.stance_offsets, dtype=float),
-                np.asarray(gait.stance_fractions, dtype=float))
+        return (
+            np.asarray(gait.stance_offsets, dtype=float),
+            np.asarray(gait.stance_fractions, dtype=float),
+        )
 
     def _touch_down_early(self, x, detected):
         """Applies eq. 9 in place to the legs of tick-state x that are in swing, with
         swing_progress >= early_contact_min_progress, and whose `detected` is True."""
         contact, swing_progress, _ = self._legs(x, reaching=False)
-        early = detected & ~contact & (
-            swing_progress >= self._params.early_contact_min_progress)
+        early = detected & ~contact & (swing_progress >= self._params.early_contact_min_progress)
         if np.any(early):
             # A swing after a postponed lift-off: eq. 9 from the gait's fraction.
             waited = x[_WAITED] > 0.5
@@ -468,8 +503,7 @@ class GaitScheduler(LeafSystem):
         (stance_progress >= late_contact_min_progress) whose foot senses no contact reaches
         down (reported as a swing at progress 1, no force planned) until it senses one."""
         planned, _, stance_progress = self._legs(x, reaching=False)
-        lost = planned & ~detected & (
-            stance_progress >= self._params.late_contact_min_progress)
+        lost = planned & ~detected & (stance_progress >= self._params.late_contact_min_progress)
         x[_REACHING] = np.where(planned & ((x[_REACHING] > 0.5) | lost) & ~detected, 1.0, 0.0)
 
     def _switch_allowed(self, time: float) -> bool:
@@ -517,10 +551,10 @@ class GaitScheduler(LeafSystem):
         """(contact, swing_progress, stance_progress) of state x, per leg; with `reaching`
         False the planned ones (a leg reaching for a late contact counted in stance)."""
         contact, swing_progress, stance_progress = leg_schedule(
-            x[_PHASE], x[_OFFSETS], x[_FRACTIONS])
+            x[_PHASE], x[_OFFSETS], x[_FRACTIONS]
+        )
         held = x[_HELD] > 0.5
-        hold_progress = np.clip(np.mod(x[_PHASE] - x[_HOLD_START], 1.0) / x[_HOLD_LENGTH],
-                                0.0, 1.0)
+        hold_progress = np.clip(np.mod(x[_PHASE] - x[_HOLD_START], 1.0) / x[_HOLD_LENGTH], 0.0, 1.0)
         contact = contact | held
         swing_progress = np.where(held, 0.0, swing_progress)
         stance_progress = np.where(held, hold_progress, stance_progress)
@@ -532,8 +566,12 @@ class GaitScheduler(LeafSystem):
         return contact, swing_progress, stance_progress
 
     def _in_transition(self, x) -> bool:
-        return (int(x[_PENDING]) != int(x[_ACTIVE]) or bool(np.any(x[_HELD] > 0.5))
-                or bool(np.any(x[_EARLY] > 0.5)) or bool(np.any(x[_WAITED] > 0.5)))
+        return (
+            int(x[_PENDING]) != int(x[_ACTIVE])
+            or bool(np.any(x[_HELD] > 0.5))
+            or bool(np.any(x[_EARLY] > 0.5))
+            or bool(np.any(x[_WAITED] > 0.5))
+        )
 
     def _predict_contacts(self, x) -> np.ndarray:
         """Contact at the ticks self._table_ticks after x's tick (horizon_steps x 4).
@@ -555,8 +593,7 @@ class GaitScheduler(LeafSystem):
             # The rows before the event see x with only its phase moved.
             end = int(np.searchsorted(targets, event))
             if end > row:
-                phases = x[_PHASE] + (targets[row:end] - tick) * self._params.period \
-                    * self._rate(x)
+                phases = x[_PHASE] + (targets[row:end] - tick) * self._params.period * self._rate(x)
                 nominal = leg_schedule(phases, x[_OFFSETS], x[_FRACTIONS])[0]
                 rows[row:end] = nominal | (x[_HELD] > 0.5)
                 row = end

@@ -16,7 +16,6 @@ touchdown.
 """
 
 import dataclasses
-import typing
 
 import numpy as np
 
@@ -43,8 +42,8 @@ class Gait:
 
     name: str
     cycle_duration: float
-    stance_offsets: typing.List[float]
-    stance_fractions: typing.List[float]
+    stance_offsets: list[float]
+    stance_fractions: list[float]
 
     def validate(self, prefix: str = "controller.gait"):
         if not self.cycle_duration > 0:
@@ -52,13 +51,14 @@ class Gait:
         offsets = np.asarray(self.stance_offsets, dtype=float)
         fractions = np.asarray(self.stance_fractions, dtype=float)
         if offsets.shape != (NUM_LEGS,) or fractions.shape != (NUM_LEGS,):
-            raise ValueError(f"{prefix}: gait '{self.name}' needs 4 stance_offsets and 4 "
-                             "stance_fractions (FR, FL, RR, RL)")
+            raise ValueError(
+                f"{prefix}: gait '{self.name}' needs 4 stance_offsets and 4 "
+                "stance_fractions (FR, FL, RR, RL)"
+            )
         if np.any(offsets < 0) or np.any(offsets >= 1):
             raise ValueError(f"{prefix}.stance_offsets: must be in [0, 1), got {list(offsets)}")
         if np.any(fractions <= 0) or np.any(fractions > 1):
-            raise ValueError(
-                f"{prefix}.stance_fractions: must be in (0, 1], got {list(fractions)}")
+            raise ValueError(f"{prefix}.stance_fractions: must be in (0, 1], got {list(fractions)}")
 
     def stance_durations(self) -> np.ndarray:
         """Per leg [s]: stance_fraction * cycle_duration (the whole cycle for a leg always in
@@ -141,16 +141,20 @@ _LIBRARY = {
 GAIT_NAMES = tuple(_LIBRARY)
 
 
-def gait_named(name: str, cycle_duration: typing.Optional[float] = None) -> Gait:
+def gait_named(name: str, cycle_duration: float | None = None) -> Gait:
     """The library gait `name` (one of GAIT_NAMES), with `cycle_duration` [s] if given (else
     the library's default: 0.3 s, the walk 0.6 s). Raises ValueError naming
     controller.gait for an unknown name."""
     if name not in _LIBRARY:
-        raise ValueError(f"controller.gait: unknown gait {name!r} "
-                         f"(choose one of {', '.join(GAIT_NAMES)})")
+        raise ValueError(
+            f"controller.gait: unknown gait {name!r} (choose one of {', '.join(GAIT_NAMES)})"
+        )
     default_cycle, offsets, fractions = _LIBRARY[name]
-    gait = Gait(name=name,
-                cycle_duration=default_cycle if cycle_duration is None else cycle_duration,
-                stance_offsets=list(offsets), stance_fractions=list(fractions))
+    gait = Gait(
+        name=name,
+        cycle_duration=default_cycle if cycle_duration is None else cycle_duration,
+        stance_offsets=list(offsets),
+        stance_fractions=list(fractions),
+    )
     gait.validate()
     return gait

@@ -10,9 +10,9 @@ import dataclasses
 import math
 
 import numpy as np
+from pydrake.common.eigen_geometry import Quaternion
 from pydrake.common.value import Value
 from pydrake.math import RollPitchYaw
-from pydrake.common.eigen_geometry import Quaternion
 from pydrake.multibody.plant import ContactResults
 from pydrake.systems.framework import LeafSystem
 
@@ -64,17 +64,21 @@ class FallMonitor(LeafSystem):
         # Feet and calves may touch the terrain (a calf on a stair nose is a stumble);
         # anything else (trunk, hips, thighs, rotors, shoulders) is a fall.
         self._forbidden = {
-            body.index(): body.name() for body in robot_bodies
+            body.index(): body.name()
+            for body in robot_bodies
             if not (body.name().endswith("_foot") or body.name().endswith("_calf"))
         }
         self._world = plant.world_body().index()
         self.plant_state_input = self.DeclareVectorInputPort(
-            "plant_state", index_maps.nq + index_maps.nv)
+            "plant_state", index_maps.nq + index_maps.nv
+        )
         self.contact_results_input = self.DeclareAbstractInputPort(
-            "contact_results", Value(ContactResults()))
+            "contact_results", Value(ContactResults())
+        )
         self._record = self.DeclareAbstractState(Value(FallRecord()))
         self.DeclarePeriodicUnrestrictedUpdateEvent(
-            criteria.period, 0.0, timed("fall_monitor")(self._calc_check))
+            criteria.period, 0.0, timed("fall_monitor")(self._calc_check)
+        )
         self.fall_record_output = self.DeclareStateOutputPort("fall_record", self._record)
 
     def _calc_check(self, context, state):
@@ -83,7 +87,8 @@ class FallMonitor(LeafSystem):
         reason = self._fall_reason(context)
         if reason:
             state.get_mutable_abstract_state(self._record).set_value(
-                FallRecord(fell=True, time=context.get_time(), reason=reason))
+                FallRecord(fell=True, time=context.get_time(), reason=reason)
+            )
 
     def _fall_reason(self, context) -> str:
         x = self.plant_state_input.Eval(context)
@@ -96,13 +101,17 @@ class FallMonitor(LeafSystem):
             return f"pitch {math.degrees(rpy.pitch_angle()):.0f} deg beyond +-{self._criteria.max_tilt_deg:.0f}"
         clearance = p_WB[2] - float(self._terrain.height_at(p_WB[0], p_WB[1]))
         if clearance < self._criteria.min_base_height:
-            return (f"base {clearance:.3f} m above the terrain, below "
-                    f"{self._criteria.min_base_height} m")
+            return (
+                f"base {clearance:.3f} m above the terrain, below "
+                f"{self._criteria.min_base_height} m"
+            )
         contacts = self.contact_results_input.Eval(context)
         for index in range(contacts.num_point_pair_contacts()):
             info = contacts.point_pair_contact_info(index)
-            for body, other in ((info.bodyA_index(), info.bodyB_index()),
-                                (info.bodyB_index(), info.bodyA_index())):
+            for body, other in (
+                (info.bodyA_index(), info.bodyB_index()),
+                (info.bodyB_index(), info.bodyA_index()),
+            ):
                 if body in self._forbidden and other == self._world:
                     return f"{self._forbidden[body]}{TOUCHED}"
         return ""

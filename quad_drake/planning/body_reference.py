@@ -23,8 +23,8 @@ import math
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from quad_drake.common.rates import CONTROL_PERIOD
 from quad_drake.common.config_loading import require_non_negative
+from quad_drake.common.rates import CONTROL_PERIOD
 from quad_drake.common.rotations import (
     cross,
     roll_pitch_yaw,
@@ -92,23 +92,32 @@ class BodyReferenceParams:
             raise ValueError("controller.body.plane_max_pitch: must be in [0, pi/2) rad")
         if not 0 <= self.plane_max_roll < math.pi / 2:
             raise ValueError("controller.body.plane_max_roll: must be in [0, pi/2) rad")
-        require_non_negative(self, "controller.body.",
-                             ("max_position_error", "lowest_base_above_feet"))
+        require_non_negative(
+            self, "controller.body.", ("max_position_error", "lowest_base_above_feet")
+        )
         if self.max_acceleration <= 0:
             raise ValueError("controller.body.max_acceleration: must be > 0")
         if self.rise_duration <= 0:
             raise ValueError("controller.body.rise_duration: must be > 0")
         if not 0 <= self.max_leg_extension <= 1:
-            raise ValueError("controller.body.max_leg_extension: must be in [0, 1] "
-                             "(a fraction of the leg's reach; 0 = off)")
+            raise ValueError(
+                "controller.body.max_leg_extension: must be in [0, 1] "
+                "(a fraction of the leg's reach; 0 = off)"
+            )
 
 
 def mpc_state_from_base_state(base_state, p_BC) -> np.ndarray:
     """The MPC's 12-state from the estimator's [quat wxyz, p_WB, w_W, v_W] (13)."""
     offset_W = rotation_from_quaternion(base_state[0:4]) @ p_BC
     w_W = base_state[7:10]
-    return np.concatenate([roll_pitch_yaw(base_state[0:4]), base_state[4:7] + offset_W, w_W,
-                           base_state[10:13] + cross(w_W, offset_W)])
+    return np.concatenate(
+        [
+            roll_pitch_yaw(base_state[0:4]),
+            base_state[4:7] + offset_W,
+            w_W,
+            base_state[10:13] + cross(w_W, offset_W),
+        ]
+    )
 
 
 def reach_limited_height(*, p_WB, rpy, p_BS, p_WF, max_length) -> float:
@@ -153,11 +162,18 @@ class BodyReference(LeafSystem):
     6), for the overlay.
     """
 
-    def __init__(self, *, robot, params: BodyReferenceParams, horizon_steps: int,
-                 mpc_dt: float, walking_plane: bool = False,
-                 heuristics: PitchRollHeuristics = None,
-                 global_height: GlobalHeightLine = None,
-                 period: float = CONTROL_PERIOD):
+    def __init__(
+        self,
+        *,
+        robot,
+        params: BodyReferenceParams,
+        horizon_steps: int,
+        mpc_dt: float,
+        walking_plane: bool = False,
+        heuristics: PitchRollHeuristics = None,
+        global_height: GlobalHeightLine = None,
+        period: float = CONTROL_PERIOD,
+    ):
         """walking_plane: height, pitch and roll from the walking plane (eq. 6-8).
         heuristics: the velocity heuristics' coefficients, or None for none.
         global_height: the known obstacle's ground line (Fig. 4), or None: height and
@@ -180,8 +196,7 @@ class BodyReference(LeafSystem):
         self._horizon = horizon_steps
         self._mpc_dt = mpc_dt
         self._p_BC = robot.p_BCom_nominal
-        self._leg_height = (robot.nominal_base_height - robot.foot_radius
-                            + params.height_offset)
+        self._leg_height = robot.nominal_base_height - robot.foot_radius + params.height_offset
         self.base_state_input = self.DeclareVectorInputPort("base_state", 13)
         self.command_input = self.DeclareVectorInputPort("command", 3)
         self.foot_positions_input = self.DeclareVectorInputPort("foot_positions", 12)
@@ -192,28 +207,45 @@ class BodyReference(LeafSystem):
         self._desired = self.DeclareDiscreteState(_STATE_SIZE)
         self.DeclareInitializationDiscreteUpdateEvent(self._calc_initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(
-            self._period, 0.0, timed("body_reference")(self._calc_update))
-        self.mpc_state_output = self.DeclareVectorOutputPort(
-            "mpc_state", 12, self._calc_mpc_state)
+            self._period, 0.0, timed("body_reference")(self._calc_update)
+        )
+        self.mpc_state_output = self.DeclareVectorOutputPort("mpc_state", 12, self._calc_mpc_state)
         self.reference_trajectory_output = self.DeclareVectorOutputPort(
-            "reference_trajectory", horizon_steps * 12, self._calc_reference,
-            prerequisites_of_calc={self.discrete_state_ticket(self._desired),
-                                   self.time_ticket()})
+            "reference_trajectory",
+            horizon_steps * 12,
+            self._calc_reference,
+            prerequisites_of_calc={self.discrete_state_ticket(self._desired), self.time_ticket()},
+        )
         self.desired_state_output = self.DeclareVectorOutputPort(
-            "desired_state", 12, self._calc_desired_state,
-            prerequisites_of_calc={self.discrete_state_ticket(self._desired),
-                                   self.time_ticket()})
+            "desired_state",
+            12,
+            self._calc_desired_state,
+            prerequisites_of_calc={self.discrete_state_ticket(self._desired), self.time_ticket()},
+        )
         self.walking_plane_output = self.DeclareVectorOutputPort(
-            "walking_plane", 4, self._calc_walking_plane,
-            prerequisites_of_calc={self.discrete_state_ticket(self._desired)})
+            "walking_plane",
+            4,
+            self._calc_walking_plane,
+            prerequisites_of_calc={self.discrete_state_ticket(self._desired)},
+        )
 
     def _calc_initialize(self, context, state):
         x0 = mpc_state_from_base_state(self.base_state_input.Eval(context), self._p_BC)
         feet = self.foot_positions_input.Eval(context).reshape(4, 3)
         target = feet[:, 2].mean() + self._leg_height + self._p_BC[2]
-        state.get_mutable_vector(self._desired).SetFromVector(np.concatenate([
-            x0[3:5], [x0[2]], np.zeros(3), [x0[5]], [feet[:, 2].mean()], feet.reshape(12),
-            [target, 0.0, 0.0]]))
+        state.get_mutable_vector(self._desired).SetFromVector(
+            np.concatenate(
+                [
+                    x0[3:5],
+                    [x0[2]],
+                    np.zeros(3),
+                    [x0[5]],
+                    [feet[:, 2].mean()],
+                    feet.reshape(12),
+                    [target, 0.0, 0.0],
+                ]
+            )
+        )
 
     def _calc_update(self, context, state):
         params = self._params
@@ -222,13 +254,15 @@ class BodyReference(LeafSystem):
         x0 = mpc_state_from_base_state(self.base_state_input.Eval(context), self._p_BC)
         command = self.command_input.Eval(context)
         filtered = desired[3:6]
-        limits = np.array([params.max_acceleration, params.max_acceleration,
-                           MAX_YAW_ACCELERATION]) * dt
+        limits = (
+            np.array([params.max_acceleration, params.max_acceleration, MAX_YAW_ACCELERATION]) * dt
+        )
         filtered = filtered + np.clip(command - filtered, -limits, limits)
         yaw = desired[2] + filtered[2] * dt
         c, s = math.cos(yaw), math.sin(yaw)
-        xy = desired[0:2] + dt * np.array([c * filtered[0] - s * filtered[1],
-                                           s * filtered[0] + c * filtered[1]])
+        xy = desired[0:2] + dt * np.array(
+            [c * filtered[0] - s * filtered[1], s * filtered[0] + c * filtered[1]]
+        )
         error = xy - x0[3:5]
         distance = np.linalg.norm(error)
         if distance > params.max_position_error:
@@ -246,30 +280,45 @@ class BodyReference(LeafSystem):
             target = np.array([feet_height + self._leg_height + self._p_BC[2], 0.0, 0.0])
             if self._walking_plane:
                 reference = walking_plane_reference(points, xy, yaw, self._leg_height)
-                target = np.array([
-                    reference.height + self._p_BC[2],
-                    np.clip(reference.pitch, -params.plane_max_pitch, params.plane_max_pitch),
-                    np.clip(reference.roll, -params.plane_max_roll, params.plane_max_roll)])
+                target = np.array(
+                    [
+                        reference.height + self._p_BC[2],
+                        np.clip(reference.pitch, -params.plane_max_pitch, params.plane_max_pitch),
+                        np.clip(reference.roll, -params.plane_max_roll, params.plane_max_roll),
+                    ]
+                )
                 if self._max_leg_length > 0 and stance.any():
                     rpy = (target[2], target[1], yaw)
                     p_BC_W = rotation_from_roll_pitch_yaw(*rpy) @ self._p_BC
                     p_WB = np.array([*xy, target[0]]) - p_BC_W
-                    lowest = (feet[stance, 2].max() - self._foot_radius
-                              + params.lowest_base_above_feet)
+                    lowest = (
+                        feet[stance, 2].max() - self._foot_radius + params.lowest_base_above_feet
+                    )
                     height = reach_limited_height(
-                        p_WB=p_WB, rpy=rpy, p_BS=self._p_BS, p_WF=feet,
-                        max_length=self._max_leg_length)
+                        p_WB=p_WB,
+                        rpy=rpy,
+                        p_BS=self._p_BS,
+                        p_WF=feet,
+                        max_length=self._max_leg_length,
+                    )
                     target[0] = min(p_WB[2], max(height, lowest)) + p_BC_W[2]
             if self._global_height is not None:
                 # The line is the ground; the plane runs through the foot centres.
                 z, pitch = self._global_height.reference(
-                    xy, self._leg_height + self._foot_radius, self._body_length)
+                    xy, self._leg_height + self._foot_radius, self._body_length
+                )
                 target[0:2] = z + self._p_BC[2], pitch
-            blend = 1.0 if params.plane_time_constant == 0 else min(
-                1.0, dt / params.plane_time_constant)
+            blend = (
+                1.0
+                if params.plane_time_constant == 0
+                else min(1.0, dt / params.plane_time_constant)
+            )
             plane = plane + blend * (target - plane)
-        state.get_mutable_vector(self._desired).SetFromVector(np.concatenate([
-            xy, [yaw], filtered, desired[6:7], [feet_height], points.reshape(12), plane]))
+        state.get_mutable_vector(self._desired).SetFromVector(
+            np.concatenate(
+                [xy, [yaw], filtered, desired[6:7], [feet_height], points.reshape(12), plane]
+            )
+        )
 
     def _calc_walking_plane(self, context, output: BasicVector):
         points = context.get_discrete_state(self._desired).get_value()[_CONTACT_POINTS]
@@ -278,7 +327,8 @@ class BodyReference(LeafSystem):
 
     def _calc_mpc_state(self, context, output: BasicVector):
         output.SetFromVector(
-            mpc_state_from_base_state(self.base_state_input.Eval(context), self._p_BC))
+            mpc_state_from_base_state(self.base_state_input.Eval(context), self._p_BC)
+        )
 
     def _height_reference(self, context, desired) -> float:
         if self._plane_reference:
@@ -290,8 +340,9 @@ class BodyReference(LeafSystem):
         return desired[6] + blend * (target - desired[6])
 
     def _calc_reference(self, context, output: BasicVector):
-        output.SetFromVector(self._rows(context, self._mpc_dt * np.arange(
-            1, self._horizon + 1)).reshape(-1))
+        output.SetFromVector(
+            self._rows(context, self._mpc_dt * np.arange(1, self._horizon + 1)).reshape(-1)
+        )
 
     def _calc_desired_state(self, context, output: BasicVector):
         output.SetFromVector(self._rows(context, np.zeros(1))[0])

@@ -35,8 +35,10 @@ class ConstantVelocity:
         if self.start_time < 0:
             raise ValueError("command.start_time: must be >= 0")
         if abs(self.vx) > 3 or abs(self.vy) > 2 or abs(self.wz) > 4:
-            raise ValueError("command: vx, vy, wz beyond what a small quadruped can do "
-                             "(|vx| <= 3 m/s, |vy| <= 2 m/s, |wz| <= 4 rad/s)")
+            raise ValueError(
+                "command: vx, vy, wz beyond what a small quadruped can do "
+                "(|vx| <= 3 m/s, |vy| <= 2 m/s, |wz| <= 4 rad/s)"
+            )
 
     def velocity_at(self, time: float) -> np.ndarray:
         if time < self.start_time:
@@ -49,7 +51,7 @@ class VelocitySchedule:
     """points: [t, vx, vy, wz] rows; each holds from its t until the next (stop and go).
     Before the first t the command is zero."""
 
-    points: typing.List[typing.List[float]] = dataclasses.field(default_factory=list)
+    points: list[list[float]] = dataclasses.field(default_factory=list)
 
     def validate(self):
         if not self.points:
@@ -86,7 +88,8 @@ class Teleop:
         return np.zeros(3)  # the live source overrides this
 
 
-CommandVariant = typing.Union[Stand, ConstantVelocity, VelocitySchedule, Teleop]
+# (typing.Union: Drake's yaml_load_typed reads the variant's !Tag from it.)
+CommandVariant = typing.Union[Stand, ConstantVelocity, VelocitySchedule, Teleop]  # noqa: UP007
 
 
 class ScriptedCommandSource(LeafSystem):

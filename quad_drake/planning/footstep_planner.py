@@ -118,19 +118,31 @@ class FootstepPlannerParams:
         if not 0 < self.max_step_fraction <= 1:
             raise ValueError("controller.footstep.max_step_fraction: must be in (0, 1]")
         if self.foothold_height not in FOOTHOLD_HEIGHTS:
-            raise ValueError(f"controller.footstep.foothold_height: unknown {self.foothold_height!r} "
-                             f"(choose one of {', '.join(FOOTHOLD_HEIGHTS)})")
+            raise ValueError(
+                f"controller.footstep.foothold_height: unknown {self.foothold_height!r} "
+                f"(choose one of {', '.join(FOOTHOLD_HEIGHTS)})"
+            )
         if not 0 <= self.step_lift_fraction_at_riser < 0.5:
-            raise ValueError("controller.footstep.step_lift_fraction_at_riser: must be in "
-                             "[0, 0.5)")
+            raise ValueError("controller.footstep.step_lift_fraction_at_riser: must be in [0, 0.5)")
         if not self.blocked_distance >= 0:
             raise ValueError("controller.footstep.blocked_distance: must be >= 0 m")
         if not 0 <= self.longitudinal_inset < 0.15:
             raise ValueError("controller.footstep.longitudinal_inset: must be in [0, 0.15) m")
 
 
-def raibert_footholds(*, p_BH_shoulders, p_WB, yaw, v_WB, command, swing_remaining,
-                      stance_duration, height, params, max_step):
+def raibert_footholds(
+    *,
+    p_BH_shoulders,
+    p_WB,
+    yaw,
+    v_WB,
+    command,
+    swing_remaining,
+    stance_duration,
+    height,
+    params,
+    max_step,
+):
     """Footholds p_WF (4x3) in world for every leg (used for the ones in swing).
 
     p_BH_shoulders: hip positions with the lateral thigh offset, in B (4x3).
@@ -152,8 +164,7 @@ def raibert_footholds(*, p_BH_shoulders, p_WB, yaw, v_WB, command, swing_remaini
     p_hip = p_WB[:2] + np.outer(remaining, v_desired) + np.stack([hip_x, hip_y], axis=1)
     step = (np.asarray(stance_duration)[:, None] / 2) * v + params.velocity_gain * (v - v_desired)
     # The centrifugal term 0.5 sqrt(h/g) (v x w_des), w_des = [0, 0, wz]: (vy wz, -vx wz).
-    step += 0.5 * math.sqrt(max(height, 0.05) / GRAVITY) * command[2] * np.array(
-        [v[1], -v[0]])
+    step += 0.5 * math.sqrt(max(height, 0.05) / GRAVITY) * command[2] * np.array([v[1], -v[0]])
     length = np.linalg.norm(step, axis=1)
     step *= np.minimum(1.0, max_step / np.maximum(length, 1e-12))[:, None]
     footholds = np.zeros((4, 3))
@@ -187,8 +198,16 @@ def follow_the_leader(footholds, leader_points, swing, *, snap_radius):
     return result, snapped
 
 
-def adapt_footholds(terrain, footholds, swing, *, radius, foot_radius=0.0,
-                    latched_heights=None, height_tolerance=0.03):
+def adapt_footholds(
+    terrain,
+    footholds,
+    swing,
+    *,
+    radius,
+    foot_radius=0.0,
+    latched_heights=None,
+    height_tolerance=0.03,
+):
     """Footholds (4x3, foot centres) with each swing leg's moved to the nearest steppable
     cell of the terrain map within radius, foot_radius above the map's height. Where none
     is found the foothold stays, at the highest known height under the foot there (a wrong
@@ -207,9 +226,11 @@ def adapt_footholds(terrain, footholds, swing, *, radius, foot_radius=0.0,
         if found is not None:
             result[leg] = [*candidates_xy[found], candidates_height[found] + foot_radius]
             continue
-        height = (latched[leg] - foot_radius if np.isfinite(latched[leg])
-                  else highest_near(terrain, result[leg, :2],
-                                    foot_radius + terrain.params.resolution))
+        height = (
+            latched[leg] - foot_radius
+            if np.isfinite(latched[leg])
+            else highest_near(terrain, result[leg, :2], foot_radius + terrain.params.resolution)
+        )
         if np.isfinite(height):
             result[leg, 2] = height + foot_radius
     return result
@@ -234,8 +255,7 @@ def path_clearance(terrain, start, end, clearance, samples: int = 12, foot_radiu
     return np.maximum(highest + foot_radius - ends, 0.0) + clearance
 
 
-def riser_distance(terrain, start, end, *, samples: int = 16, foot_radius=0.0,
-                   threshold=0.03):
+def riser_distance(terrain, start, end, *, samples: int = 16, foot_radius=0.0, threshold=0.03):
     """Per leg, the horizontal distance [m] from the lift-off point (foot centres) to the
     first point of the segment start -> end where the map rises more than threshold [m]
     above it (inf where it does not): a riser that close ahead, MIT's curve (forward while
@@ -281,8 +301,14 @@ class FootstepPlanner(LeafSystem):
     touchdown points (updated every period from contact and foot_positions).
     """
 
-    def __init__(self, *, robot, params: FootstepPlannerParams, terrain_map: bool = False,
-                 period: float = CONTROL_PERIOD):
+    def __init__(
+        self,
+        *,
+        robot,
+        params: FootstepPlannerParams,
+        terrain_map: bool = False,
+        period: float = CONTROL_PERIOD,
+    ):
         """terrain_map: the terrain_map input will be connected (perception)."""
         super().__init__()
         self._period = period
@@ -300,7 +326,8 @@ class FootstepPlanner(LeafSystem):
         self.stance_duration_input = self.DeclareVectorInputPort("stance_duration", 4)
         self.foot_positions_input = self.DeclareVectorInputPort("foot_positions", 12)
         self.terrain_map_input = self.DeclareAbstractInputPort(
-            "terrain_map", AbstractValue.Make(ElevationMap(TerrainMapParams())))
+            "terrain_map", AbstractValue.Make(ElevationMap(TerrainMapParams()))
+        )
 
         # State: the front feet's touchdown points, K per front leg (FR then FL), the
         # contact at the last update (to see touchdowns) and each foot's last stance position;
@@ -314,28 +341,41 @@ class FootstepPlanner(LeafSystem):
         # short of it (blocked).
         self._swing_targets = self.DeclareDiscreteState(np.full(12, np.nan))
         self._blocked = self.DeclareDiscreteState(np.zeros(4))
-        if (params.follow_the_leader or params.foothold_height == "liftoff" or terrain_map
-                or params.blocked_distance > 0):
+        if (
+            params.follow_the_leader
+            or params.foothold_height == "liftoff"
+            or terrain_map
+            or params.blocked_distance > 0
+        ):
             self.DeclareInitializationDiscreteUpdateEvent(self._calc_record)
             self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._calc_record)
         self.footholds_output = self.DeclareVectorOutputPort(
-            "footholds", 12, timed("footstep_planner")(self._calc_footholds))
+            "footholds", 12, timed("footstep_planner")(self._calc_footholds)
+        )
         self.swing_heights_output = self.DeclareVectorOutputPort(
-            "swing_heights", 4, self._calc_swing_heights)
+            "swing_heights", 4, self._calc_swing_heights
+        )
         self.swing_lift_fractions_output = self.DeclareVectorOutputPort(
-            "swing_lift_fractions", 4, self._calc_swing_lift_fractions)
+            "swing_lift_fractions", 4, self._calc_swing_lift_fractions
+        )
         self.planned_footholds_output = self.DeclareVectorOutputPort(
-            "planned_footholds", 12, self._calc_planned_footholds)
+            "planned_footholds", 12, self._calc_planned_footholds
+        )
         self.touchdown_gate_output = self.DeclareVectorOutputPort(
-            "touchdown_gate", 4, self._calc_touchdown_gate)
+            "touchdown_gate", 4, self._calc_touchdown_gate
+        )
 
     def _calc_record(self, context, state):
         contact = self.contact_input.Eval(context) > 0.5
         before = context.get_discrete_state(self._previous_contact).get_value() > 0.5
         if context.get_time() == 0.0:
             before = np.zeros(4, dtype=bool)  # the initial stance counts as touchdowns
-        points = context.get_discrete_state(self._touchdowns).get_value().reshape(
-            2, self._history, 3).copy()
+        points = (
+            context.get_discrete_state(self._touchdowns)
+            .get_value()
+            .reshape(2, self._history, 3)
+            .copy()
+        )
         feet = self.foot_positions_input.Eval(context).reshape(4, 3)
         for leg in (0, 1):
             if contact[leg] and not before[leg]:
@@ -344,7 +384,8 @@ class FootstepPlanner(LeafSystem):
         state.get_mutable_vector(self._touchdowns).SetFromVector(points.reshape(-1))
         liftoff = context.get_discrete_state(self._liftoff_points).get_value().reshape(4, 3)
         state.get_mutable_vector(self._liftoff_points).SetFromVector(
-            np.where(contact[:, None], feet, liftoff).reshape(12))
+            np.where(contact[:, None], feet, liftoff).reshape(12)
+        )
         state.get_mutable_vector(self._previous_contact).SetFromVector(contact.astype(float))
         if self._params.blocked_distance > 0:
             # A swing that touched down short of its foothold met something it could not
@@ -357,13 +398,17 @@ class FootstepPlanner(LeafSystem):
             state.get_mutable_vector(self._blocked).SetFromVector(blocked.astype(float))
             footholds = self.footholds_output.Eval(context).reshape(4, 3)
             state.get_mutable_vector(self._swing_targets).SetFromVector(
-                np.where(contact[:, None], np.nan, footholds).reshape(-1))
+                np.where(contact[:, None], np.nan, footholds).reshape(-1)
+            )
         if self._terrain(context) is not None:
             # Past LATCH_PROGRESS a swing keeps to its tread: the Raibert point still moves,
             # but the foothold no longer jumps to the next tread and back mid-swing.
             latched = context.get_discrete_state(self._latched_heights).get_value().copy()
-            late = (~contact) & (self.swing_progress_input.Eval(context)
-                                 >= LATCH_PROGRESS) & np.isnan(latched)
+            late = (
+                (~contact)
+                & (self.swing_progress_input.Eval(context) >= LATCH_PROGRESS)
+                & np.isnan(latched)
+            )
             if late.any():
                 latched[late] = self.footholds_output.Eval(context).reshape(4, 3)[late, 2]
             latched[contact] = np.nan
@@ -377,8 +422,7 @@ class FootstepPlanner(LeafSystem):
             ground = terrain.height_at(feet[:, :2])
             above = feet[:, 2] - self._foot_radius - ground
             swing = self.contact_input.Eval(context) < 0.5
-            gate[swing & np.isfinite(above)
-                 & (above > TOUCHDOWN_TOLERANCE)] = 0.0
+            gate[swing & np.isfinite(above) & (above > TOUCHDOWN_TOLERANCE)] = 0.0
         output.SetFromVector(gate)
 
     def _calc_planned_footholds(self, context, output: BasicVector):
@@ -391,9 +435,13 @@ class FootstepPlanner(LeafSystem):
         terrain = self._terrain(context)
         if terrain is not None:
             footholds = adapt_footholds(
-                terrain, footholds, ~stance, radius=SEARCH_RADIUS,
+                terrain,
+                footholds,
+                ~stance,
+                radius=SEARCH_RADIUS,
                 foot_radius=self._foot_radius,
-                latched_heights=context.get_discrete_state(self._latched_heights).get_value())
+                latched_heights=context.get_discrete_state(self._latched_heights).get_value(),
+            )
         footholds[stance] = feet[stance]
         output.SetFromVector(footholds.reshape(12))
 
@@ -403,18 +451,27 @@ class FootstepPlanner(LeafSystem):
         base = self.base_state_input.Eval(context)
         yaw = roll_pitch_yaw(base[0:4])[2]
         contact = self.contact_input.Eval(context)
-        remaining = (1.0 - self.swing_progress_input.Eval(context)) \
-            * self.swing_duration_input.Eval(context)
+        remaining = (
+            1.0 - self.swing_progress_input.Eval(context)
+        ) * self.swing_duration_input.Eval(context)
         feet = self.foot_positions_input.Eval(context).reshape(4, 3)
         footholds = raibert_footholds(
-            p_BH_shoulders=self._p_BS, p_WB=base[4:7], yaw=yaw, v_WB=base[10:13],
-            command=self.command_input.Eval(context), swing_remaining=remaining,
-            stance_duration=self.stance_duration_input.Eval(context), height=self._height,
-            params=self._params, max_step=self._max_step)
+            p_BH_shoulders=self._p_BS,
+            p_WB=base[4:7],
+            yaw=yaw,
+            v_WB=base[10:13],
+            command=self.command_input.Eval(context),
+            swing_remaining=remaining,
+            stance_duration=self.stance_duration_input.Eval(context),
+            height=self._height,
+            params=self._params,
+            max_step=self._max_step,
+        )
         stance = contact > 0.5
         if self._params.foothold_height == "liftoff":
-            footholds[:, 2] = context.get_discrete_state(
-                self._liftoff_points).get_value().reshape(4, 3)[:, 2]
+            footholds[:, 2] = (
+                context.get_discrete_state(self._liftoff_points).get_value().reshape(4, 3)[:, 2]
+            )
         else:
             footholds[:, 2] = feet[stance, 2].mean() if stance.any() else feet[:, 2].min()
         if self._params.follow_the_leader:
@@ -429,11 +486,15 @@ class FootstepPlanner(LeafSystem):
         return terrain if terrain is not None and terrain.known().any() else None
 
     def _follow(self, context, footholds, swing):
-        points = context.get_discrete_state(self._touchdowns).get_value().reshape(
-            2, self._history, 3)
+        points = (
+            context.get_discrete_state(self._touchdowns).get_value().reshape(2, self._history, 3)
+        )
         return follow_the_leader(
-            footholds, {hind: points[front] for hind, front in LEADER_OF.items()},
-            swing, snap_radius=SNAP_RADIUS)
+            footholds,
+            {hind: points[front] for hind, front in LEADER_OF.items()},
+            swing,
+            snap_radius=SNAP_RADIUS,
+        )
 
     def _swing_paths(self, context):
         """(terrain, swing legs, their lift-off points, their footholds), or None without a
@@ -454,8 +515,9 @@ class FootstepPlanner(LeafSystem):
         with a map the swing's lift and apex come from the mapped heights)."""
         if not self._params.blocked_distance > 0:
             return np.zeros(4, dtype=bool)
-        return ((context.get_discrete_state(self._blocked).get_value() > 0.5)
-                & (self.contact_input.Eval(context) < 0.5))
+        return (context.get_discrete_state(self._blocked).get_value() > 0.5) & (
+            self.contact_input.Eval(context) < 0.5
+        )
 
     def _calc_swing_lift_fractions(self, context, output: BasicVector):
         fractions = np.full(4, -1.0)
@@ -471,7 +533,8 @@ class FootstepPlanner(LeafSystem):
             # for a foot against the riser (which must be over the nose before it moves).
             closeness = 1.0 - distance[stepping] / max(near, 1e-9)
             fractions[legs[stepping]] = STEP_LIFT_FRACTION + closeness * (
-                self._params.step_lift_fraction_at_riser - STEP_LIFT_FRACTION)
+                self._params.step_lift_fraction_at_riser - STEP_LIFT_FRACTION
+            )
         output.SetFromVector(fractions)
 
     def _calc_swing_heights(self, context, output: BasicVector):
@@ -479,8 +542,9 @@ class FootstepPlanner(LeafSystem):
         paths = self._swing_paths(context)
         if paths is not None:
             terrain, legs, start, end = paths
-            heights[legs] = path_clearance(terrain, start, end, MAP_CLEARANCE,
-                                           foot_radius=self._foot_radius)
+            heights[legs] = path_clearance(
+                terrain, start, end, MAP_CLEARANCE, foot_radius=self._foot_radius
+            )
             output.SetFromVector(heights)
             return
         if self._params.follow_the_leader:

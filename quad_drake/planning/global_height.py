@@ -42,8 +42,7 @@ class GlobalHeightLine:
 
     def height(self, u) -> np.ndarray:
         """Ground height of the line at u (array or scalar)."""
-        run = np.clip(np.asarray(u, dtype=float) - self.start_u, 0.0,
-                      self.end_u - self.start_u)
+        run = np.clip(np.asarray(u, dtype=float) - self.start_u, 0.0, self.end_u - self.start_u)
         return self.start_height + self.slope * run
 
     def reference(self, xy, height: float, body_length: float):
@@ -74,6 +73,9 @@ def fit_global_height_line(terrain, *, samples: int = 400) -> GlobalHeightLine:
     slope, intercept = np.polyfit(u, z, 1)
     offset = terrain.start_x * math.cos(yaw)  # u of the first riser, from the world origin
     return GlobalHeightLine(
-        start_u=float(u_start + offset), end_u=float(u_end + offset),
-        start_height=float(intercept + slope * u_start), slope=float(slope),
-        yaw_deg=float(terrain.yaw_deg))
+        start_u=float(u_start + offset),
+        end_u=float(u_end + offset),
+        start_height=float(intercept + slope * u_start),
+        slope=float(slope),
+        yaw_deg=float(terrain.yaw_deg),
+    )

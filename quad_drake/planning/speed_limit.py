@@ -93,9 +93,11 @@ class TerrainSpeedLimit(LeafSystem):
         self.command_input = self.DeclareVectorInputPort("command", 3)
         self.base_state_input = self.DeclareVectorInputPort("base_state", 13)
         self.terrain_map_input = self.DeclareAbstractInputPort(
-            "terrain_map", AbstractValue.Make(ElevationMap(TerrainMapParams())))
+            "terrain_map", AbstractValue.Make(ElevationMap(TerrainMapParams()))
+        )
         self.command_output = self.DeclareVectorOutputPort(
-            "command", 3, timed("speed_limit")(self._calc_command))
+            "command", 3, timed("speed_limit")(self._calc_command)
+        )
 
     def _calc_command(self, context, output: BasicVector):
         command = np.array(self.command_input.Eval(context), dtype=float)

@@ -12,9 +12,12 @@ from quad_drake.common.timing import timed
 
 # (button label, key code, command index, direction)
 KEYS = (
-    ("Forward (W)", "KeyW", 0, +1), ("Back (S)", "KeyS", 0, -1),
-    ("Left (A)", "KeyA", 1, +1), ("Right (D)", "KeyD", 1, -1),
-    ("Turn left (Q)", "KeyQ", 2, +1), ("Turn right (E)", "KeyE", 2, -1),
+    ("Forward (W)", "KeyW", 0, +1),
+    ("Back (S)", "KeyS", 0, -1),
+    ("Left (A)", "KeyA", 1, +1),
+    ("Right (D)", "KeyD", 1, -1),
+    ("Turn left (Q)", "KeyQ", 2, +1),
+    ("Turn right (E)", "KeyE", 2, -1),
 )
 STOP = ("Stop (space)", "Space")
 STEPS_PER_MAXIMUM = 10
@@ -45,8 +48,11 @@ class TeleopCommandSource(LeafSystem):
         self._state = self.DeclareDiscreteState(3 + len(KEYS) + 1)
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, timed("command_source")(self._poll))
         self.command_output = self.DeclareVectorOutputPort(
-            "command", 3, self._calc_command,
-            prerequisites_of_calc={self.discrete_state_ticket(self._state)})
+            "command",
+            3,
+            self._calc_command,
+            prerequisites_of_calc={self.discrete_state_ticket(self._state)},
+        )
 
     def _poll(self, context, state):
         values = context.get_discrete_state(self._state).get_value().copy()
@@ -65,7 +71,8 @@ class TeleopCommandSource(LeafSystem):
             command[:] = 0.0
         command = np.clip(command, -self._maximum, self._maximum)
         state.get_mutable_vector(self._state).SetFromVector(
-            np.concatenate([command, np.asarray(clicks, dtype=float)]))
+            np.concatenate([command, np.asarray(clicks, dtype=float)])
+        )
 
     def _calc_command(self, context, output: BasicVector):
         output.SetFromVector(context.get_discrete_state(self._state).get_value()[0:3])

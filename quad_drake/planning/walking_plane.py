@@ -163,8 +163,13 @@ def _unit(vector, name: str) -> np.ndarray:
 # --------------------------------------------------------------------------- plane fit
 
 
-def fit_walking_plane(points, *, up=(0.0, 0.0, 1.0), min_spread: float = DEFAULT_MIN_SPREAD,
-                      max_tilt: float = DEFAULT_MAX_TILT) -> PlaneFit:
+def fit_walking_plane(
+    points,
+    *,
+    up=(0.0, 0.0, 1.0),
+    min_spread: float = DEFAULT_MIN_SPREAD,
+    max_tilt: float = DEFAULT_MAX_TILT,
+) -> PlaneFit:
     """Total-least-squares plane through n >= 3 points (rows of an n x 3 array, any frame).
 
     up: the direction (same frame as the points) the normal is oriented towards; world +z
@@ -246,8 +251,9 @@ def plane_height_at(normal_W, offset_W: float, xy_W) -> float:
     return float((offset_W - u[0] * xy_W[0] - u[1] * xy_W[1]) / u[2])
 
 
-def desired_height_W(normal_W, offset_W: float, xy_W, height: float, *,
-                     along_normal: bool = True) -> float:
+def desired_height_W(
+    normal_W, offset_W: float, xy_W, height: float, *, along_normal: bool = True
+) -> float:
     """World z for a point P at world (x, y) = xy_W[:2] to be ``height`` above the plane
     (world frame): along the normal (default; u . P - offset = height) or vertically."""
     u = _unit(normal_W, "normal_W")
@@ -257,12 +263,14 @@ def desired_height_W(normal_W, offset_W: float, xy_W, height: float, *,
     return float(plane_z + (height / u[2] if along_normal else height))
 
 
-def height_reference_shift(normal_W, offset_W: float, p_WP, height: float, *,
-                           along_normal: bool = True) -> float:
+def height_reference_shift(
+    normal_W, offset_W: float, p_WP, height: float, *, along_normal: bool = True
+) -> float:
     """How far [m] the point P (currently at p_WP, world) must move along world +z to be
     ``height`` above the plane: desired_height_W(...) - p_WP[2]. Positive: rise."""
-    return desired_height_W(normal_W, offset_W, p_WP, height,
-                            along_normal=along_normal) - float(p_WP[2])
+    return desired_height_W(normal_W, offset_W, p_WP, height, along_normal=along_normal) - float(
+        p_WP[2]
+    )
 
 
 # --------------------------------------------------------------------------- pitch / roll
@@ -288,16 +296,21 @@ def pitch_roll_from_normal(normal_Y, *, exact: bool = False) -> PitchRoll:
     if u[2] < 0:
         u = -u
     n = -u  # the paper's orientation: from the body origin towards the plane below it
-    roll = -math.acos(min(1.0, max(-1.0, n[1]))) + math.pi / 2          # eq. 8
+    roll = -math.acos(min(1.0, max(-1.0, n[1]))) + math.pi / 2  # eq. 8
     if exact:
         pitch = math.atan2(u[0], u[2])
     else:
-        pitch = math.acos(min(1.0, max(-1.0, n[0]))) - math.pi / 2      # eq. 7
+        pitch = math.acos(min(1.0, max(-1.0, n[0]))) - math.pi / 2  # eq. 7
     return PitchRoll(pitch, roll)
 
 
-def velocity_heuristics(v_desired_Y, k_vx: float = PAPER_K_VX, k_ox: float = PAPER_K_OX,
-                        k_vy: float = PAPER_K_VY, k_oy: float = PAPER_K_OY) -> PitchRoll:
+def velocity_heuristics(
+    v_desired_Y,
+    k_vx: float = PAPER_K_VX,
+    k_ox: float = PAPER_K_OX,
+    k_vy: float = PAPER_K_VY,
+    k_oy: float = PAPER_K_OY,
+) -> PitchRoll:
     """Section 3.3: (pitch offset, roll offset) [rad] = (k_vx vx_d + k_ox, k_vy vy_d + k_oy)
     for the desired velocity [m/s] in the yaw frame (v_desired_Y[:2]; the operator's
     command [vx, vy, wz] may be passed as is). Added to eq. 7-8's angles (Drake signs)."""
@@ -317,8 +330,12 @@ class PitchRollHeuristics:
     k_oy: float = PAPER_K_OY
 
     def validate(self, prefix: str = "controller.heuristics"):
-        limits = {"k_vx": (1.0, "rad s/m"), "k_vy": (1.0, "rad s/m"),
-                  "k_ox": (0.35, "rad"), "k_oy": (0.35, "rad")}
+        limits = {
+            "k_vx": (1.0, "rad s/m"),
+            "k_vy": (1.0, "rad s/m"),
+            "k_ox": (0.35, "rad"),
+            "k_oy": (0.35, "rad"),
+        }
         for key, (limit, unit) in limits.items():
             value = getattr(self, key)
             if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -326,8 +343,9 @@ class PitchRollHeuristics:
             if not math.isfinite(value):
                 raise ValueError(f"{prefix}.{key}: must be finite, got {value!r}")
             if abs(value) > limit:
-                raise ValueError(f"{prefix}.{key}: |{value}| exceeds {limit} {unit} "
-                                 "(radians, not degrees?)")
+                raise ValueError(
+                    f"{prefix}.{key}: |{value}| exceeds {limit} {unit} (radians, not degrees?)"
+                )
 
     def offsets(self, v_desired_Y) -> PitchRoll:
         """(pitch offset, roll offset) [rad] for the desired velocity in the yaw frame."""
@@ -342,8 +360,9 @@ def record_touchdown(points_W, leg: int, p_WF) -> np.ndarray:
     (a new array; the input is not modified)."""
     points = _as_points(points_W)
     if points.shape[0] != NUM_LEGS:
-        raise ValueError(f"points_W: expected {NUM_LEGS} rows (FR, FL, RR, RL), "
-                         f"got {points.shape[0]}")
+        raise ValueError(
+            f"points_W: expected {NUM_LEGS} rows (FR, FL, RR, RL), got {points.shape[0]}"
+        )
     if isinstance(leg, bool) or int(leg) != leg or not 0 <= leg < NUM_LEGS:
         raise ValueError(f"leg: must be an index in 0..{NUM_LEGS - 1}, got {leg!r}")
     updated = points.copy()
@@ -361,8 +380,9 @@ def update_contact_points(points_W, p_WF, contact, previous_contact=None) -> np.
     Returns a new array."""
     points = _as_points(points_W)
     if points.shape[0] != NUM_LEGS:
-        raise ValueError(f"points_W: expected {NUM_LEGS} rows (FR, FL, RR, RL), "
-                         f"got {points.shape[0]}")
+        raise ValueError(
+            f"points_W: expected {NUM_LEGS} rows (FR, FL, RR, RL), got {points.shape[0]}"
+        )
     feet = np.asarray(p_WF, dtype=float).reshape(NUM_LEGS, 3)
     record = np.asarray(contact).reshape(NUM_LEGS).astype(float) > 0.5
     if previous_contact is not None:
@@ -383,11 +403,19 @@ def contact_points_in_body(points_W, R_WB, p_WB) -> np.ndarray:
 # --------------------------------------------------------------------------- all together
 
 
-def walking_plane_reference(points_W, xy_WP, yaw: float, height: float, *,
-                            v_desired_Y=None, heuristics: PitchRollHeuristics | None = None,
-                            exact: bool = False, along_normal: bool = True,
-                            min_spread: float = DEFAULT_MIN_SPREAD,
-                            max_tilt: float = DEFAULT_MAX_TILT) -> WalkingPlaneReference:
+def walking_plane_reference(
+    points_W,
+    xy_WP,
+    yaw: float,
+    height: float,
+    *,
+    v_desired_Y=None,
+    heuristics: PitchRollHeuristics | None = None,
+    exact: bool = False,
+    along_normal: bool = True,
+    min_spread: float = DEFAULT_MIN_SPREAD,
+    max_tilt: float = DEFAULT_MAX_TILT,
+) -> WalkingPlaneReference:
     """Height, pitch and roll references from the last contact points (world, 4x3).
 
     xy_WP: world (x, y) of the reference point P (base origin or COM; extra entries are

@@ -31,8 +31,8 @@ def add_robot_to_plant(plant, scene_graph, robot, *, friction: float):
             properties.UpdateProperty("material", "coulomb_friction", coulomb)
         else:
             properties.AddProperty("material", "coulomb_friction", coulomb)
-        scene_graph.AssignRole(plant.get_source_id(), geometry_id, properties,
-                               RoleAssign.kReplace)
+        scene_graph.AssignRole(plant.get_source_id(), geometry_id, properties, RoleAssign.kReplace)
     scene_graph.collision_filter_manager().Apply(
-        CollisionFilterDeclaration().ExcludeWithin(GeometrySet(geometry_ids)))
+        CollisionFilterDeclaration().ExcludeWithin(GeometrySet(geometry_ids))
+    )
     return instance

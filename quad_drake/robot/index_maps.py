@@ -8,8 +8,8 @@ keeps URDF order), so every map below is built from joint names, never assumed.
 """
 
 import numpy as np
-from pydrake.math import RotationMatrix
 from pydrake.common.eigen_geometry import Quaternion
+from pydrake.math import RotationMatrix
 
 
 class IndexMaps:
@@ -37,7 +37,8 @@ class IndexMaps:
             for index in plant.GetJointActuatorIndices(model_instance)
         ]
         self.actuator_from_project = np.array(
-            [robot.joint_names.index(name) for name in actuated_joint_names])
+            [robot.joint_names.index(name) for name in actuated_joint_names]
+        )
         self.nq = plant.num_positions()
         self.nv = plant.num_velocities()
         self.pinocchio_nq = model.nq
@@ -48,7 +49,7 @@ class IndexMaps:
     def base_pose(self, q_drake):
         """(quaternion wxyz, p_WB) of the floating base from Drake's q."""
         start = self.drake_q_base
-        return q_drake[start:start + 4], q_drake[start + 4:start + 7]
+        return q_drake[start : start + 4], q_drake[start + 4 : start + 7]
 
     def joint_positions(self, q_drake):
         """Project-order joint positions of Drake's q (or of N rows of q, N x 12)."""
@@ -65,8 +66,8 @@ class IndexMaps:
         R_WB = RotationMatrix(Quaternion(quaternion_wxyz / np.linalg.norm(quaternion_wxyz)))
         R_BW = R_WB.inverse().matrix()
         start = self.drake_v_base
-        w_WB_W = v_drake[start:start + 3]
-        v_WB_W = v_drake[start + 3:start + 6]
+        w_WB_W = v_drake[start : start + 3]
+        v_WB_W = v_drake[start + 3 : start + 6]
         q = np.zeros(self.pinocchio_nq)
         q[0:3] = p_WB
         q[3:6] = quaternion_wxyz[1:4]
@@ -84,12 +85,12 @@ class IndexMaps:
         R_WB = RotationMatrix(Quaternion(quaternion_wxyz / np.linalg.norm(quaternion_wxyz)))
         q = np.zeros(self.nq)
         v = np.zeros(self.nv)
-        q[self.drake_q_base:self.drake_q_base + 4] = quaternion_wxyz
-        q[self.drake_q_base + 4:self.drake_q_base + 7] = q_pinocchio[0:3]
+        q[self.drake_q_base : self.drake_q_base + 4] = quaternion_wxyz
+        q[self.drake_q_base + 4 : self.drake_q_base + 7] = q_pinocchio[0:3]
         q[self.drake_q_joints] = q_pinocchio[self.pinocchio_q_joints]
         start = self.drake_v_base
-        v[start:start + 3] = R_WB.matrix() @ v_pinocchio[3:6]
-        v[start + 3:start + 6] = R_WB.matrix() @ v_pinocchio[0:3]
+        v[start : start + 3] = R_WB.matrix() @ v_pinocchio[3:6]
+        v[start + 3 : start + 6] = R_WB.matrix() @ v_pinocchio[0:3]
         v[self.drake_v_joints] = v_pinocchio[self.pinocchio_v_joints]
         return q, v
 
@@ -97,10 +98,11 @@ class IndexMaps:
         """T with v_drake = T @ v_pinocchio at this configuration (nv x nv)."""
         quaternion_wxyz, _ = self.base_pose(q_drake)
         R_WB = RotationMatrix(
-            Quaternion(quaternion_wxyz / np.linalg.norm(quaternion_wxyz))).matrix()
+            Quaternion(quaternion_wxyz / np.linalg.norm(quaternion_wxyz))
+        ).matrix()
         T = np.zeros((self.nv, self.pinocchio_nv))
         start = self.drake_v_base
-        T[start:start + 3, 3:6] = R_WB
-        T[start + 3:start + 6, 0:3] = R_WB
+        T[start : start + 3, 3:6] = R_WB
+        T[start + 3 : start + 6, 0:3] = R_WB
         T[self.drake_v_joints, self.pinocchio_v_joints] = 1.0
         return T

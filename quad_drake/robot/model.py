@@ -73,9 +73,7 @@ class Robot:
         self.srdf_path = MODELS_DIR / self.name / f"{self.name}.srdf"
         self.package_xml_path = MODELS_DIR / "package.xml"
         self.leg_names = LEG_NAMES
-        self.joint_names = tuple(
-            f"{leg}_{kind}_joint" for leg in LEG_NAMES for kind in JOINT_KINDS
-        )
+        self.joint_names = tuple(f"{leg}_{kind}_joint" for leg in LEG_NAMES for kind in JOINT_KINDS)
         self.foot_frame_names = tuple(f"{leg}_foot" for leg in LEG_NAMES)
         self._urdf = ET.parse(self.urdf_path).getroot()
         joints = {joint.get("name"): joint for joint in self._urdf.findall("joint")}
@@ -84,7 +82,8 @@ class Robot:
         self.trunk_body_name = joints[self.joint_names[0]].find("parent").get("link")
         children = {joint.find("child").get("link") for joint in joints.values()}
         roots = [
-            link.get("name") for link in self._urdf.findall("link")
+            link.get("name")
+            for link in self._urdf.findall("link")
             if link.get("name") not in children
         ]
         (self.floating_body_name,) = roots
@@ -100,7 +99,8 @@ class Robot:
         self.joint_lower_limits = np.array(model.lowerPositionLimit)[q_indices]
         self.joint_upper_limits = np.array(model.upperPositionLimit)[q_indices]
         foot_link = next(
-            link for link in self._urdf.findall("link")
+            link
+            for link in self._urdf.findall("link")
             if link.get("name") == self.foot_frame_names[0]
         )
         self.foot_radius = float(foot_link.find("collision/geometry/sphere").get("radius"))
@@ -127,8 +127,9 @@ class Robot:
 
         model = self.pinocchio_model
         data = model.createData()
-        pinocchio.ccrba(model, data, self.pinocchio_q(self.nominal_joint_positions),
-                        np.zeros(model.nv))
+        pinocchio.ccrba(
+            model, data, self.pinocchio_q(self.nominal_joint_positions), np.zeros(model.nv)
+        )
         return np.array(data.Ig.inertia)
 
     @functools.cached_property
@@ -138,8 +139,9 @@ class Robot:
 
         model = self.pinocchio_model
         data = model.createData()
-        return np.array(pinocchio.centerOfMass(
-            model, data, self.pinocchio_q(self.nominal_joint_positions)))
+        return np.array(
+            pinocchio.centerOfMass(model, data, self.pinocchio_q(self.nominal_joint_positions))
+        )
 
     @functools.cached_property
     def pinocchio_q_joints(self) -> np.ndarray:
@@ -194,8 +196,10 @@ class Robot:
             xyz = element.get("xyz", "0 0 0") if element is not None else "0 0 0"
             rpy = element.get("rpy", "0 0 0") if element is not None else "0 0 0"
             if any(abs(float(value)) > 1e-12 for value in rpy.split()):
-                raise ValueError(f"{self.name}: joint {joint_name} has a rotated origin; "
-                                 "the analytic leg kinematics assume aligned frames")
+                raise ValueError(
+                    f"{self.name}: joint {joint_name} has a rotated origin; "
+                    "the analytic leg kinematics assume aligned frames"
+                )
             return np.array([float(value) for value in xyz.split()])
 
         def axis(joint_name):
@@ -203,7 +207,8 @@ class Robot:
 
         hip, thigh, calf = (f"{leg}_{kind}_joint" for kind in JOINT_KINDS)
         foot_joint = next(
-            name for name, joint in joints.items()
+            name
+            for name, joint in joints.items()
             if joint.find("child").get("link") == f"{leg}_foot"
         )
         p_hip_thigh, p_thigh_calf, p_calf_foot = origin(thigh), origin(calf), origin(foot_joint)
@@ -211,12 +216,16 @@ class Robot:
         for joint_name, expected_axis in expected:
             if not np.allclose(axis(joint_name), expected_axis):
                 raise ValueError(f"{self.name}: joint {joint_name} axis is not {expected_axis}")
-        for offset, what in ((p_hip_thigh[[0, 2]], "hip->thigh x/z"),
-                             (p_thigh_calf[:2], "thigh->calf x/y"),
-                             (p_calf_foot[:2], "calf->foot x/y")):
+        for offset, what in (
+            (p_hip_thigh[[0, 2]], "hip->thigh x/z"),
+            (p_thigh_calf[:2], "thigh->calf x/y"),
+            (p_calf_foot[:2], "calf->foot x/y"),
+        ):
             if np.any(np.abs(offset) > 1e-9):
-                raise ValueError(f"{self.name}: leg {leg} has a {what} offset the analytic "
-                                 "leg kinematics do not model")
+                raise ValueError(
+                    f"{self.name}: leg {leg} has a {what} offset the analytic "
+                    "leg kinematics do not model"
+                )
         return LegGeometry(
             p_BH=origin(hip),
             thigh_offset_y=float(p_hip_thigh[1]),
@@ -227,11 +236,13 @@ class Robot:
     def _standing_posture_from_srdf(self) -> np.ndarray:
         root = ET.parse(self.srdf_path).getroot()
         state = next(
-            element for element in root.findall("group_state")
-            if element.get("name") == "standing"
+            element for element in root.findall("group_state") if element.get("name") == "standing"
         )
-        values = {joint.get("name"): float(joint.get("value").split()[0])
-                  for joint in state.findall("joint") if joint.get("name") != "root_joint"}
+        values = {
+            joint.get("name"): float(joint.get("value").split()[0])
+            for joint in state.findall("joint")
+            if joint.get("name") != "root_joint"
+        }
         return np.array([values[name] for name in self.joint_names])
 
     def _base_height_on_flat(self, joint_positions) -> float:

@@ -15,7 +15,6 @@ return, +inf) with probability dropout.
 
 import dataclasses
 import math
-import typing
 
 import numpy as np
 from pydrake.common import RandomDistribution
@@ -47,7 +46,7 @@ class DepthCameraParams:
     height: int = 48
     fov_y_deg: float = 70.0
     rate_hz: float = 10.0
-    mount_xyz: typing.List[float] = dataclasses.field(default_factory=lambda: [0.27, 0.0, 0.03])
+    mount_xyz: list[float] = dataclasses.field(default_factory=lambda: [0.27, 0.0, 0.03])
     pitch_down_deg: float = 60.0
     min_depth: float = 0.1
     max_depth: float = 3.0
@@ -77,19 +76,26 @@ class DepthCameraParams:
         """Camera pose in the trunk frame B. Drake's camera frame: x right, y down, z along
         the optical axis; here z points forward and pitch_down_deg below the trunk's x."""
         pitch = math.radians(self.pitch_down_deg)
-        return RigidTransform(RollPitchYaw(-math.pi / 2 - pitch, 0.0, -math.pi / 2),
-                              np.asarray(self.mount_xyz, dtype=float))
+        return RigidTransform(
+            RollPitchYaw(-math.pi / 2 - pitch, 0.0, -math.pi / 2),
+            np.asarray(self.mount_xyz, dtype=float),
+        )
 
     def camera_info(self) -> CameraInfo:
-        return CameraInfo(width=self.width, height=self.height,
-                          fov_y=math.radians(self.fov_y_deg))
+        return CameraInfo(width=self.width, height=self.height, fov_y=math.radians(self.fov_y_deg))
 
     def rays_C(self) -> np.ndarray:
         """Per pixel (height x width x 3) the camera-frame point at unit depth."""
         info = self.camera_info()
         u, v = np.meshgrid(np.arange(self.width), np.arange(self.height))
-        return np.stack([(u - info.center_x()) / info.focal_x(),
-                         (v - info.center_y()) / info.focal_y(), np.ones(u.shape)], axis=-1)
+        return np.stack(
+            [
+                (u - info.center_x()) / info.focal_x(),
+                (v - info.center_y()) / info.focal_y(),
+                np.ones(u.shape),
+            ],
+            axis=-1,
+        )
 
 
 class DepthNoise(LeafSystem):
@@ -112,17 +118,21 @@ class DepthNoise(LeafSystem):
         self._params = params
         pixels = params.width * params.height
         self.depth_input = self.DeclareAbstractInputPort(
-            "depth_image", Value(ImageDepth32F(params.width, params.height)))
+            "depth_image", Value(ImageDepth32F(params.width, params.height))
+        )
         self.gaussian_input = self.DeclareVectorInputPort("gaussian", pixels)
         self.uniform_input = self.DeclareVectorInputPort("uniform", pixels)
         self.depth_output = self.DeclareAbstractOutputPort(
-            "depth_image", lambda: Value(ImageDepth32F(params.width, params.height)),
-            self._calc_depth)
+            "depth_image",
+            lambda: Value(ImageDepth32F(params.width, params.height)),
+            self._calc_depth,
+        )
 
     def _calc_depth(self, context, output):
         params = self._params
         depth = np.array(self.depth_input.Eval(context).data, dtype=float).reshape(
-            params.height, params.width)
+            params.height, params.width
+        )
         gaussian = self.gaussian_input.Eval(context).reshape(params.height, params.width)
         uniform = self.uniform_input.Eval(context).reshape(params.height, params.width)
         valid = np.isfinite(depth) & (depth >= params.min_depth) & (depth <= params.max_depth)
@@ -137,19 +147,27 @@ def add_depth_camera(builder, *, plant, scene_graph, body, params: DepthCameraPa
     Returns the DepthNoise system (its depth_image output is the sensor's reading)."""
     if not scene_graph.HasRenderer(RENDERER):
         scene_graph.AddRenderer(RENDERER, MakeRenderEngineVtk(RenderEngineVtkParams()))
-    core = RenderCameraCore(RENDERER, params.camera_info(), ClippingRange(0.05, 10.0),
-                            RigidTransform())
+    core = RenderCameraCore(
+        RENDERER, params.camera_info(), ClippingRange(0.05, 10.0), RigidTransform()
+    )
     camera = DepthRenderCamera(core, DepthRange(params.min_depth, params.max_depth))
-    sensor = RgbdSensor(parent_id=plant.GetBodyFrameIdOrThrow(body.index()),
-                        X_PB=params.X_BC(), depth_camera=camera, show_window=False)
-    discrete = builder.AddSystem(RgbdSensorDiscrete(sensor=sensor, period=1.0 / params.rate_hz,
-                                                    render_label_image=False))
+    sensor = RgbdSensor(
+        parent_id=plant.GetBodyFrameIdOrThrow(body.index()),
+        X_PB=params.X_BC(),
+        depth_camera=camera,
+        show_window=False,
+    )
+    discrete = builder.AddSystem(
+        RgbdSensorDiscrete(sensor=sensor, period=1.0 / params.rate_hz, render_label_image=False)
+    )
     discrete.set_name("depth_camera")
     builder.Connect(scene_graph.get_query_output_port(), discrete.query_object_input_port())
     noise = builder.AddSystem(DepthNoise(params=params))
     pixels = params.width * params.height
-    for name, distribution in (("gaussian", RandomDistribution.kGaussian),
-                               ("uniform", RandomDistribution.kUniform)):
+    for name, distribution in (
+        ("gaussian", RandomDistribution.kGaussian),
+        ("uniform", RandomDistribution.kUniform),
+    ):
         source = builder.AddSystem(RandomSource(distribution, pixels, 1.0 / params.rate_hz))
         source.set_name(f"depth_{name}_source")
         builder.Connect(source.get_output_port(), noise.GetInputPort(name))

@@ -43,13 +43,16 @@ class FootForceSensors(LeafSystem):
         super().__init__()
         self.set_name("foot_force_sensors")
         self._params = params
-        self._foot_bodies = [plant.GetBodyByName(name, model_instance).index()
-                             for name in robot.foot_frame_names]
+        self._foot_bodies = [
+            plant.GetBodyByName(name, model_instance).index() for name in robot.foot_frame_names
+        ]
         self.contact_results_input = self.DeclareAbstractInputPort(
-            "contact_results", Value(ContactResults()))
+            "contact_results", Value(ContactResults())
+        )
         self.noise_input = self.DeclareVectorInputPort("noise", 4)
         self.foot_forces_output = self.DeclareVectorOutputPort(
-            "foot_forces", 4, timed("foot_force_sensors")(self._calc_foot_forces))
+            "foot_forces", 4, timed("foot_force_sensors")(self._calc_foot_forces)
+        )
 
     def _calc_foot_forces(self, context, output: BasicVector):
         contacts = self.contact_results_input.Eval(context)
@@ -71,8 +74,9 @@ def add_foot_force_sensors(builder, *, plant, model_instance, robot, params, sam
     from pydrake.common import RandomDistribution
     from pydrake.systems.primitives import RandomSource
 
-    sensors = builder.AddSystem(FootForceSensors(plant=plant, model_instance=model_instance,
-                                                 robot=robot, params=params))
+    sensors = builder.AddSystem(
+        FootForceSensors(plant=plant, model_instance=model_instance, robot=robot, params=params)
+    )
     noise = builder.AddSystem(RandomSource(RandomDistribution.kGaussian, 4, sample_period))
     noise.set_name("foot_force_noise_source")
     builder.Connect(plant.get_contact_results_output_port(), sensors.contact_results_input)

@@ -8,7 +8,6 @@ rotation for the attitude output. Defaults are of the order of a MEMS IMU at 500
 """
 
 import dataclasses
-import typing
 
 import numpy as np
 from pydrake.common.eigen_geometry import Quaternion
@@ -27,7 +26,7 @@ class ImuParams:
 
     accelerometer_noise: float = 0.05
     gyroscope_noise: float = 0.005
-    gyroscope_bias: typing.List[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0, 0.0])
+    gyroscope_bias: list[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0, 0.0])
     attitude_noise: float = 0.003
     sample_period: float = 0.002
 
@@ -68,17 +67,20 @@ class ImuNoise(LeafSystem):
         self._index_maps = index_maps
         self._params = params
         self.ideal_acceleration_input = self.DeclareVectorInputPort("ideal_acceleration", 3)
-        self.ideal_angular_velocity_input = self.DeclareVectorInputPort(
-            "ideal_angular_velocity", 3)
+        self.ideal_angular_velocity_input = self.DeclareVectorInputPort("ideal_angular_velocity", 3)
         self.plant_state_input = self.DeclareVectorInputPort(
-            "plant_state", index_maps.nq + index_maps.nv)
+            "plant_state", index_maps.nq + index_maps.nv
+        )
         self.noise_input = self.DeclareVectorInputPort("noise", NOISE_CHANNELS)
         self.orientation_output = self.DeclareVectorOutputPort(
-            "orientation", 4, timed("imu")(self._calc_orientation))
+            "orientation", 4, timed("imu")(self._calc_orientation)
+        )
         self.angular_velocity_output = self.DeclareVectorOutputPort(
-            "angular_velocity", 3, self._calc_angular_velocity)
+            "angular_velocity", 3, self._calc_angular_velocity
+        )
         self.acceleration_output = self.DeclareVectorOutputPort(
-            "acceleration", 3, self._calc_acceleration)
+            "acceleration", 3, self._calc_acceleration
+        )
 
     def _calc_orientation(self, context, output: BasicVector):
         x = self.plant_state_input.Eval(context)
@@ -90,14 +92,17 @@ class ImuNoise(LeafSystem):
 
     def _calc_angular_velocity(self, context, output: BasicVector):
         noise = self.noise_input.Eval(context)[3:6]
-        output.SetFromVector(self.ideal_angular_velocity_input.Eval(context)
-                             + np.asarray(self._params.gyroscope_bias)
-                             + self._params.gyroscope_noise * noise)
+        output.SetFromVector(
+            self.ideal_angular_velocity_input.Eval(context)
+            + np.asarray(self._params.gyroscope_bias)
+            + self._params.gyroscope_noise * noise
+        )
 
     def _calc_acceleration(self, context, output: BasicVector):
         noise = self.noise_input.Eval(context)[0:3]
-        output.SetFromVector(self.ideal_acceleration_input.Eval(context)
-                             + self._params.accelerometer_noise * noise)
+        output.SetFromVector(
+            self.ideal_acceleration_input.Eval(context) + self._params.accelerometer_noise * noise
+        )
 
 
 def add_imu(builder, *, plant, robot, index_maps, params: ImuParams):
@@ -109,18 +114,24 @@ def add_imu(builder, *, plant, robot, index_maps, params: ImuParams):
 
     body = plant.GetBodyByName(robot.trunk_body_name)
     X_BS = RigidTransform()  # the URDF's imu_link is at the trunk origin, axes aligned
-    accelerometer = builder.AddSystem(Accelerometer(body, X_BS, plant.gravity_field().gravity_vector()))
+    accelerometer = builder.AddSystem(
+        Accelerometer(body, X_BS, plant.gravity_field().gravity_vector())
+    )
     accelerometer.set_name("accelerometer")
     gyroscope = builder.AddSystem(Gyroscope(body, X_BS))
     gyroscope.set_name("gyroscope")
     for sensor in (accelerometer, gyroscope):
         builder.Connect(plant.get_body_poses_output_port(), sensor.get_body_poses_input_port())
-        builder.Connect(plant.get_body_spatial_velocities_output_port(),
-                        sensor.get_body_velocities_input_port())
-    builder.Connect(plant.get_body_spatial_accelerations_output_port(),
-                    accelerometer.get_body_accelerations_input_port())
-    noise = builder.AddSystem(RandomSource(RandomDistribution.kGaussian, NOISE_CHANNELS,
-                                           params.sample_period))
+        builder.Connect(
+            plant.get_body_spatial_velocities_output_port(), sensor.get_body_velocities_input_port()
+        )
+    builder.Connect(
+        plant.get_body_spatial_accelerations_output_port(),
+        accelerometer.get_body_accelerations_input_port(),
+    )
+    noise = builder.AddSystem(
+        RandomSource(RandomDistribution.kGaussian, NOISE_CHANNELS, params.sample_period)
+    )
     noise.set_name("imu_noise_source")
     imu = builder.AddSystem(ImuNoise(index_maps=index_maps, params=params))
     builder.Connect(accelerometer.get_measurement_output_port(), imu.ideal_acceleration_input)

@@ -42,11 +42,14 @@ class JointEncoders(LeafSystem):
         self._index_maps = index_maps
         self._resolution = params.resolution
         self.plant_state_input = self.DeclareVectorInputPort(
-            "plant_state", index_maps.nq + index_maps.nv)
+            "plant_state", index_maps.nq + index_maps.nv
+        )
         self.joint_positions_output = self.DeclareVectorOutputPort(
-            "joint_positions", 12, timed("joint_encoders")(self._calc_joint_positions))
+            "joint_positions", 12, timed("joint_encoders")(self._calc_joint_positions)
+        )
         self.joint_velocities_output = self.DeclareVectorOutputPort(
-            "joint_velocities", 12, self._calc_joint_velocities)
+            "joint_velocities", 12, self._calc_joint_velocities
+        )
 
     def _calc_joint_positions(self, context, output: BasicVector):
         x = self.plant_state_input.Eval(context)
@@ -57,4 +60,4 @@ class JointEncoders(LeafSystem):
 
     def _calc_joint_velocities(self, context, output: BasicVector):
         x = self.plant_state_input.Eval(context)
-        output.SetFromVector(self._index_maps.joint_velocities(x[self._index_maps.nq:]))
+        output.SetFromVector(self._index_maps.joint_velocities(x[self._index_maps.nq :]))

@@ -71,8 +71,9 @@ class _Plant:
     index_maps: IndexMaps
 
 
-def make_diagram(scenario: Scenario, *, meshcat: Meshcat | None = None,
-                 log_period: float = 0.01) -> SimulationDiagram:
+def make_diagram(
+    scenario: Scenario, *, meshcat: Meshcat | None = None, log_period: float = 0.01
+) -> SimulationDiagram:
     """Builds the scenario's Diagram. The steps add their systems in this order, which is
     also the order Diagram.SetRandomContext draws the sensors' noise in."""
     builder = DiagramBuilder()
@@ -96,18 +97,29 @@ def make_diagram(scenario: Scenario, *, meshcat: Meshcat | None = None,
     # Add the fall monitor (on the plant's ground truth).
     fall_monitor = _add_fall_monitor(builder, scenario, plant)
     # Add the loggers the report and --logs read.
-    state_logger, loggers = _add_loggers(builder, controller_config, plant, sources,
-                                         drivers, controller, log_period)
+    state_logger, loggers = _add_loggers(
+        builder, controller_config, plant, sources, drivers, controller, log_period
+    )
     # Add the visualisation: the terrain-map overlay and the Meshcat visualizer.
-    visualizer = _add_visualization(builder, scenario, controller_config, plant, controller,
-                                    meshcat)
+    visualizer = _add_visualization(
+        builder, scenario, controller_config, plant, controller, meshcat
+    )
     diagram = builder.Build()
     diagram.set_name("quad_drake_sim")
     return SimulationDiagram(
-        diagram=diagram, plant=plant.plant, scene_graph=plant.scene_graph,
-        model_instance=plant.model_instance, robot=plant.robot, index_maps=plant.index_maps,
-        terrain=scenario.terrain, state_logger=state_logger, fall_monitor=fall_monitor,
-        controller=controller, visualizer=visualizer, loggers=loggers)
+        diagram=diagram,
+        plant=plant.plant,
+        scene_graph=plant.scene_graph,
+        model_instance=plant.model_instance,
+        robot=plant.robot,
+        index_maps=plant.index_maps,
+        terrain=scenario.terrain,
+        state_logger=state_logger,
+        fall_monitor=fall_monitor,
+        controller=controller,
+        visualizer=visualizer,
+        loggers=loggers,
+    )
 
 
 def _add_plant(builder, scenario: Scenario) -> _Plant:
@@ -116,21 +128,37 @@ def _add_plant(builder, scenario: Scenario) -> _Plant:
     instance = add_robot_to_plant(plant, scene_graph, robot, friction=scenario.friction)
     scenario.terrain.add_to_plant(plant, scenario.friction)
     plant.Finalize()
-    return _Plant(plant=plant, scene_graph=scene_graph, model_instance=instance, robot=robot,
-                  index_maps=IndexMaps(robot=robot, plant=plant, model_instance=instance))
+    return _Plant(
+        plant=plant,
+        scene_graph=scene_graph,
+        model_instance=instance,
+        robot=robot,
+        index_maps=IndexMaps(robot=robot, plant=plant, model_instance=instance),
+    )
 
 
 def _add_sensors(builder, scenario: Scenario, plant: _Plant) -> dict:
     """{controller input name: output port} of the encoders, IMU and foot force sensors,
     and the plant's state (for the ground-truth estimator)."""
     encoders = builder.AddSystem(
-        JointEncoders(index_maps=plant.index_maps, params=scenario.sensors.encoders))
+        JointEncoders(index_maps=plant.index_maps, params=scenario.sensors.encoders)
+    )
     builder.Connect(plant.plant.get_state_output_port(), encoders.plant_state_input)
-    imu = add_imu(builder, plant=plant.plant, robot=plant.robot, index_maps=plant.index_maps,
-                  params=scenario.sensors.imu)
+    imu = add_imu(
+        builder,
+        plant=plant.plant,
+        robot=plant.robot,
+        index_maps=plant.index_maps,
+        params=scenario.sensors.imu,
+    )
     foot_forces = add_foot_force_sensors(
-        builder, plant=plant.plant, model_instance=plant.model_instance, robot=plant.robot,
-        params=scenario.sensors.foot_force, sample_period=scenario.sensors.imu.sample_period)
+        builder,
+        plant=plant.plant,
+        model_instance=plant.model_instance,
+        robot=plant.robot,
+        params=scenario.sensors.foot_force,
+        sample_period=scenario.sensors.imu.sample_period,
+    )
     return {
         "joint_positions": encoders.joint_positions_output,
         "joint_velocities": encoders.joint_velocities_output,
@@ -156,12 +184,19 @@ def _add_command_source(builder, scenario: Scenario, meshcat):
 def _add_controller(builder, scenario: Scenario, config: ControllerConfig, plant: _Plant):
     ground_truth = None
     if config.estimator == "ground_truth":
-        ground_truth = GroundTruthEstimator(plant=plant.plant, model_instance=plant.model_instance,
-                                            robot=plant.robot)
-    return builder.AddSystem(make_controller_diagram(
-        robot=plant.robot, config=config, start=_start_on_map(scenario, plant.robot),
-        global_height_line=_global_height_line(scenario, config),
-        ground_truth_estimator=ground_truth, camera=scenario.sensors.depth_camera))
+        ground_truth = GroundTruthEstimator(
+            plant=plant.plant, model_instance=plant.model_instance, robot=plant.robot
+        )
+    return builder.AddSystem(
+        make_controller_diagram(
+            robot=plant.robot,
+            config=config,
+            start=_start_on_map(scenario, plant.robot),
+            global_height_line=_global_height_line(scenario, config),
+            ground_truth_estimator=ground_truth,
+            camera=scenario.sensors.depth_camera,
+        )
+    )
 
 
 def _perceives(config: ControllerConfig) -> bool:
@@ -172,9 +207,12 @@ def _perceives(config: ControllerConfig) -> bool:
 def _add_depth_camera(builder, scenario: Scenario, plant: _Plant):
     """The head depth camera's depth image output port."""
     camera = add_depth_camera(
-        builder, plant=plant.plant, scene_graph=plant.scene_graph,
+        builder,
+        plant=plant.plant,
+        scene_graph=plant.scene_graph,
         body=plant.plant.GetBodyByName(plant.robot.floating_body_name, plant.model_instance),
-        params=scenario.sensors.depth_camera)
+        params=scenario.sensors.depth_camera,
+    )
     return camera.depth_output
 
 
@@ -185,36 +223,61 @@ def _connect_controller_inputs(builder, controller, sources: dict):
 
 
 def _add_motor_drivers(builder, scenario: Scenario, plant: _Plant, controller):
-    drivers = builder.AddSystem(MotorDrivers(robot=plant.robot, index_maps=plant.index_maps,
-                                             config=scenario.actuators))
+    drivers = builder.AddSystem(
+        MotorDrivers(robot=plant.robot, index_maps=plant.index_maps, config=scenario.actuators)
+    )
     builder.Connect(controller.GetOutputPort("motor_command"), drivers.motor_command_input)
     builder.Connect(plant.plant.get_state_output_port(), drivers.plant_state_input)
-    builder.Connect(drivers.actuation_output,
-                    plant.plant.get_actuation_input_port(plant.model_instance))
+    builder.Connect(
+        drivers.actuation_output, plant.plant.get_actuation_input_port(plant.model_instance)
+    )
     return drivers
 
 
 def _add_fall_monitor(builder, scenario: Scenario, plant: _Plant) -> FallMonitor:
-    fall_monitor = builder.AddSystem(FallMonitor(
-        plant=plant.plant, model_instance=plant.model_instance, index_maps=plant.index_maps,
-        terrain=scenario.terrain, criteria=scenario.fall))
+    fall_monitor = builder.AddSystem(
+        FallMonitor(
+            plant=plant.plant,
+            model_instance=plant.model_instance,
+            index_maps=plant.index_maps,
+            terrain=scenario.terrain,
+            criteria=scenario.fall,
+        )
+    )
     builder.Connect(plant.plant.get_state_output_port(), fall_monitor.plant_state_input)
-    builder.Connect(plant.plant.get_contact_results_output_port(),
-                    fall_monitor.contact_results_input)
+    builder.Connect(
+        plant.plant.get_contact_results_output_port(), fall_monitor.contact_results_input
+    )
     return fall_monitor
 
 
-def _add_loggers(builder, config: ControllerConfig, plant: _Plant, sources: dict, drivers,
-                 controller, log_period: float):
+def _add_loggers(
+    builder,
+    config: ControllerConfig,
+    plant: _Plant,
+    sources: dict,
+    drivers,
+    controller,
+    log_period: float,
+):
     """(the plant state's logger, {name: logger} of the other signals)."""
     state_logger = LogVectorOutput(plant.plant.get_state_output_port(), builder, log_period)
     state_logger.set_name("state_logger")
-    loggers = {"command": LogVectorOutput(sources["command"], builder, log_period),
-               "foot_forces": LogVectorOutput(sources["foot_forces"], builder, log_period),
-               "actuation": LogVectorOutput(drivers.actuation_output, builder, log_period)}
+    loggers = {
+        "command": LogVectorOutput(sources["command"], builder, log_period),
+        "foot_forces": LogVectorOutput(sources["foot_forces"], builder, log_period),
+        "actuation": LogVectorOutput(drivers.actuation_output, builder, log_period),
+    }
     if config.mode == "locomotion":
-        names = ["reference_trajectory", "estimated_base_state", "mpc_statistics",
-                 "planned_contact", "swing_progress", "detected_contact", "footholds"]
+        names = [
+            "reference_trajectory",
+            "estimated_base_state",
+            "mpc_statistics",
+            "planned_contact",
+            "swing_progress",
+            "detected_contact",
+            "footholds",
+        ]
         if config.wbic:
             names.append("wbic_statistics")
         if config.mass.enabled:
@@ -226,8 +289,9 @@ def _add_loggers(builder, config: ControllerConfig, plant: _Plant, sources: dict
     return state_logger, loggers
 
 
-def _add_visualization(builder, scenario: Scenario, config: ControllerConfig, plant: _Plant,
-                       controller, meshcat):
+def _add_visualization(
+    builder, scenario: Scenario, config: ControllerConfig, plant: _Plant, controller, meshcat
+):
     """The Meshcat visualizer (None without Meshcat), after the terrain-map overlay where
     the controller perceives."""
     if meshcat is None:
@@ -236,27 +300,37 @@ def _add_visualization(builder, scenario: Scenario, config: ControllerConfig, pl
         overlay = builder.AddSystem(TerrainMapVisualizer(meshcat=meshcat))
         builder.Connect(controller.GetOutputPort("terrain_map"), overlay.terrain_map_input)
         builder.Connect(controller.GetOutputPort("footholds"), overlay.footholds_input)
-        builder.Connect(controller.GetOutputPort("planned_footholds"),
-                        overlay.planned_footholds_input)
+        builder.Connect(
+            controller.GetOutputPort("planned_footholds"), overlay.planned_footholds_input
+        )
         builder.Connect(controller.GetOutputPort("walking_plane"), overlay.walking_plane_input)
     return MeshcatVisualizer.AddToBuilder(
-        builder, plant.scene_graph, meshcat,
-        MeshcatVisualizerParams(publish_period=scenario.visualization.publish_period,
-                                role=Role.kIllustration))
+        builder,
+        plant.scene_graph,
+        meshcat,
+        MeshcatVisualizerParams(
+            publish_period=scenario.visualization.publish_period, role=Role.kIllustration
+        ),
+    )
 
 
 def load_heuristics(heuristics_file: str, *, robot_name: str) -> PitchRollHeuristics:
     """The identified velocity heuristics: "robot" = models/<robot>/heuristics.yaml (written
     by apps/identify_heuristics.py --write-model), else the file at that path."""
-    path = (MODELS_DIR / robot_name / "heuristics.yaml" if heuristics_file == "robot"
-            else Path(heuristics_file))
+    path = (
+        MODELS_DIR / robot_name / "heuristics.yaml"
+        if heuristics_file == "robot"
+        else Path(heuristics_file)
+    )
     if not path.is_absolute() and not path.exists():
         path = MODELS_DIR.parent / path  # relative to the project, from anywhere
     if not path.exists():
-        raise ConfigError(f"controller.heuristics_file: {path} does not exist (write it with "
-                          f"python apps/identify_heuristics.py --write-model --scenario-text "
-                          f"'robot: {{name: {robot_name}}}', or set heuristics_file: '' to "
-                          "use controller.heuristics)")
+        raise ConfigError(
+            f"controller.heuristics_file: {path} does not exist (write it with "
+            f"python apps/identify_heuristics.py --write-model --scenario-text "
+            f"'robot: {{name: {robot_name}}}', or set heuristics_file: '' to "
+            "use controller.heuristics)"
+        )
     heuristics = load_typed(schema=PitchRollHeuristics, data=path.read_text())
     try:
         heuristics.validate(prefix=f"{path}")
@@ -270,8 +344,10 @@ def _resolved_controller(scenario: Scenario) -> ControllerConfig:
     loaded."""
     config = scenario.controller.resolved()
     if config.pitch_roll_heuristics and config.heuristics_file:
-        config = dataclasses.replace(config, heuristics=load_heuristics(
-            config.heuristics_file, robot_name=scenario.robot.name))
+        config = dataclasses.replace(
+            config,
+            heuristics=load_heuristics(config.heuristics_file, robot_name=scenario.robot.name),
+        )
     return config
 
 
@@ -281,8 +357,9 @@ def _start_on_map(scenario: Scenario, robot) -> StartOnMap:
     X_WB, _ = initial_configuration(robot, scenario.terrain, scenario.initial_state)
     p_WF = X_WB.multiply(robot.nominal_p_BF.T).T
     ground = scenario.terrain.height_at(p_WF[:, 0], p_WF[:, 1])
-    return StartOnMap(x=scenario.initial_state.x, y=scenario.initial_state.y,
-                      ground_height=float(ground.min()))
+    return StartOnMap(
+        x=scenario.initial_state.x, y=scenario.initial_state.y, ground_height=float(ground.min())
+    )
 
 
 def _global_height_line(scenario: Scenario, config: ControllerConfig):
@@ -291,6 +368,8 @@ def _global_height_line(scenario: Scenario, config: ControllerConfig):
     if not config.global_height_heuristic:
         return None
     if not isinstance(scenario.terrain, Stairs):
-        raise ConfigError("controller.global_height_heuristic: needs a !Stairs terrain (the "
-                          "ground line is fitted to its heights)")
+        raise ConfigError(
+            "controller.global_height_heuristic: needs a !Stairs terrain (the "
+            "ground line is fitted to its heights)"
+        )
     return fit_global_height_line(scenario.terrain)

@@ -37,8 +37,8 @@ class Footfall:
     time: float
     leg: str
     kind: str
-    riser: int            # index of the nearest riser along the flight (0 = first)
-    u_nose: float         # [m], see the module docstring
+    riser: int  # index of the nearest riser along the flight (0 = first)
+    u_nose: float  # [m], see the module docstring
     sole_above_ground: float  # [m]
 
 
@@ -79,8 +79,17 @@ def footfalls(stairs, times, p_WF, contact, foot_radius: float, tolerance: float
     world), contact (N x 4, the detector's)."""
     result = []
     for tick, leg in touchdown_ticks(contact):
-        kind, riser, u_nose, sole = classify_footfall(stairs, p_WF[tick, leg], foot_radius,
-                                                      tolerance)
-        result.append(Footfall(time=float(times[tick]), leg=LEG_NAMES[leg], kind=kind,
-                               riser=riser, u_nose=u_nose, sole_above_ground=sole))
+        kind, riser, u_nose, sole = classify_footfall(
+            stairs, p_WF[tick, leg], foot_radius, tolerance
+        )
+        result.append(
+            Footfall(
+                time=float(times[tick]),
+                leg=LEG_NAMES[leg],
+                kind=kind,
+                riser=riser,
+                u_nose=u_nose,
+                sole_above_ground=sole,
+            )
+        )
     return result

@@ -15,19 +15,20 @@ from quad_drake.robot.model import JOINT_KINDS, LEG_NAMES
 
 @dataclasses.dataclass
 class LimitInterval:
-    leg: str      # FR, FL, RR, RL
-    joint: str    # hip, thigh, calf
-    bound: str    # lower or upper
+    leg: str  # FR, FL, RR, RL
+    joint: str  # hip, thigh, calf
+    bound: str  # lower or upper
     start: float  # [s], the first sample within the tolerance
-    end: float    # [s], the last one
+    end: float  # [s], the last one
 
     @property
     def duration(self) -> float:
         return self.end - self.start
 
 
-def limit_intervals(times, joint_positions, lower, upper, *, tolerance: float = 0.01,
-                    min_duration: float = 0.0) -> list:
+def limit_intervals(
+    times, joint_positions, lower, upper, *, tolerance: float = 0.01, min_duration: float = 0.0
+) -> list:
     """LimitIntervals, sorted by start, over which a joint (joint_positions: N x 12,
     project order FR, FL, RR, RL; hip, thigh, calf) stayed within `tolerance` [rad] of its
     lower or upper limit (12 each) for at least `min_duration` [s]."""
@@ -43,7 +44,13 @@ def limit_intervals(times, joint_positions, lower, upper, *, tolerance: float = 
             for first, after in zip(edges[::2], edges[1::2]):
                 start, end = times[first], times[after - 1]
                 if end - start >= min_duration:
-                    intervals.append(LimitInterval(
-                        leg=LEG_NAMES[column // 3], joint=JOINT_KINDS[column % 3],
-                        bound=bound, start=float(start), end=float(end)))
+                    intervals.append(
+                        LimitInterval(
+                            leg=LEG_NAMES[column // 3],
+                            joint=JOINT_KINDS[column % 3],
+                            bound=bound,
+                            start=float(start),
+                            end=float(end),
+                        )
+                    )
     return sorted(intervals, key=lambda interval: (interval.start, interval.leg))

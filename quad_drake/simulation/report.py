@@ -100,28 +100,35 @@ def map_errors(terrain_map, terrain) -> dict:
     truth = terrain.height_at(x, y)
     flat = np.ones(len(truth), dtype=bool)
     for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1)):
-        flat &= np.abs(terrain.height_at(x + dx * MAP_EDGE_CLEARANCE_M,
-                                         y + dy * MAP_EDGE_CLEARANCE_M) - truth) < 1e-6
+        flat &= (
+            np.abs(
+                terrain.height_at(x + dx * MAP_EDGE_CLEARANCE_M, y + dy * MAP_EDGE_CLEARANCE_M)
+                - truth
+            )
+            < 1e-6
+        )
     error = heights[flat] - truth[flat]
-    return {"known_cells": int(len(heights)), "height_rms_error_m": _rms(error),
-            "height_mean_error_m": float(np.mean(error)) if error.size else math.nan}
+    return {
+        "known_cells": int(len(heights)),
+        "height_rms_error_m": _rms(error),
+        "height_mean_error_m": float(np.mean(error)) if error.size else math.nan,
+    }
 
 
-def build_report(*, name, scenario, sim, logs, fall_record, wall_time_s,
-                 terrain_map=None) -> dict:
+def build_report(*, name, scenario, sim, logs, fall_record, wall_time_s, terrain_map=None) -> dict:
     """The report dict. logs: {name: (times, data with samples as columns)};
     terrain_map: the final ElevationMap (perception) or None."""
     index_maps, robot, plant = sim.index_maps, sim.robot, sim.plant
     times, states = logs["state"]
     q = states[: index_maps.nq]
-    v = states[index_maps.nq:]
+    v = states[index_maps.nq :]
     quaternions = np.array([index_maps.base_pose(q[:, k])[0] for k in range(q.shape[1])])
     base = np.array([index_maps.base_pose(q[:, k])[1] for k in range(q.shape[1])])
     rotations = _rotations(quaternions)
     rpy = np.array([RollPitchYaw(R).vector() for R in rotations])
     start = index_maps.drake_v_base
-    w_W = v[start:start + 3].T
-    v_W = v[start + 3:start + 6].T
+    w_W = v[start : start + 3].T
+    v_W = v[start + 3 : start + 6].T
     locomotion = scenario.controller.mode == "locomotion"
     nominal = robot.nominal_base_height
     if locomotion:
@@ -140,8 +147,7 @@ def build_report(*, name, scenario, sim, logs, fall_record, wall_time_s,
         pitch_error = rpy[:, 1] - reference[:, 1]
         roll_error = rpy[:, 0] - reference[:, 0]
     else:
-        p_WF = foot_positions_from_states(plant, sim.model_instance, robot.foot_frame_names,
-                                          q.T)
+        p_WF = foot_positions_from_states(plant, sim.model_instance, robot.foot_frame_names, q.T)
         mean_foot_z = p_WF[:, :, 2].mean(axis=1)
         height_error = base[:, 2] - (mean_foot_z - robot.foot_radius) - nominal
         pitch_error, roll_error = rpy[:, 1], rpy[:, 0]
@@ -158,8 +164,9 @@ def build_report(*, name, scenario, sim, logs, fall_record, wall_time_s,
         estimator = {
             "mode": scenario.controller.estimator,
             "position_rms_m": _rms(np.linalg.norm(estimate[settled, 4:7] - base[settled], axis=1)),
-            "velocity_rms_mps": _rms(np.linalg.norm(estimate[settled, 10:13] - v_W[settled],
-                                                    axis=1)),
+            "velocity_rms_mps": _rms(
+                np.linalg.norm(estimate[settled, 10:13] - v_W[settled], axis=1)
+            ),
             "height_rms_m": _rms(estimate[settled, 6] - base[settled, 2]),
         }
         if "mass_scale" in logs:
@@ -172,8 +179,11 @@ def build_report(*, name, scenario, sim, logs, fall_record, wall_time_s,
     wbic = None
     if "wbic_statistics" in logs:
         _, statistics = logs["wbic_statistics"]
-        wbic = {"ticks": int(statistics[0, -1]), "fallbacks": int(statistics[1, -1]),
-                "saturated_ticks": int(statistics[2, -1])}
+        wbic = {
+            "ticks": int(statistics[0, -1]),
+            "fallbacks": int(statistics[1, -1]),
+            "saturated_ticks": int(statistics[2, -1]),
+        }
 
     final = base[-1]
     fell = bool(fall_record.fell)
@@ -181,12 +191,15 @@ def build_report(*, name, scenario, sim, logs, fall_record, wall_time_s,
     steps_climbed = 0
     if isinstance(scenario.terrain, Stairs):
         steps_climbed = scenario.terrain.risers_passed(final[0], final[1])
-        success = success and scenario.terrain.past_last_riser(
-            final[0], final[1], SUCCESS_MARGIN_M)
+        success = success and scenario.terrain.past_last_riser(final[0], final[1], SUCCESS_MARGIN_M)
     sim_time = float(times[-1]) if times.size else 0.0
     timing = timing_summary()
-    timing["simulator"] = {"count": 1, "median_ms": wall_time_s * 1e3,
-                           "p99_ms": wall_time_s * 1e3, "total_s": wall_time_s}
+    timing["simulator"] = {
+        "count": 1,
+        "median_ms": wall_time_s * 1e3,
+        "p99_ms": wall_time_s * 1e3,
+        "total_s": wall_time_s,
+    }
     report = {
         "scenario": name,
         "robot": scenario.robot.name,
@@ -206,14 +219,14 @@ def build_report(*, name, scenario, sim, logs, fall_record, wall_time_s,
         "yaw_rate_tracking_rms_radps": yaw_rate_rms,
         "base_height_rms_error_m": _rms(height_error[settled]),
         "base_height_above_terrain_rms_error_m": _rms(
-            base[settled, 2] - terrain_below[settled] - nominal),
+            base[settled, 2] - terrain_below[settled] - nominal
+        ),
         "pitch_rms_error_rad": _rms(pitch_error[settled]),
         "roll_rms_error_rad": _rms(roll_error[settled]),
         "estimator": estimator,
         "mpc": mpc,
         "wbic": wbic,
-        "terrain_map": None if terrain_map is None else map_errors(terrain_map,
-                                                                   scenario.terrain),
+        "terrain_map": None if terrain_map is None else map_errors(terrain_map, scenario.terrain),
         "timing": timing,
     }
     return _clean(report)
@@ -222,11 +235,14 @@ def build_report(*, name, scenario, sim, logs, fall_record, wall_time_s,
 def verdict(report: dict) -> str:
     """One line a person reads first."""
     if report["fell"]:
-        return (f"FELL at t={report['fall_time_s']:.2f} s: {report['fall_reason']} "
-                f"({report['scenario']}, {report['robot']})")
+        return (
+            f"FELL at t={report['fall_time_s']:.2f} s: {report['fall_reason']} "
+            f"({report['scenario']}, {report['robot']})"
+        )
     outcome = "SUCCESS" if report["success"] else "NO FALL, GOAL NOT REACHED"
-    parts = [f"{outcome}: {report['scenario']} ({report['robot']}) for "
-             f"{report['sim_time_s']:.1f} s"]
+    parts = [
+        f"{outcome}: {report['scenario']} ({report['robot']}) for {report['sim_time_s']:.1f} s"
+    ]
     if report["steps_climbed"]:
         parts.append(f"{report['steps_climbed']} steps climbed")
     if report["velocity_tracking_rms_mps"] is not None:

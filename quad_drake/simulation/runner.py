@@ -4,7 +4,6 @@ import dataclasses
 import json
 import sys
 import time
-import typing
 from pathlib import Path
 
 from pydrake.common import RandomGenerator
@@ -25,11 +24,11 @@ GOAL_HOLD_S = 1.0
 class RunOptions:
     """How to run (not what): outputs, pacing, display."""
 
-    duration: typing.Optional[float] = None
-    meshcat: typing.Optional[object] = None
-    html_path: typing.Optional[Path] = None
-    report_path: typing.Optional[Path] = None
-    logs_path: typing.Optional[Path] = None
+    duration: float | None = None
+    meshcat: object | None = None
+    html_path: Path | None = None
+    report_path: Path | None = None
+    logs_path: Path | None = None
     log_period: float = 0.01
     realtime_rate: float = 0.0
     progress: bool = False
@@ -48,8 +47,9 @@ class _Progress:
         fraction = min(sim_time / self._duration, 1.0)
         bar = "#" * int(30 * fraction) + "-" * (30 - int(30 * fraction))
         rate = sim_time / elapsed if elapsed > 0 else 0.0
-        sys.stderr.write(f"\r[{bar}] {sim_time:5.1f}/{self._duration:.1f} s sim, "
-                         f"{rate:4.1f}x real time")
+        sys.stderr.write(
+            f"\r[{bar}] {sim_time:5.1f}/{self._duration:.1f} s sim, {rate:4.1f}x real time"
+        )
         if final:
             sys.stderr.write("\n")
         sys.stderr.flush()
@@ -70,8 +70,9 @@ def prepare_simulator(scenario: Scenario, sim):
             mass = body.get_mass(plant_context)
             if mass > 0:
                 body.SetMass(plant_context, mass * scenario.plant_mass_scale)
-    X_WB, joint_positions = initial_configuration(sim.robot, scenario.terrain,
-                                                  scenario.initial_state)
+    X_WB, joint_positions = initial_configuration(
+        sim.robot, scenario.terrain, scenario.initial_state
+    )
     floating_body = sim.plant.GetBodyByName(sim.robot.floating_body_name, sim.model_instance)
     sim.plant.SetFreeBodyPose(plant_context, floating_body, X_WB)
     q = sim.plant.GetPositions(plant_context)
@@ -106,7 +107,7 @@ def run_scenario(scenario: Scenario, name: str, options: RunOptions) -> dict:
             break
         if scenario.stop_on_success and isinstance(scenario.terrain, Stairs):
             base = sim.index_maps.drake_q_base  # quaternion wxyz, then p_WB
-            x, y = sim.plant.GetPositions(plant_context)[base + 4:base + 6]
+            x, y = sim.plant.GetPositions(plant_context)[base + 4 : base + 6]
             if not scenario.terrain.past_last_riser(x, y, SUCCESS_MARGIN_M):
                 goal_since = None
             elif goal_since is None:
@@ -120,12 +121,17 @@ def run_scenario(scenario: Scenario, name: str, options: RunOptions) -> dict:
     terrain_map = None
     if sim.controller.HasOutputPort("terrain_map"):
         terrain_map = sim.controller.GetOutputPort("terrain_map").Eval(
-            sim.controller.GetMyContextFromRoot(context))
+            sim.controller.GetMyContextFromRoot(context)
+        )
     report = build_report(
-        name=name, scenario=scenario, sim=sim,
+        name=name,
+        scenario=scenario,
+        sim=sim,
         logs={key: (log.sample_times(), log.data()) for key, log in logs.items()},
         fall_record=sim.fall_monitor.fall_record_output.Eval(monitor_context),
-        wall_time_s=wall_time, terrain_map=terrain_map)
+        wall_time_s=wall_time,
+        terrain_map=terrain_map,
+    )
     if recording:
         sim.visualizer.StopRecording()
         sim.visualizer.PublishRecording()

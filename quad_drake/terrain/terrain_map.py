@@ -44,8 +44,9 @@ class TerrainMapParams:
         if not 0 < self.resolution < self.size:
             raise ValueError(f"{prefix}resolution: must be in (0, size), got {self.resolution}")
         if self.size / self.resolution > 400:
-            raise ValueError(f"{prefix}size: at most 400 cells a side, got "
-                             f"{self.size / self.resolution:.0f}")
+            raise ValueError(
+                f"{prefix}size: at most 400 cells a side, got {self.size / self.resolution:.0f}"
+            )
 
     @property
     def cells(self) -> int:
@@ -77,8 +78,9 @@ class ElevationMap:
     """The map's data: height and variance (cells x cells, row i = x, column j = y) and the
     world (x, y) of cell [0, 0]'s centre (a multiple of the resolution)."""
 
-    def __init__(self, params: TerrainMapParams, center_xy=(0.0, 0.0),
-                 map_filter: MapFilter = MapFilter()):
+    def __init__(
+        self, params: TerrainMapParams, center_xy=(0.0, 0.0), map_filter: MapFilter = MapFilter()
+    ):
         self.params = params
         self.filter = map_filter
         n = params.cells
@@ -100,8 +102,9 @@ class ElevationMap:
 
     def cell_of(self, xy):
         """Integer cell indices (..., 2) of world points (..., 2) (may be outside)."""
-        return np.round((np.asarray(xy, dtype=float) - self.origin) /
-                        self.params.resolution).astype(int)
+        return np.round(
+            (np.asarray(xy, dtype=float) - self.origin) / self.params.resolution
+        ).astype(int)
 
     def cell_centers(self) -> np.ndarray:
         """World (x, y) of every cell's centre (cells x cells x 2)."""
@@ -141,8 +144,7 @@ class ElevationMap:
         """Fuses world points (N x 3) with their height variances (N) [m^2]; returns counts
         {points, cells, outliers}."""
         points = np.asarray(points_W, dtype=float).reshape(-1, 3)
-        variances = np.broadcast_to(np.asarray(point_variances, dtype=float),
-                                    points.shape[:1])
+        variances = np.broadcast_to(np.asarray(point_variances, dtype=float), points.shape[:1])
         finite = np.all(np.isfinite(points), axis=1) & np.isfinite(variances) & (variances > 0)
         points, variances = points[finite], variances[finite]
         n = self.params.cells
@@ -182,8 +184,11 @@ class ElevationMap:
         self.height = height.reshape(n, n)
         self.variance = variance.reshape(n, n)
         self._invalidate()
-        return {"points": int(len(points)), "cells": int(observed.sum()),
-                "outliers": int(outlier.sum())}
+        return {
+            "points": int(len(points)),
+            "cells": int(observed.sum()),
+            "outliers": int(outlier.sum()),
+        }
 
     # ----- layers --------------------------------------------------------------------------
 
@@ -201,8 +206,8 @@ class ElevationMap:
             h = _box_mean(np.where(known, self.height, 0.0), known, k // 2)
         dhdx = np.full_like(h, np.nan)
         dhdy = np.full_like(h, np.nan)
-        dhdx[k:-k, :] = (h[2 * k:, :] - h[:-2 * k, :]) / (2 * k * r)
-        dhdy[:, k:-k] = (h[:, 2 * k:] - h[:, :-2 * k]) / (2 * k * r)
+        dhdx[k:-k, :] = (h[2 * k :, :] - h[: -2 * k, :]) / (2 * k * r)
+        dhdy[:, k:-k] = (h[:, 2 * k :] - h[:, : -2 * k]) / (2 * k * r)
         normal = np.stack([-dhdx, -dhdy, np.ones_like(h)], axis=-1)
         normal[~known] = np.nan
         return normal / np.linalg.norm(normal, axis=-1, keepdims=True)
@@ -254,8 +259,9 @@ def highest_near(terrain, xy, radius: float) -> float:
     blend of tread and riser)."""
     r = terrain.params.resolution
     k = int(math.ceil(radius / r))
-    offsets = r * np.stack(np.meshgrid(np.arange(-k, k + 1), np.arange(-k, k + 1),
-                                       indexing="ij"), axis=-1).reshape(-1, 2)
+    offsets = r * np.stack(
+        np.meshgrid(np.arange(-k, k + 1), np.arange(-k, k + 1), indexing="ij"), axis=-1
+    ).reshape(-1, 2)
     offsets = offsets[np.hypot(offsets[:, 0], offsets[:, 1]) <= radius + 1e-9]
     heights = terrain.height_at(np.asarray(xy, dtype=float) + offsets)
     return float(np.max(heights)) if np.isfinite(heights).any() else math.nan
@@ -265,11 +271,13 @@ def _box_mean(values, weights, half):
     """Mean of values over the (2 half + 1)^2 window around each cell, counting only cells
     with weight (NaN where the window holds none); summed-area tables, no Python loop over
     cells."""
+
     def window_sum(a):
         padded = np.pad(a, half + 1)[:-1, :-1]  # half + 1 zeros before, half after
         table = padded.cumsum(0).cumsum(1)
         w = 2 * half + 1
         return table[w:, w:] - table[:-w, w:] - table[w:, :-w] + table[:-w, :-w]
+
     weights = weights.astype(float)
     count = window_sum(weights)
     with np.errstate(invalid="ignore", divide="ignore"):

@@ -31,10 +31,12 @@ def depth_to_points_W(depth, rays_C, X_WC, params: DepthCameraParams):
     R_WC, p_WC = X_WC
     points_W = points_C @ np.asarray(R_WC).T + np.asarray(p_WC)
     # The depth error is along the ray; its vertical share is what the height sees.
-    direction_W = (rays_C[valid] / np.linalg.norm(rays_C[valid], axis=1, keepdims=True)) \
-        @ np.asarray(R_WC).T
+    direction_W = (
+        rays_C[valid] / np.linalg.norm(rays_C[valid], axis=1, keepdims=True)
+    ) @ np.asarray(R_WC).T
     sigma = np.maximum(params.depth_sigma(depth[valid]), 1e-4) * np.maximum(
-        np.abs(direction_W[:, 2]), 0.1)
+        np.abs(direction_W[:, 2]), 0.1
+    )
     return points_W, sigma**2
 
 
@@ -57,8 +59,13 @@ class TerrainMapper(LeafSystem):
     ElevationMap (abstract).
     """
 
-    def __init__(self, *, camera: DepthCameraParams, params: TerrainMapParams,
-                 self_filter_radius: float = 0.06):
+    def __init__(
+        self,
+        *,
+        camera: DepthCameraParams,
+        params: TerrainMapParams,
+        self_filter_radius: float = 0.06,
+    ):
         super().__init__()
         self.set_name("terrain_mapper")
         camera.validate()
@@ -71,7 +78,8 @@ class TerrainMapper(LeafSystem):
         self._p_BC = X_BC.translation()
         self._period = 1.0 / camera.rate_hz
         self.depth_input = self.DeclareAbstractInputPort(
-            "depth_image", Value(ImageDepth32F(camera.width, camera.height)))
+            "depth_image", Value(ImageDepth32F(camera.width, camera.height))
+        )
         self.base_state_input = self.DeclareVectorInputPort("base_state", 13)
         self.foot_positions_input = self.DeclareVectorInputPort("foot_positions", 12)
         self._self_filter_radius = self_filter_radius
@@ -81,15 +89,25 @@ class TerrainMapper(LeafSystem):
         self._frame_pose = self.DeclareDiscreteState(26)
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._calc_latch_pose)
         self.DeclarePeriodicUnrestrictedUpdateEvent(
-            self._period, 0.5 * self._period, timed("terrain_mapper")(self._calc_update))
+            self._period, 0.5 * self._period, timed("terrain_mapper")(self._calc_update)
+        )
         self.terrain_map_output = self.DeclareStateOutputPort("terrain_map", self._map)
 
     def _calc_latch_pose(self, context, discrete_state):
-        feet = (self.foot_positions_input.Eval(context)
-                if self.foot_positions_input.HasValue(context) else None)
-        discrete_state.get_mutable_vector(self._frame_pose).SetFromVector(np.concatenate([
-            self.base_state_input.Eval(context),
-            np.zeros(12) if feet is None else feet, [0.0 if feet is None else 1.0]]))
+        feet = (
+            self.foot_positions_input.Eval(context)
+            if self.foot_positions_input.HasValue(context)
+            else None
+        )
+        discrete_state.get_mutable_vector(self._frame_pose).SetFromVector(
+            np.concatenate(
+                [
+                    self.base_state_input.Eval(context),
+                    np.zeros(12) if feet is None else feet,
+                    [0.0 if feet is None else 1.0],
+                ]
+            )
+        )
 
     def _calc_update(self, context, state):
         old = context.get_abstract_state(self._map).get_value()
@@ -99,14 +117,17 @@ class TerrainMapper(LeafSystem):
         p_WB = base[4:7]
         terrain = ElevationMap(self._params)
         terrain.height, terrain.variance, terrain.origin = (
-            old.height.copy(), old.variance.copy(), old.origin.copy())
+            old.height.copy(),
+            old.variance.copy(),
+            old.origin.copy(),
+        )
         terrain.grow_variance(self._period)
         terrain.recenter(p_WB[:2])
         image = self.depth_input.Eval(context)
-        depth = np.asarray(image.data, dtype=float).reshape(self._camera.height,
-                                                            self._camera.width)
+        depth = np.asarray(image.data, dtype=float).reshape(self._camera.height, self._camera.width)
         points, variances = depth_to_points_W(
-            depth, self._rays_C, (R_WB @ self._R_BC, p_WB + R_WB @ self._p_BC), self._camera)
+            depth, self._rays_C, (R_WB @ self._R_BC, p_WB + R_WB @ self._p_BC), self._camera
+        )
         if frame[25] > 0.5 and len(points):
             feet = frame[13:25].reshape(4, 3)
             near = np.min(np.linalg.norm(points[:, None, :] - feet[None], axis=2), axis=1)

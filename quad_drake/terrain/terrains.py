@@ -42,8 +42,10 @@ def _register_blocks(plant, blocks, friction: float, prefix: str):
     friction_model = CoulombFriction(friction, friction)
     world = plant.world_body()
     for index, block in enumerate(blocks):
-        X_WG = RigidTransform(RotationMatrix.MakeZRotation(block.yaw)
-                              @ RotationMatrix.MakeYRotation(block.pitch), block.center)
+        X_WG = RigidTransform(
+            RotationMatrix.MakeZRotation(block.yaw) @ RotationMatrix.MakeYRotation(block.pitch),
+            block.center,
+        )
         shape = Box(*block.size)
         name = f"{prefix}_{index}"
         plant.RegisterCollisionGeometry(world, X_WG, shape, name, friction_model)
@@ -95,7 +97,7 @@ class Stairs:
     """
 
     step_height: float = 0.15
-    step_heights: typing.List[float] = dataclasses.field(default_factory=list)
+    step_heights: list[float] = dataclasses.field(default_factory=list)
     step_depth: float = 0.30
     num_steps: int = 5
     width: float = 1.6
@@ -107,21 +109,30 @@ class Stairs:
     def validate(self):
         _require(self.num_steps >= 1, "num_steps", f"must be >= 1, got {self.num_steps}")
         if self.step_heights:
-            _require(len(self.step_heights) == self.num_steps, "step_heights",
-                     f"has {len(self.step_heights)} rises but num_steps is {self.num_steps}")
+            _require(
+                len(self.step_heights) == self.num_steps,
+                "step_heights",
+                f"has {len(self.step_heights)} rises but num_steps is {self.num_steps}",
+            )
         for rise in self.rises():
-            _require(0.0 < rise <= 0.5, "step_heights" if self.step_heights else "step_height",
-                     f"every rise must be in (0, 0.5] m, got {rise}")
+            _require(
+                0.0 < rise <= 0.5,
+                "step_heights" if self.step_heights else "step_height",
+                f"every rise must be in (0, 0.5] m, got {rise}",
+            )
         _require(self.step_depth > 0.0, "step_depth", f"must be > 0, got {self.step_depth}")
         _require(self.width > 0.0, "width", f"must be > 0, got {self.width}")
-        _require(self.landing_depth > 0.0, "landing_depth",
-                 f"must be > 0, got {self.landing_depth}")
+        _require(
+            self.landing_depth > 0.0, "landing_depth", f"must be > 0, got {self.landing_depth}"
+        )
         _require(abs(self.yaw_deg) < 90.0, "yaw_deg", f"must be within +-90, got {self.yaw_deg}")
-        far_end = (abs(self.start_x) + (self.num_steps - 1) * self.step_depth
-                   + self.landing_depth)
-        _require(far_end + self.width / 2 < GROUND_HALF_EXTENT, "step_depth",
-                 f"the stairs reach {far_end:.2f} m from the origin, past the "
-                 f"{GROUND_HALF_EXTENT:.0f} m ground")
+        far_end = abs(self.start_x) + (self.num_steps - 1) * self.step_depth + self.landing_depth
+        _require(
+            far_end + self.width / 2 < GROUND_HALF_EXTENT,
+            "step_depth",
+            f"the stairs reach {far_end:.2f} m from the origin, past the "
+            f"{GROUND_HALF_EXTENT:.0f} m ground",
+        )
 
     def rises(self):
         return list(self.step_heights) if self.step_heights else [self.step_height] * self.num_steps
@@ -175,8 +186,9 @@ class Stairs:
                 continue
             u_mid = (start + end) / 2
             center = (self.start_x + c * u_mid, s * u_mid, level / 2)
-            blocks.append(_Block(center=center, size=(end - start, self.width, level),
-                                 yaw=self._yaw))
+            blocks.append(
+                _Block(center=center, size=(end - start, self.width, level), yaw=self._yaw)
+            )
         return blocks
 
     def add_to_plant(self, plant, friction: float):
@@ -213,20 +225,26 @@ class Step:
         _require(self.depth > 0.0, "depth", f"must be > 0, got {self.depth}")
         _require(self.width > 0.0, "width", f"must be > 0, got {self.width}")
         reach = max(abs(self.x), abs(self.x + self.depth)) + abs(self.y) + self.width / 2
-        _require(reach < GROUND_HALF_EXTENT, "x",
-                 f"the step reaches {reach:.2f} m, past the {GROUND_HALF_EXTENT:.0f} m ground")
+        _require(
+            reach < GROUND_HALF_EXTENT,
+            "x",
+            f"the step reaches {reach:.2f} m, past the {GROUND_HALF_EXTENT:.0f} m ground",
+        )
 
     def height_at(self, x, y):
         x = np.asarray(x, dtype=float)
         y = np.asarray(y, dtype=float)
-        inside = ((x >= self.x) & (x <= self.x + self.depth)
-                  & (np.abs(y - self.y) <= self.width / 2))
+        inside = (x >= self.x) & (x <= self.x + self.depth) & (np.abs(y - self.y) <= self.width / 2)
         return np.where(inside, self.height, 0.0)
 
     def blocks(self):
-        return [_ground_block(), _Block(
-            center=(self.x + self.depth / 2, self.y, self.height / 2),
-            size=(self.depth, self.width, self.height))]
+        return [
+            _ground_block(),
+            _Block(
+                center=(self.x + self.depth / 2, self.y, self.height / 2),
+                size=(self.depth, self.width, self.height),
+            ),
+        ]
 
     def add_to_plant(self, plant, friction: float):
         _register_blocks(plant, self.blocks(), friction, "step")
@@ -244,17 +262,27 @@ class Slope:
     landing_depth: float = 1.5
 
     def validate(self):
-        _require(0.0 < self.angle_deg < 45.0, "angle_deg",
-                 f"must be in (0, 45) degrees, got {self.angle_deg}")
+        _require(
+            0.0 < self.angle_deg < 45.0,
+            "angle_deg",
+            f"must be in (0, 45) degrees, got {self.angle_deg}",
+        )
         _require(self.length > 0.0, "length", f"must be > 0, got {self.length}")
         _require(self.width > 0.0, "width", f"must be > 0, got {self.width}")
-        _require(self.landing_depth > 0.0, "landing_depth",
-                 f"must be > 0, got {self.landing_depth}")
+        _require(
+            self.landing_depth > 0.0, "landing_depth", f"must be > 0, got {self.landing_depth}"
+        )
         far_end = abs(self.start_x) + self.length + self.landing_depth
-        _require(self.width / 2 < GROUND_HALF_EXTENT, "width",
-                 f"must fit on the {2 * GROUND_HALF_EXTENT:.0f} m ground, got {self.width}")
-        _require(far_end < GROUND_HALF_EXTENT, "length",
-                 f"the slope reaches {far_end:.2f} m, past the {GROUND_HALF_EXTENT:.0f} m ground")
+        _require(
+            self.width / 2 < GROUND_HALF_EXTENT,
+            "width",
+            f"must fit on the {2 * GROUND_HALF_EXTENT:.0f} m ground, got {self.width}",
+        )
+        _require(
+            far_end < GROUND_HALF_EXTENT,
+            "length",
+            f"the slope reaches {far_end:.2f} m, past the {GROUND_HALF_EXTENT:.0f} m ground",
+        )
 
     @property
     def rise(self) -> float:
@@ -265,8 +293,9 @@ class Slope:
         y = np.asarray(y, dtype=float)
         along = np.clip(x - self.start_x, 0.0, self.length)
         height = along * math.tan(math.radians(self.angle_deg))
-        inside = ((np.abs(y) <= self.width / 2)
-                  & (x <= self.start_x + self.length + self.landing_depth))
+        inside = (np.abs(y) <= self.width / 2) & (
+            x <= self.start_x + self.length + self.landing_depth
+        )
         return np.where(inside, height, 0.0)
 
     def blocks(self):
@@ -277,15 +306,16 @@ class Slope:
         mid = np.array([self.start_x + self.length / 2, 0.0, self.rise / 2])
         normal = np.array([-math.sin(angle), 0.0, math.cos(angle)])
         center = mid - normal * thickness / 2
-        ramp = _Block(center=tuple(center), size=(hypotenuse, self.width, thickness),
-                      pitch=-angle)
+        ramp = _Block(center=tuple(center), size=(hypotenuse, self.width, thickness), pitch=-angle)
         plateau = _Block(
             center=(self.start_x + self.length + self.landing_depth / 2, 0.0, self.rise / 2),
-            size=(self.landing_depth, self.width, self.rise))
+            size=(self.landing_depth, self.width, self.rise),
+        )
         return [_ground_block(), ramp, plateau]
 
     def add_to_plant(self, plant, friction: float):
         _register_blocks(plant, self.blocks(), friction, "slope")
 
 
-TerrainVariant = typing.Union[Flat, Stairs, Step, Slope]
+# (typing.Union: Drake's yaml_load_typed reads the variant's !Tag from it.)
+TerrainVariant = typing.Union[Flat, Stairs, Step, Slope]  # noqa: UP007

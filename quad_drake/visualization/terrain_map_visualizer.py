@@ -26,7 +26,7 @@ def map_mesh(terrain: ElevationMap, lift: float = 0.003):
     steppable = terrain.steppable_layer()[known]
     half = 0.5 * terrain.params.resolution
     corners = np.array([[-half, -half], [half, -half], [half, half], [-half, half]])
-    xy = centers[:, None, :] + corners[None]                        # (cells, 4, 2)
+    xy = centers[:, None, :] + corners[None]  # (cells, 4, 2)
     vertices = np.concatenate([xy, np.repeat(heights[:, None, None], 4, axis=1)], axis=2)
     base = 4 * np.arange(len(centers))[:, None]
     faces = np.concatenate([base + [0, 1, 2], base + [0, 2, 3]], axis=0)
@@ -64,15 +64,15 @@ class TerrainMapVisualizer(LeafSystem):
         self.set_name("terrain_map_visualizer")
         self._meshcat = meshcat
         self.terrain_map_input = self.DeclareAbstractInputPort(
-            "terrain_map", AbstractValue.Make(ElevationMap(TerrainMapParams())))
+            "terrain_map", AbstractValue.Make(ElevationMap(TerrainMapParams()))
+        )
         self.footholds_input = self.DeclareVectorInputPort("footholds", 12)
         self.planned_footholds_input = self.DeclareVectorInputPort("planned_footholds", 12)
         self.walking_plane_input = self.DeclareVectorInputPort("walking_plane", 4)
         for leg in range(4):
             meshcat.SetObject(f"{PATH}/foothold_{leg}", Sphere(0.015), Rgba(0.1, 0.3, 1.0, 0.9))
             meshcat.SetObject(f"{PATH}/planned_{leg}", Sphere(0.01), Rgba(0.5, 0.5, 0.5, 0.8))
-        meshcat.SetObject(f"{PATH}/walking_plane", Box(0.45, 0.3, 0.002),
-                          Rgba(0.2, 0.8, 0.8, 0.35))
+        meshcat.SetObject(f"{PATH}/walking_plane", Box(0.45, 0.3, 0.002), Rgba(0.2, 0.8, 0.8, 0.35))
         self.DeclarePeriodicPublishEvent(period, 0.0, self._publish)
 
     def _publish(self, context):
@@ -89,5 +89,6 @@ class TerrainMapVisualizer(LeafSystem):
                 self._meshcat.SetTransform(f"{PATH}/planned_{leg}", RigidTransform(p_WF))
         if self.walking_plane_input.HasValue(context):
             plane = self.walking_plane_input.Eval(context)
-            self._meshcat.SetTransform(f"{PATH}/walking_plane",
-                                       plane_pose(plane[0:3], plane[3], footholds))
+            self._meshcat.SetTransform(
+                f"{PATH}/walking_plane", plane_pose(plane[0:3], plane[3], footholds)
+            )

@@ -14,8 +14,9 @@ class TestConsoleScripts(unittest.TestCase):
     def test_every_app_is_a_command_into_the_package(self):
         project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
         scripts = project["scripts"]
-        self.assertEqual(sorted(scripts),
-                         sorted(f"quad-{name.replace('_', '-')}" for name in APP_NAMES))
+        self.assertEqual(
+            sorted(scripts), sorted(f"quad-{name.replace('_', '-')}" for name in APP_NAMES)
+        )
         for script, target in scripts.items():
             module_name, function_name = target.split(":")
             self.assertEqual(module_name, f"quad_drake.apps.{script[5:].replace('-', '_')}")
@@ -29,7 +30,7 @@ class TestConsoleScripts(unittest.TestCase):
                 self.assertIn(f"from quad_drake.apps.{name} import main\n", text)
                 self.assertIn('if __name__ == "__main__":', text)
                 self.assertNotIn("sys.path", text)
-                self.assertLessEqual(len(text.splitlines()), 5)
+                self.assertLessEqual(len(text.splitlines()), 6)
 
 
 if __name__ == "__main__":

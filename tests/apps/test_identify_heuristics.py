@@ -23,8 +23,10 @@ def _app(*args, timeout=60):
 def _samples(axis, speeds, angles, fell=()):
     angle = "pitch" if axis == "x" else "roll"
     other = "roll" if axis == "x" else "pitch"
-    return [{"axis": axis, "speed": float(s), angle: float(a), other: 0.0,
-             "fell": float(s) in fell} for s, a in zip(speeds, angles)]
+    return [
+        {"axis": axis, "speed": float(s), angle: float(a), other: 0.0, "fell": float(s) in fell}
+        for s, a in zip(speeds, angles)
+    ]
 
 
 class TestFitLine(unittest.TestCase):
@@ -61,11 +63,12 @@ class TestIdentify(unittest.TestCase):
     def test_both_experiments_and_falls_skipped(self):
         vx = [0.0, 0.2, 0.4, 0.6, 0.8]
         vy = [-0.3, -0.15, 0.0, 0.15, 0.3]
-        samples = (_samples("x", vx, [0.072 * v + 0.047 for v in vx])
-                   # runs that fell: their (absurd) angles must not enter the fit
-                   + _samples("x", [1.0], [1.0], fell=(1.0,))
-                   + _samples("y", vy + [0.45], [-0.33 * v + 0.00027 for v in vy] + [0.9],
-                              fell=(0.45,)))
+        samples = (
+            _samples("x", vx, [0.072 * v + 0.047 for v in vx])
+            # runs that fell: their (absurd) angles must not enter the fit
+            + _samples("x", [1.0], [1.0], fell=(1.0,))
+            + _samples("y", vy + [0.45], [-0.33 * v + 0.00027 for v in vy] + [0.9], fell=(0.45,))
+        )
         fit = identify_heuristics(samples)
         # The fit recovers the drift; the coefficients written are the correction that
         # cancels it (its negative).
@@ -82,8 +85,9 @@ class TestIdentify(unittest.TestCase):
         self.assertEqual(fit["y"]["speeds"], vy)
 
     def test_an_experiment_without_two_usable_speeds_is_not_identified(self):
-        samples = (_samples("x", [0.0, 0.4], [0.0, 0.02])
-                   + _samples("y", [0.0, 0.3], [0.0, 0.5], fell=(0.3,)))
+        samples = _samples("x", [0.0, 0.4], [0.0, 0.02]) + _samples(
+            "y", [0.0, 0.3], [0.0, 0.5], fell=(0.3,)
+        )
         fit = identify_heuristics(samples)
         self.assertTrue(fit["x"]["identified"])
         self.assertFalse(fit["y"]["identified"])
@@ -98,18 +102,29 @@ class TestIdentify(unittest.TestCase):
         from quad_drake.simulation.diagram_builder import load_heuristics
 
         vx, vy = [0.0, 0.4, 0.8], [-0.3, 0.0, 0.3]
-        fit = identify_heuristics(_samples("x", vx, [0.16 * v + 0.01 for v in vx])
-                                  + _samples("y", vy, [-0.56 * v - 0.004 for v in vy]))
+        fit = identify_heuristics(
+            _samples("x", vx, [0.16 * v + 0.01 for v in vx])
+            + _samples("y", vy, [-0.56 * v - 0.004 for v in vy])
+        )
         with tempfile.TemporaryDirectory() as folder:
             path = Path(folder) / "h.yaml"
-            path.write_text(heuristics_yaml_text(
-                fit=fit, scenario_name="trot_flat", robot="a1", vx_speeds=vx, vy_speeds=vy,
-                skipped=[], command="python apps/identify_heuristics.py",
-                controller_note="WBIC", plant_note="1 ms step, point contact, similar "
-                "approximation"))
+            path.write_text(
+                heuristics_yaml_text(
+                    fit=fit,
+                    scenario_name="trot_flat",
+                    robot="a1",
+                    vx_speeds=vx,
+                    vy_speeds=vy,
+                    skipped=[],
+                    command="python apps/identify_heuristics.py",
+                    controller_note="WBIC",
+                    plant_note="1 ms step, point contact, similar approximation",
+                )
+            )
             self.assertIn("R^2", path.read_text())
-            self.assertIn("# plant: 1 ms step, point contact, similar approximation",
-                          path.read_text())
+            self.assertIn(
+                "# plant: 1 ms step, point contact, similar approximation", path.read_text()
+            )
             heuristics = load_heuristics(str(path), robot_name="a1")
         self.assertAlmostEqual(heuristics.k_vx, -0.16, places=5)
         self.assertAlmostEqual(heuristics.k_ox, -0.01, places=5)
@@ -120,14 +135,15 @@ class TestIdentify(unittest.TestCase):
 class TestCli(unittest.TestCase):
     @pytest.mark.slow
     def test_bad_input_exits_2_naming_the_flag(self):
-        for args, flag in ((["--vx", "0,fast"], "--vx"),
-                           (["--vy", "0,9"], "--vy"),
-                           (["--vx", "0.3"], "--vx"),
-                           (["--duration", "3", "--settle", "2"], "--duration"),
-                           (["--scenario", "stairs_blind_15cm"], "--scenario"),
-                           (["--scenario-text", "controller: {wbic: maybe}"],
-                            "controller.wbic"),
-                           (["--write-model"], "--write-model")):
+        for args, flag in (
+            (["--vx", "0,fast"], "--vx"),
+            (["--vy", "0,9"], "--vy"),
+            (["--vx", "0.3"], "--vx"),
+            (["--duration", "3", "--settle", "2"], "--duration"),
+            (["--scenario", "stairs_blind_15cm"], "--scenario"),
+            (["--scenario-text", "controller: {wbic: maybe}"], "controller.wbic"),
+            (["--write-model"], "--write-model"),
+        ):
             with self.subTest(args=args):
                 result = _app(*args, "--out", "/tmp/identify_heuristics_never_written.yaml")
                 self.assertEqual(result.returncode, 2, result.stderr)
@@ -147,22 +163,37 @@ class TestCli(unittest.TestCase):
         self.assertEqual(yaml_path, MODELS_DIR / "go1" / "heuristics.yaml")
         self.assertEqual(samples_path, Path("out/heuristics/go1/heuristics.samples.json"))
         yaml_path, samples_path = output_paths("go1", out=Path("/tmp/h.yaml"))
-        self.assertEqual((yaml_path, samples_path),
-                         (Path("/tmp/h.yaml"), Path("/tmp/h.samples.json")))
+        self.assertEqual(
+            (yaml_path, samples_path), (Path("/tmp/h.yaml"), Path("/tmp/h.samples.json"))
+        )
 
     def test_negative_speed_lists_are_values_not_options(self):
-        self.assertEqual(join_negative_lists(["--vy", "-0.3,0.3", "--vx", "0,1"]),
-                         ["--vy=-0.3,0.3", "--vx", "0,1"])
-        self.assertEqual(join_negative_lists(["--vy", "", "--out", "f"]),
-                         ["--vy", "", "--out", "f"])
+        self.assertEqual(
+            join_negative_lists(["--vy", "-0.3,0.3", "--vx", "0,1"]),
+            ["--vy=-0.3,0.3", "--vx", "0,1"],
+        )
+        self.assertEqual(
+            join_negative_lists(["--vy", "", "--out", "f"]), ["--vy", "", "--out", "f"]
+        )
 
     @pytest.mark.slow
     def test_short_real_run(self):
         """Two X speeds, 2.5 s each (about 5 s wall on two cores): the files are written."""
         with tempfile.TemporaryDirectory() as out:
             path = Path(out) / "h.yaml"
-            result = _app("--vx", "0,0.4", "--vy", "", "--duration", "2.5", "--settle", "0.5",
-                          "--out", str(path), timeout=120)
+            result = _app(
+                "--vx",
+                "0,0.4",
+                "--vy",
+                "",
+                "--duration",
+                "2.5",
+                "--settle",
+                "0.5",
+                "--out",
+                str(path),
+                timeout=120,
+            )
             self.assertEqual(result.returncode, 0, result.stderr)
             self.assertIn("k_vx", result.stdout)
             self.assertIn("k_vx:", path.read_text())

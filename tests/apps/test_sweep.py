@@ -13,9 +13,14 @@ from numpy.testing import assert_allclose
 
 from quad_drake.analysis.statistics import wilson_interval
 from quad_drake.analysis.sweep_outputs import trial_file_name
-from quad_drake.analysis.sweep_plan import (DEFAULT_STAIRS_DURATION, MODIFICATION_KEYS,
-                                            height_key, prepare_base, trial_plan,
-                                            trial_scenario_text)
+from quad_drake.analysis.sweep_plan import (
+    DEFAULT_STAIRS_DURATION,
+    MODIFICATION_KEYS,
+    height_key,
+    prepare_base,
+    trial_plan,
+    trial_scenario_text,
+)
 from quad_drake.analysis.sweep_summary import markdown_table, summarize
 from tests.apps import run_app
 
@@ -26,8 +31,7 @@ def _app(*args, timeout=60):
 
 class TestTrialPlan(unittest.TestCase):
     def plan(self, **overrides):
-        kwargs = dict(seed=3, trials=4, step_heights=[0.10, 0.15],
-                      configs=["baseline", "modified"])
+        kwargs = dict(seed=3, trials=4, step_heights=[0.10, 0.15], configs=["baseline", "modified"])
         kwargs.update(overrides)
         return trial_plan(**kwargs)
 
@@ -55,8 +59,7 @@ class TestTrialPlan(unittest.TestCase):
 
     def test_independent_of_other_heights_and_configs(self):
         alone = self.plan(step_heights=[0.15], configs=["modified"])
-        full = [r for r in self.plan() if r["step_height"] == 0.15 and
-                r["config"] == "modified"]
+        full = [r for r in self.plan() if r["step_height"] == 0.15 and r["config"] == "modified"]
         self.assertEqual(alone, full)
 
     def test_ranges(self):
@@ -78,8 +81,9 @@ class TestTrialScenario(unittest.TestCase):
 
         cls.loaded = load_scenario(scenario_name="stairs_blind_15cm")
         cls.base_yaml = dump_typed(prepare_base(cls.loaded, duration=12.0))
-        cls.rows = trial_plan(seed=0, trials=1, step_heights=[0.12],
-                                  configs=["baseline", "modified"])
+        cls.rows = trial_plan(
+            seed=0, trials=1, step_heights=[0.12], configs=["baseline", "modified"]
+        )
 
     def scenario(self, row):
         from quad_drake.scenario import load_scenario
@@ -118,8 +122,9 @@ class TestTrialScenario(unittest.TestCase):
         self.assertEqual(scenario.terrain.step_heights, [])
         self.assertAlmostEqual(scenario.friction, row["friction"])
         self.assertAlmostEqual(scenario.plant_mass_scale, row["mass_factor"])
-        self.assertAlmostEqual(scenario.initial_state.x, self.loaded.initial_state.x
-                               + row["start_dx"])
+        self.assertAlmostEqual(
+            scenario.initial_state.x, self.loaded.initial_state.x + row["start_dx"]
+        )
         self.assertAlmostEqual(scenario.initial_state.yaw_deg, row["yaw_offset_deg"])
         self.assertEqual(scenario.seed, row["trial_seed"])
         self.assertEqual(scenario.duration, 12.0)
@@ -132,17 +137,28 @@ class TestTrialScenario(unittest.TestCase):
 class TestSummarize(unittest.TestCase):
     def test_arithmetic(self):
         def row(config, h, success, fell, steps=0, error=None):
-            return {"config": config, "step_height": h, "success": success, "fell": fell,
-                    "steps_climbed": steps, "error": error}
+            return {
+                "config": config,
+                "step_height": h,
+                "success": success,
+                "fell": fell,
+                "steps_climbed": steps,
+                "error": error,
+            }
 
-        rows = [row("baseline", 0.1, True, False, 5), row("baseline", 0.1, False, True, 2),
-                row("baseline", 0.1, False, False, 1), row("baseline", 0.1, True, False, 5),
-                row("modified", 0.1, True, False, 5), row("modified", 0.15, False, False, 0,
-                                                         error="boom")]
+        rows = [
+            row("baseline", 0.1, True, False, 5),
+            row("baseline", 0.1, False, True, 2),
+            row("baseline", 0.1, False, False, 1),
+            row("baseline", 0.1, True, False, 5),
+            row("modified", 0.1, True, False, 5),
+            row("modified", 0.15, False, False, 0, error="boom"),
+        ]
         summary = summarize(rows)
         cell = summary["baseline"]["0.10"]
-        self.assertEqual((cell["trials"], cell["successes"], cell["falls"], cell["errors"]),
-                         (4, 2, 1, 0))
+        self.assertEqual(
+            (cell["trials"], cell["successes"], cell["falls"], cell["errors"]), (4, 2, 1, 0)
+        )
         self.assertAlmostEqual(cell["success_rate"], 0.5)
         self.assertAlmostEqual(cell["mean_steps_climbed"], 13 / 4)
         self.assertEqual(summary["modified"]["0.10"]["success_rate"], 1.0)
@@ -150,27 +166,56 @@ class TestSummarize(unittest.TestCase):
         self.assertEqual(summary["modified"]["0.15"]["success_rate"], 0.0)
         table = markdown_table(summary)
         assert_allclose(cell["success_rate_ci95"], [0.150, 0.850], atol=1e-3)
-        self.assertIn("| 0.10 | 2/4 = 50 % [15-85 %] (1 falls) | 1/1 = 100 % [21-100 %] "
-                      "(0 falls) |", table)
+        self.assertIn(
+            "| 0.10 | 2/4 = 50 % [15-85 %] (1 falls) | 1/1 = 100 % [21-100 %] (0 falls) |", table
+        )
         self.assertIn("| 0.15 | - |", table)
 
     def test_fall_causes(self):
-        reasons = ["FR_thigh touched the terrain", "FR_thigh_shoulder touched the terrain",
-                   "trunk touched the terrain", "base 0.110 m above the terrain, below 0.12 m",
-                   "FL_hip touched the terrain", "roll 63 deg beyond +-60"]
-        rows = [{"config": "modified", "step_height": 0.18, "success": False, "fell": True,
-                 "fall_reason": reason, "steps_climbed": 2, "error": None}
-                for reason in reasons]
-        rows.append({"config": "modified", "step_height": 0.18, "success": True,
-                     "fell": False, "fall_reason": None, "steps_climbed": 4, "error": None})
+        reasons = [
+            "FR_thigh touched the terrain",
+            "FR_thigh_shoulder touched the terrain",
+            "trunk touched the terrain",
+            "base 0.110 m above the terrain, below 0.12 m",
+            "FL_hip touched the terrain",
+            "roll 63 deg beyond +-60",
+        ]
+        rows = [
+            {
+                "config": "modified",
+                "step_height": 0.18,
+                "success": False,
+                "fell": True,
+                "fall_reason": reason,
+                "steps_climbed": 2,
+                "error": None,
+            }
+            for reason in reasons
+        ]
+        rows.append(
+            {
+                "config": "modified",
+                "step_height": 0.18,
+                "success": True,
+                "fell": False,
+                "fall_reason": None,
+                "steps_climbed": 4,
+                "error": None,
+            }
+        )
         cell = summarize(rows)["modified"]["0.18"]
         self.assertEqual(cell["falls"], 6)
-        self.assertEqual(cell["fall_causes"], {"FR leg": 2, "FL leg": 1, "base too low": 1,
-                                               "roll": 1, "trunk": 1})
+        self.assertEqual(
+            cell["fall_causes"],
+            {"FR leg": 2, "FL leg": 1, "base too low": 1, "roll": 1, "trunk": 1},
+        )
         self.assertEqual(sum(cell["fall_causes"].values()), cell["falls"])
-        self.assertIn("Falls by cause, modified: FR leg 2, FL leg 1, base too low 1, roll 1, "
-                      "trunk 1.", markdown_table(summarize(rows)))
+        self.assertIn(
+            "Falls by cause, modified: FR leg 2, FL leg 1, base too low 1, roll 1, trunk 1.",
+            markdown_table(summarize(rows)),
+        )
         from quad_drake.monitoring.fall_monitor import fall_cause
+
         self.assertEqual(fall_cause("pitch -61 deg beyond +-60"), "pitch")
         self.assertEqual(fall_cause("something new"), "something new")
 
@@ -182,8 +227,9 @@ class TestSummarize(unittest.TestCase):
             self.assertLessEqual(low, successes / trials)
             self.assertGreaterEqual(high, successes / trials)
             # Symmetric in successes and failures.
-            assert_allclose(wilson_interval(trials - successes, trials),
-                            [1.0 - high, 1.0 - low], atol=1e-12)
+            assert_allclose(
+                wilson_interval(trials - successes, trials), [1.0 - high, 1.0 - low], atol=1e-12
+            )
         # Twice the trials at the same rate: a narrower interval.
         self.assertLess(np.diff(wilson_interval(20, 40)), np.diff(wilson_interval(10, 20)))
 
@@ -212,15 +258,28 @@ class TestCli(unittest.TestCase):
     @pytest.mark.slow
     def test_tiny_real_sweep(self):
         with tempfile.TemporaryDirectory() as out:
-            result = _app("--step-heights", "0.10", "--trials", "1", "--configs",
-                          "baseline,modified", "--duration", "2", "--workers", "2",
-                          "--out", out, timeout=120)
+            result = _app(
+                "--step-heights",
+                "0.10",
+                "--trials",
+                "1",
+                "--configs",
+                "baseline,modified",
+                "--duration",
+                "2",
+                "--workers",
+                "2",
+                "--out",
+                out,
+                timeout=120,
+            )
             self.assertEqual(result.returncode, 0, result.stderr)
             out = Path(out)
             for name in ("results.json", "trials.csv", "table.md", "success_rate.png"):
                 self.assertTrue((out / name).stat().st_size > 0, name)
-                self.assertTrue((out / name).with_name(Path(name).stem + ".scenario.yaml")
-                                .exists(), name)
+                self.assertTrue(
+                    (out / name).with_name(Path(name).stem + ".scenario.yaml").exists(), name
+                )
             results = json.loads((out / "results.json").read_text())
             self.assertEqual(set(results), {"baseline", "modified"})
             self.assertEqual(results["baseline"]["0.10"]["trials"], 1)
@@ -232,9 +291,11 @@ class TestCli(unittest.TestCase):
             self.assertEqual(float(rows[0]["sim_time"]), 2.0)
             # Each trial's own scenario, loadable by name: it is the trial's draw.
             from quad_drake.scenario import load_scenario
+
             for row in rows:
-                trial = load_scenario(scenario_name="trial", scenario_file=str(
-                    out / "trials" / trial_file_name(row)))
+                trial = load_scenario(
+                    scenario_name="trial", scenario_file=str(out / "trials" / trial_file_name(row))
+                )
                 self.assertAlmostEqual(trial.command.vx, float(row["vx"]))
                 self.assertAlmostEqual(trial.friction, float(row["friction"]))
                 self.assertAlmostEqual(trial.terrain.step_height, 0.10)

@@ -18,16 +18,23 @@ from tests.apps import run_app
 def _write_sweep(folder: Path, outcomes, *, vx_shift=0.0):
     """A trials.csv of the real plan (trial_plan, seed 3) with the given per-trial
     (success, steps) outcomes."""
-    plan = trial_plan(seed=3, trials=len(outcomes), step_heights=[0.15],
-                            configs=["modified"])
+    plan = trial_plan(seed=3, trials=len(outcomes), step_heights=[0.15], configs=["modified"])
     folder.mkdir(parents=True, exist_ok=True)
     with open(folder / "trials.csv", "w", newline="") as stream:
-        writer = csv.DictWriter(stream, fieldnames=TRIAL_FIELDS + OUTCOME_FIELDS,
-                                extrasaction="ignore")
+        writer = csv.DictWriter(
+            stream, fieldnames=TRIAL_FIELDS + OUTCOME_FIELDS, extrasaction="ignore"
+        )
         writer.writeheader()
         for row, (success, steps) in zip(plan, outcomes):
-            writer.writerow({**row, "vx": row["vx"] + vx_shift, "success": success,
-                             "fell": not success, "steps_climbed": steps})
+            writer.writerow(
+                {
+                    **row,
+                    "vx": row["vx"] + vx_shift,
+                    "success": success,
+                    "fell": not success,
+                    "steps_climbed": steps,
+                }
+            )
     return folder
 
 
@@ -46,9 +53,16 @@ class TestMcNemar(unittest.TestCase):
     def test_table_keeps_small_p_values(self):
         # 27 : 5 (the 0.35 s perceptive trot against the 0.5 s one) is p = 1.1e-4, which
         # two decimals would print as 0.00.
-        row = {"step_height": 0.15, "trials": 80, "successes_a": 45, "successes_b": 67,
-               "only_a": 5, "only_b": 27, "p_value": mcnemar_exact(5, 27),
-               "mean_steps_difference": 0.96}
+        row = {
+            "step_height": 0.15,
+            "trials": 80,
+            "successes_a": 45,
+            "successes_b": 67,
+            "only_a": 5,
+            "only_b": 27,
+            "p_value": mcnemar_exact(5, 27),
+            "mean_steps_difference": 0.96,
+        }
         self.assertIn("| 1.1e-04 |", comparison_markdown([row], "a", "b"))
         self.assertIn("| 0.80 |", comparison_markdown([{**row, "p_value": 0.8036}], "a", "b"))
 
@@ -61,8 +75,16 @@ class TestCompare(unittest.TestCase):
             rows_a, _ = read_trials(a, None)
             rows_b, _ = read_trials(b, None)
             (row,) = compare(rows_a, rows_b)
-            self.assertEqual((row["trials"], row["successes_a"], row["successes_b"],
-                              row["only_a"], row["only_b"]), (4, 2, 3, 1, 2))
+            self.assertEqual(
+                (
+                    row["trials"],
+                    row["successes_a"],
+                    row["successes_b"],
+                    row["only_a"],
+                    row["only_b"],
+                ),
+                (4, 2, 3, 1, 2),
+            )
             self.assertAlmostEqual(row["mean_steps_difference"], (0 + 3 - 2 + 4) / 4)
             self.assertAlmostEqual(row["p_value"], 1.0)
 

@@ -14,8 +14,19 @@ def _trace(*args):
 class TestTraceCli(unittest.TestCase):
     @pytest.mark.slow
     def test_rows_cover_the_window_and_the_feet_are_on_the_ground(self):
-        result = _trace("--scenario", "trot_flat", "--duration", "1.0", "--from", "0.5",
-                        "--to", "0.6", "--every", "0.05", "--quiet")
+        result = _trace(
+            "--scenario",
+            "trot_flat",
+            "--duration",
+            "1.0",
+            "--from",
+            "0.5",
+            "--to",
+            "0.6",
+            "--every",
+            "0.05",
+            "--quiet",
+        )
         self.assertEqual(result.returncode, 0, result.stderr)
         lines = result.stdout.splitlines()
         rows = [line for line in lines if line[:6].strip().replace(".", "").isdigit()]
@@ -35,9 +46,11 @@ class TestTraceCli(unittest.TestCase):
 
     @pytest.mark.slow
     def test_bad_window_exits_2_in_one_line(self):
-        for args, name in ((("--from", "0.6", "--to", "0.5"), "--to"),
-                           (("--every", "0"), "--every"),
-                           (("--from", "-1"), "--from")):
+        for args, name in (
+            (("--from", "0.6", "--to", "0.5"), "--to"),
+            (("--every", "0"), "--every"),
+            (("--from", "-1"), "--from"),
+        ):
             with self.subTest(args=args):
                 result = _trace("--scenario", "trot_flat", "--duration", "1.0", *args)
                 self.assertEqual(result.returncode, 2)

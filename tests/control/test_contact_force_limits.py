@@ -26,8 +26,9 @@ class TestFrictionCone(unittest.TestCase):
         angles = np.linspace(0.0, 2 * math.pi, 721)
         # Every force on the cone's boundary is admitted, and the pyramid's corner is 41 %
         # past the cone.
-        boundary = np.column_stack([mu * fz * np.cos(angles), mu * fz * np.sin(angles),
-                                    np.full_like(angles, fz)])
+        boundary = np.column_stack(
+            [mu * fz * np.cos(angles), mu * fz * np.sin(angles), np.full_like(angles, fz)]
+        )
         self.assertTrue(np.all(friction_violation(boundary, friction_rows(mu)) <= 1e-9))
         corner = np.array([[mu * fz, mu * fz, fz]])
         self.assertLessEqual(friction_violation(corner, friction_rows(mu))[0], 1e-9)

@@ -12,6 +12,7 @@ import scipy.linalg
 from numpy.testing import assert_allclose, assert_array_equal
 from pydrake.systems.analysis import Simulator
 
+from quad_drake.control.contact_force_limits import ContactForceLimits
 from quad_drake.control.convex_mpc import (
     GRAVITY,
     ConvexMpc,
@@ -19,7 +20,6 @@ from quad_drake.control.convex_mpc import (
     ConvexMpcProblem,
     ConvexMpcSolution,
 )
-from quad_drake.control.contact_force_limits import ContactForceLimits
 from quad_drake.robot.model import Robot, RobotConfig
 from tests.mirror import MIRROR_STATE, MIRROR_VECTOR, MIRRORED_LEGS, mirror_legs
 
@@ -54,26 +54,31 @@ class _StandingSetup:
     def make_problem(self, *, solver="clarabel", inertia_B=None, **overrides):
         """The problem with the composite inertia (a plain test body; or inertia_B), and
         overrides of the force limits' or the MPC's parameters."""
-        limits = {key: overrides.pop(key) for key in list(overrides)
-                  if key in ("friction_coefficient", "fz_min", "fz_max")}
+        limits = {
+            key: overrides.pop(key)
+            for key in list(overrides)
+            if key in ("friction_coefficient", "fz_min", "fz_max")
+        }
         return ConvexMpcProblem(
             mass=self.mass,
             inertia_B=self.robot.composite_inertia_B if inertia_B is None else inertia_B,
-            params=ConvexMpcParams(**overrides), force_limits=ContactForceLimits(**limits),
-            solver=solver)
+            params=ConvexMpcParams(**overrides),
+            force_limits=ContactForceLimits(**limits),
+            solver=solver,
+        )
 
     def solve(self, problem, x0=None, contact_table=None, r_feet=None):
         n = problem.horizon_steps
         x0 = self.x_standing if x0 is None else x0
         contact_table = np.ones((n, 4)) if contact_table is None else contact_table
         r_feet = self.r_feet if r_feet is None else r_feet
-        solution = problem.solve(x0, np.tile(self.x_standing, (n, 1)), r_feet,
-                                 contact_table, yaw=float(x0[2]))
+        solution = problem.solve(
+            x0, np.tile(self.x_standing, (n, 1)), r_feet, contact_table, yaw=float(x0[2])
+        )
         self.assertTrue(solution.success, solution.status)
         # The solver itself met the constraints (before the final projection) to within
         # its tolerance: OSQP (ADMM, eps 1e-6) ~1e-5 N, interior point ~1e-9 N.
-        self.assertLess(solution.constraint_correction,
-                        1e-4 if problem.solver == "osqp" else 1e-6)
+        self.assertLess(solution.constraint_correction, 1e-4 if problem.solver == "osqp" else 1e-6)
         return solution
 
     def assert_pyramid_and_bounds(self, forces, contact_table, limits):
@@ -95,8 +100,11 @@ class TestParams(unittest.TestCase):
 
     def test_bad_values_name_the_key(self):
         cases = {
-            "horizon_steps": 0, "dt": -0.01, "state_weights": [1.0] * 11,
-            "force_weight": 0.0, "inertia_scale": float("nan"),
+            "horizon_steps": 0,
+            "dt": -0.01,
+            "state_weights": [1.0] * 11,
+            "force_weight": 0.0,
+            "inertia_scale": float("nan"),
         }
         for key, value in cases.items():
             with self.subTest(key=key):
@@ -143,9 +151,12 @@ class TestDiscretisation(_StandingSetup, unittest.TestCase):
         self.assertEqual(A[11, 12], -1.0)  # gravity state pulls v_z down
         inertia_W = R_z @ problem.inertia_B @ R_z.T
         for leg in range(4):
-            assert_allclose(B[6:9, 3 * leg:3 * leg + 3],
-                            np.linalg.solve(inertia_W, _skew(self.r_feet[leg])), atol=1e-12)
-            assert_allclose(B[9:12, 3 * leg:3 * leg + 3], np.eye(3) / self.mass)
+            assert_allclose(
+                B[6:9, 3 * leg : 3 * leg + 3],
+                np.linalg.solve(inertia_W, _skew(self.r_feet[leg])),
+                atol=1e-12,
+            )
+            assert_allclose(B[9:12, 3 * leg : 3 * leg + 3], np.eye(3) / self.mass)
 
     def test_condensed_cost_matches_dense_formula(self):
         """solve() builds H, g from 12x12 blocks; they equal the dense condensed formulas
@@ -162,17 +173,19 @@ class TestDiscretisation(_StandingSetup, unittest.TestCase):
         for k in range(n):
             A_d, _ = problem.discrete_dynamics(r_feet[k], yaw=0.3)
             x = A_d @ x
-            assert_allclose(free[12 * k:12 * k + 12], x[:12], atol=1e-12)
+            assert_allclose(free[12 * k : 12 * k + 12], x[:12], atol=1e-12)
         for j in range(n):
             _, B_d = problem.discrete_dynamics(r_feet[j], yaw=0.3)
-            assert_allclose(B_qp[12 * j:12 * j + 12, 12 * j:12 * j + 12], B_d[:12], atol=1e-14)
+            assert_allclose(B_qp[12 * j : 12 * j + 12, 12 * j : 12 * j + 12], B_d[:12], atol=1e-14)
         Q = np.diag(np.tile(problem.params.state_weights, n))
         hessian, gradient = problem.qp_matrices(x0, x_reference, r_feet, yaw=0.3)
         alpha = problem.params.force_weight
-        assert_allclose(hessian, 2 * (B_qp.T @ Q @ B_qp + alpha * np.eye(12 * n)),
-                        rtol=1e-10, atol=1e-15)
-        assert_allclose(gradient, 2 * B_qp.T @ Q @ (free - x_reference.reshape(-1)),
-                        rtol=1e-10, atol=1e-12)
+        assert_allclose(
+            hessian, 2 * (B_qp.T @ Q @ B_qp + alpha * np.eye(12 * n)), rtol=1e-10, atol=1e-15
+        )
+        assert_allclose(
+            gradient, 2 * B_qp.T @ Q @ (free - x_reference.reshape(-1)), rtol=1e-10, atol=1e-12
+        )
 
     def test_predicted_states_follow_the_discrete_model(self):
         """The condensed prediction equals stepping A_d, B_d with per-step r_feet."""
@@ -210,12 +223,14 @@ class TestConvexMpcProblem(_StandingSetup, unittest.TestCase):
                 moment = np.cross(self.r_feet, f).sum(axis=0)
                 assert_allclose(moment, np.zeros(3), atol=1e-3)
                 assert_allclose(total[:2], np.zeros(2), atol=1e-2)
-                self.assert_pyramid_and_bounds(solution.forces, np.ones((10, 4)),
-                                               problem.force_limits)
+                self.assert_pyramid_and_bounds(
+                    solution.forces, np.ones((10, 4)), problem.force_limits
+                )
                 # The body stays where it is (to 0.5 mm: the last steps' forces cost more
                 # than their small effect on the horizon's end, so it sags ~0.1 mm there).
-                assert_allclose(solution.predicted_states[:, 3:6],
-                                np.tile(self.p_WCom, (10, 1)), atol=5e-4)
+                assert_allclose(
+                    solution.predicted_states[:, 3:6], np.tile(self.p_WCom, (10, 1)), atol=5e-4
+                )
 
     def test_trot_swing_forces_are_zero(self):
         for solver in ("clarabel", "osqp", "clarabel_direct"):
@@ -241,15 +256,18 @@ class TestConvexMpcProblem(_StandingSetup, unittest.TestCase):
         x0 = self.x_standing.copy()
         x0[[1, 5, 9]] += [0.05, -0.01, 0.2]
         solutions = {
-            solver: self.solve(self.make_problem(solver=solver), x0=x0,
-                               contact_table=TROT_TABLE)
+            solver: self.solve(self.make_problem(solver=solver), x0=x0, contact_table=TROT_TABLE)
             for solver in ("clarabel", "osqp", "clarabel_direct")
         }
         reference = solutions["clarabel"]
         for solver in ("osqp", "clarabel_direct"):
             with self.subTest(solver=solver):
-                assert_allclose(solutions[solver].predicted_states, reference.predicted_states,
-                                rtol=0, atol=1e-4)
+                assert_allclose(
+                    solutions[solver].predicted_states,
+                    reference.predicted_states,
+                    rtol=0,
+                    atol=1e-4,
+                )
                 assert_allclose(solutions[solver].forces, reference.forces, rtol=0, atol=0.5)
 
     def test_friction_pyramid_is_active_when_sliding(self):
@@ -261,8 +279,9 @@ class TestConvexMpcProblem(_StandingSetup, unittest.TestCase):
                 x0 = self.x_standing.copy()
                 x0[9:11] = [1.0, -0.6]
                 solution = self.solve(problem, x0=x0)
-                self.assert_pyramid_and_bounds(solution.forces, np.ones((10, 4)),
-                                               problem.force_limits)
+                self.assert_pyramid_and_bounds(
+                    solution.forces, np.ones((10, 4)), problem.force_limits
+                )
                 f = solution.forces.reshape(-1, 3)
                 ratio = np.abs(f[:, :2]).max(axis=1) / f[:, 2]
                 self.assertAlmostEqual(ratio.max(), 0.3, delta=1e-3)
@@ -281,8 +300,9 @@ class TestConvexMpcProblem(_StandingSetup, unittest.TestCase):
                 x0[5] += 0.04
                 x0[11] = 0.5
                 solution = self.solve(problem, x0=x0)
-                self.assert_pyramid_and_bounds(solution.forces, np.ones((10, 4)),
-                                               problem.force_limits)
+                self.assert_pyramid_and_bounds(
+                    solution.forces, np.ones((10, 4)), problem.force_limits
+                )
                 fz = solution.forces.reshape(10, 4, 3)[..., 2]
                 assert_allclose(fz[0], np.full(4, 5.0), atol=1e-3)
 
@@ -295,10 +315,13 @@ class TestConvexMpcProblem(_StandingSetup, unittest.TestCase):
                 solution = self.solve(problem, contact_table=np.zeros((10, 4)))
                 assert_array_equal(solution.forces, np.zeros((10, 12)))
                 t = problem.dt * np.arange(1, 11)
-                assert_allclose(solution.predicted_states[:, 5],
-                                self.p_WCom[2] - GRAVITY * t**2 / 2, rtol=0, atol=1e-12)
-                assert_allclose(solution.predicted_states[:, 11], -GRAVITY * t,
-                                rtol=0, atol=1e-12)
+                assert_allclose(
+                    solution.predicted_states[:, 5],
+                    self.p_WCom[2] - GRAVITY * t**2 / 2,
+                    rtol=0,
+                    atol=1e-12,
+                )
+                assert_allclose(solution.predicted_states[:, 11], -GRAVITY * t, rtol=0, atol=1e-12)
 
     def test_low_body_pushes_up(self):
         problem = self.make_problem()
@@ -337,16 +360,16 @@ class TestConvexMpcProblem(_StandingSetup, unittest.TestCase):
         problem = self.make_problem()
         x0 = self.x_standing.copy()
         x0[4] = np.nan
-        solution = problem.solve(x0, np.tile(self.x_standing, (10, 1)), self.r_feet,
-                                 np.ones((10, 4)), yaw=0.0)
+        solution = problem.solve(
+            x0, np.tile(self.x_standing, (10, 1)), self.r_feet, np.ones((10, 4)), yaw=0.0
+        )
         self.assertFalse(solution.success)
         self.assertIsNone(solution.forces)
 
     def test_program_is_updated_in_place(self):
         problem = self.make_problem()
         prog = problem.prog
-        counts = (len(prog.GetAllCosts()), len(prog.GetAllConstraints()),
-                  prog.num_vars())
+        counts = (len(prog.GetAllCosts()), len(prog.GetAllConstraints()), prog.num_vars())
         cost_evaluator = prog.quadratic_costs()[0].evaluator()
         first = self.solve(problem)
         for table in (TROT_TABLE, 1 - TROT_TABLE, np.ones((10, 4))):
@@ -354,8 +377,9 @@ class TestConvexMpcProblem(_StandingSetup, unittest.TestCase):
             x0[5] -= 0.01
             self.solve(problem, x0=x0, contact_table=table)
         self.assertIs(problem.prog, prog)
-        self.assertEqual((len(prog.GetAllCosts()), len(prog.GetAllConstraints()),
-                          prog.num_vars()), counts)
+        self.assertEqual(
+            (len(prog.GetAllCosts()), len(prog.GetAllConstraints()), prog.num_vars()), counts
+        )
         self.assertEqual(counts[:2], (1, 2))
         self.assertIs(prog.quadratic_costs()[0].evaluator(), cost_evaluator)
         # Solving the first problem again reproduces the first answer (no leftover state).
@@ -386,28 +410,39 @@ class TestMirrorSymmetry(_StandingSetup, unittest.TestCase):
         r_feet = self.r_feet + np.array([0.01, 0.0, 0.0]) * np.arange(4)[:, None]
         for solver in ("clarabel", "clarabel_direct"):
             with self.subTest(solver=solver):
-                problem = ConvexMpcProblem(mass=self.mass, inertia_B=inertia,
-                                           params=ConvexMpcParams(),
-                                           force_limits=ContactForceLimits(), solver=solver)
+                problem = ConvexMpcProblem(
+                    mass=self.mass,
+                    inertia_B=inertia,
+                    params=ConvexMpcParams(),
+                    force_limits=ContactForceLimits(),
+                    solver=solver,
+                )
                 plain = problem.solve(x0, reference, r_feet, TROT_TABLE, yaw=float(x0[2]))
                 mirrored = problem.solve(
-                    MIRROR_STATE * x0, MIRROR_STATE * reference, mirror_legs(r_feet),
-                    TROT_TABLE[:, MIRRORED_LEGS], yaw=-float(x0[2]))
+                    MIRROR_STATE * x0,
+                    MIRROR_STATE * reference,
+                    mirror_legs(r_feet),
+                    TROT_TABLE[:, MIRRORED_LEGS],
+                    yaw=-float(x0[2]),
+                )
                 self.assertTrue(plain.success and mirrored.success)
                 forces = plain.forces.reshape(n, 4, 3)
                 # The plan is not trivially symmetric: the legs carry different forces.
-                self.assertGreater(np.abs(forces[0, 0] - forces[0, 3] * MIRROR_VECTOR).max(),
-                                   1.0)
-                assert_allclose(mirrored.forces.reshape(n, 4, 3), mirror_legs(forces),
-                                atol=1e-4)
-                assert_allclose(mirrored.predicted_states, MIRROR_STATE * plain.predicted_states,
-                                atol=1e-7)
+                self.assertGreater(np.abs(forces[0, 0] - forces[0, 3] * MIRROR_VECTOR).max(), 1.0)
+                assert_allclose(mirrored.forces.reshape(n, 4, 3), mirror_legs(forces), atol=1e-4)
+                assert_allclose(
+                    mirrored.predicted_states, MIRROR_STATE * plain.predicted_states, atol=1e-7
+                )
 
 
 class TestConvexMpcSystem(_StandingSetup, unittest.TestCase):
     def make_system(self, **param_overrides):
-        dut = ConvexMpc(robot=self.robot, params=ConvexMpcParams(**param_overrides),
-                        force_limits=ContactForceLimits(), period=CONTROL_PERIOD)
+        dut = ConvexMpc(
+            robot=self.robot,
+            params=ConvexMpcParams(**param_overrides),
+            force_limits=ContactForceLimits(),
+            period=CONTROL_PERIOD,
+        )
         context = dut.CreateDefaultContext()
         n = dut.problem.horizon_steps
         dut.base_state_input.FixValue(context, self.x_standing)
@@ -419,15 +454,25 @@ class TestConvexMpcSystem(_StandingSetup, unittest.TestCase):
     def test_ports(self):
         dut, _ = self.make_system()
         self.assertEqual(dut.get_name(), "convex_mpc")
-        sizes = {dut.get_input_port(i).get_name(): dut.get_input_port(i).size()
-                 for i in range(dut.num_input_ports())}
-        self.assertEqual(sizes, {"base_state": 12, "reference_trajectory": 120,
-                                 "foot_positions": 12, "contact_table": 40,
-                                 "mass_scale": 1})
-        sizes = {dut.get_output_port(i).get_name(): dut.get_output_port(i).size()
-                 for i in range(dut.num_output_ports())}
-        self.assertEqual(sizes, {"foot_forces": 12, "predicted_trajectory": 120,
-                                 "statistics": 2})
+        sizes = {
+            dut.get_input_port(i).get_name(): dut.get_input_port(i).size()
+            for i in range(dut.num_input_ports())
+        }
+        self.assertEqual(
+            sizes,
+            {
+                "base_state": 12,
+                "reference_trajectory": 120,
+                "foot_positions": 12,
+                "contact_table": 40,
+                "mass_scale": 1,
+            },
+        )
+        sizes = {
+            dut.get_output_port(i).get_name(): dut.get_output_port(i).size()
+            for i in range(dut.num_output_ports())
+        }
+        self.assertEqual(sizes, {"foot_forces": 12, "predicted_trajectory": 120, "statistics": 2})
 
     def test_initialization_solves(self):
         dut, context = self.make_system()
@@ -449,8 +494,9 @@ class TestConvexMpcSystem(_StandingSetup, unittest.TestCase):
                 dut.ExecuteInitializationEvents(context)
                 forces = dut.foot_forces_output.Eval(context).reshape(4, 3)
                 assert_allclose(forces.sum(axis=0)[2], scale * self.weight, rtol=1e-3)
-                assert_allclose(np.cross(self.r_feet, forces).sum(axis=0), np.zeros(3),
-                                atol=1e-3 * scale)
+                assert_allclose(
+                    np.cross(self.r_feet, forces).sum(axis=0), np.zeros(3), atol=1e-3 * scale
+                )
                 predicted = dut.predicted_trajectory_output.Eval(context).reshape(10, 12)
                 assert_allclose(predicted[:, 3:6], np.tile(self.p_WCom, (10, 1)), atol=5e-4)
 
@@ -472,8 +518,8 @@ class TestConvexMpcSystem(_StandingSetup, unittest.TestCase):
         simulator.Initialize()
         simulator.AdvanceTo(0.015)  # the solve at initialization (t = 0) has run
         plan = self.make_problem(inertia_B=dut.problem.inertia_B).solve(
-            self.x_standing, np.tile(self.x_standing, (10, 1)), self.r_feet, TROT_TABLE,
-            yaw=0.0)
+            self.x_standing, np.tile(self.x_standing, (10, 1)), self.r_feet, TROT_TABLE, yaw=0.0
+        )
         assert_allclose(dut.foot_forces_output.Eval(context), plan.forces[0], atol=1e-9)
         predicted_before = dut.predicted_trajectory_output.Eval(context).reshape(10, 12)
 
@@ -498,8 +544,9 @@ class TestConvexMpcSystem(_StandingSetup, unittest.TestCase):
         dut, context = self.make_system()
         dut.ExecuteInitializationEvents(context)
         good = dut.foot_forces_output.Eval(context).copy()
-        nan_solution = ConvexMpcSolution(True, np.full((10, 12), np.nan),
-                                         np.full((10, 12), np.nan), 0.0, "mock")
+        nan_solution = ConvexMpcSolution(
+            True, np.full((10, 12), np.nan), np.full((10, 12), np.nan), 0.0, "mock"
+        )
         dut.problem.solve = lambda *args, **kwargs: nan_solution
         dut.ExecuteInitializationEvents(context)
         assert_allclose(dut.statistics_output.Eval(context), [2, 1])
@@ -513,8 +560,7 @@ class TestConvexMpcSystem(_StandingSetup, unittest.TestCase):
         (which change every plant step in the diagram) do not invalidate them."""
         dut, context = self.make_system()
         dut.ExecuteInitializationEvents(context)
-        ports = (dut.foot_forces_output, dut.predicted_trajectory_output,
-                 dut.statistics_output)
+        ports = (dut.foot_forces_output, dut.predicted_trajectory_output, dut.statistics_output)
         for port in ports:
             port.Eval(context)
         x = self.x_standing.copy()
@@ -537,8 +583,12 @@ class TestReplanOnContactChange(unittest.TestCase):
         """A touchdown between two dt-periodic solves re-plans at once, so the freshly
         landed leg gets a force before the next periodic solve."""
         robot = Robot(RobotConfig("a1"))
-        dut = ConvexMpc(robot=robot, params=ConvexMpcParams(),
-                        force_limits=ContactForceLimits(), period=CONTROL_PERIOD)
+        dut = ConvexMpc(
+            robot=robot,
+            params=ConvexMpcParams(),
+            force_limits=ContactForceLimits(),
+            period=CONTROL_PERIOD,
+        )
         context = dut.CreateDefaultContext()
         p_WCom = np.array([0.0, 0.0, 0.27]) + robot.p_BCom_nominal
         x0 = np.concatenate([np.zeros(3), p_WCom, np.zeros(6)])

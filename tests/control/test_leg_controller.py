@@ -23,68 +23,97 @@ from quad_drake.robot.index_maps import IndexMaps
 from quad_drake.robot.leg_kinematics import foot_positions_in_base
 from quad_drake.robot.model import Robot, RobotConfig
 
-INPUT_SIZES = {"base_state": 13, "joint_positions": 12, "joint_velocities": 12, "contact": 4,
-               "foot_references": 36, "foot_forces": 12}
+INPUT_SIZES = {
+    "base_state": 13,
+    "joint_positions": 12,
+    "joint_velocities": 12,
+    "contact": 4,
+    "foot_references": 36,
+    "foot_forces": 12,
+}
 STANCE = np.array([1.0, 0.0, 0.0, 1.0])  # FR and RR in stance, FL and RL in swing
 
 
 class TestLegController(unittest.TestCase):
-
     @classmethod
     def setUpClass(cls):
         cls.robot = Robot(RobotConfig("a1"))
-        cls.plant, scene_graph = AddMultibodyPlant(MultibodyPlantConfig(time_step=0.0),
-                                                   DiagramBuilder())
+        cls.plant, scene_graph = AddMultibodyPlant(
+            MultibodyPlantConfig(time_step=0.0), DiagramBuilder()
+        )
         cls.instance = add_robot_to_plant(cls.plant, scene_graph, cls.robot, friction=0.8)
         cls.plant.Finalize()
         cls.maps = IndexMaps(robot=cls.robot, plant=cls.plant, model_instance=cls.instance)
         cls.plant_context = cls.plant.CreateDefaultContext()
-        cls.feet = [cls.plant.GetFrameByName(name, cls.instance)
-                    for name in cls.robot.foot_frame_names]
+        cls.feet = [
+            cls.plant.GetFrameByName(name, cls.instance) for name in cls.robot.foot_frame_names
+        ]
 
     def inputs(self):
         """A moving, tilted robot with its joints off nominal (no input at rest or
         aligned), swing references off the swing feet, forces on every leg (the swing
         legs' to be ignored): a dict of port values."""
         robot = self.robot
-        base = np.concatenate([
-            RollPitchYaw(0.1, -0.05, 0.3).ToQuaternion().wxyz(),
-            [0.2, -0.1, robot.nominal_base_height], [0.3, -0.2, 0.1], [0.4, 0.1, -0.05]])
+        base = np.concatenate(
+            [
+                RollPitchYaw(0.1, -0.05, 0.3).ToQuaternion().wxyz(),
+                [0.2, -0.1, robot.nominal_base_height],
+                [0.3, -0.2, 0.1],
+                [0.4, 0.1, -0.05],
+            ]
+        )
         joints = robot.nominal_joint_positions + np.linspace(-0.1, 0.1, 12)
         joint_velocities = np.linspace(1.5, -1.0, 12)
         p_WF, v_WF, _ = self.drake_feet(base, joints, joint_velocities)
-        p_ref = p_WF + [[0.01, 0.02, -0.01], [0.03, -0.01, 0.04],
-                        [-0.02, 0.01, 0.05], [0.02, 0.0, -0.03]]
+        p_ref = p_WF + [
+            [0.01, 0.02, -0.01],
+            [0.03, -0.01, 0.04],
+            [-0.02, 0.01, 0.05],
+            [0.02, 0.0, -0.03],
+        ]
         v_ref = v_WF + [[0.2, 0.0, 0.1], [0.5, -0.1, 0.3], [-0.2, 0.1, 0.4], [0.0, 0.3, 0.1]]
         a_ref = np.full((4, 3), 3.0)
-        forces = np.array([[5.0, -3.0, 60.0], [4.0, 2.0, 50.0], [-6.0, 1.0, 55.0],
-                           [2.0, 3.0, 65.0]])
-        return {"base_state": base, "joint_positions": joints,
-                "joint_velocities": joint_velocities, "contact": STANCE,
-                "foot_references": np.concatenate([p_ref.reshape(12), v_ref.reshape(12),
-                                                   a_ref.reshape(12)]),
-                "foot_forces": forces.reshape(12)}
+        forces = np.array(
+            [[5.0, -3.0, 60.0], [4.0, 2.0, 50.0], [-6.0, 1.0, 55.0], [2.0, 3.0, 65.0]]
+        )
+        return {
+            "base_state": base,
+            "joint_positions": joints,
+            "joint_velocities": joint_velocities,
+            "contact": STANCE,
+            "foot_references": np.concatenate(
+                [p_ref.reshape(12), v_ref.reshape(12), a_ref.reshape(12)]
+            ),
+            "foot_forces": forces.reshape(12),
+        }
 
     def drake_feet(self, base, joints, joint_velocities):
         """Drake's feet: p_WF, v_WF (4x3) and the 3 x 3 world Jacobians of each foot with
         respect to its own leg's joint rates; the joints' gravity generalized forces."""
         maps, plant, context = self.maps, self.plant, self.plant_context
         q = np.zeros(maps.nq)
-        q[maps.drake_q_base:maps.drake_q_base + 7] = base[0:7]
+        q[maps.drake_q_base : maps.drake_q_base + 7] = base[0:7]
         q[maps.drake_q_joints] = joints
         v = np.zeros(maps.nv)
-        v[maps.drake_v_base:maps.drake_v_base + 6] = base[7:13]
+        v[maps.drake_v_base : maps.drake_v_base + 6] = base[7:13]
         v[maps.drake_v_joints] = joint_velocities
         plant.SetPositions(context, q)
         plant.SetVelocities(context, v)
         world = plant.world_frame()
-        p_WF = np.array([plant.CalcPointsPositions(context, foot, np.zeros(3),
-                                                   world).reshape(3) for foot in self.feet])
-        J = [plant.CalcJacobianTranslationalVelocity(
-            context, JacobianWrtVariable.kV, foot, np.zeros(3), world, world)
-            for foot in self.feet]
+        p_WF = np.array(
+            [
+                plant.CalcPointsPositions(context, foot, np.zeros(3), world).reshape(3)
+                for foot in self.feet
+            ]
+        )
+        J = [
+            plant.CalcJacobianTranslationalVelocity(
+                context, JacobianWrtVariable.kV, foot, np.zeros(3), world, world
+            )
+            for foot in self.feet
+        ]
         v_WF = np.array([J[leg] @ v for leg in range(4)])
-        J_legs = [J[leg][:, maps.drake_v_joints[3 * leg:3 * leg + 3]] for leg in range(4)]
+        J_legs = [J[leg][:, maps.drake_v_joints[3 * leg : 3 * leg + 3]] for leg in range(4)]
         tau_g = plant.CalcGravityGeneralizedForces(context)[maps.drake_v_joints]
         return p_WF, v_WF, (J_legs, tau_g)
 
@@ -95,18 +124,27 @@ class TestLegController(unittest.TestCase):
     def test_params(self):
         """A bad value, NaN or infinity is refused naming its key (controller.legs.<key>)."""
         LegControllerParams().validate()
-        for key, value in (("kp_swing", -1.0), ("kd_swing", np.nan),
-                           ("kd_joint_stance", np.inf)):
+        for key, value in (("kp_swing", -1.0), ("kd_swing", np.nan), ("kd_joint_stance", np.inf)):
             with self.assertRaisesRegex(ValueError, rf"controller\.legs\.{key}"):
                 LegControllerParams(**{key: value}).validate()
 
     def test_ports(self):
         dut, _ = self.make_dut()
         self.assertEqual(dut.get_name(), "leg_controller")
-        self.assertEqual({dut.get_input_port(i).get_name(): dut.get_input_port(i).size()
-                          for i in range(dut.num_input_ports())}, INPUT_SIZES)
-        self.assertEqual({dut.get_output_port(i).get_name(): dut.get_output_port(i).size()
-                          for i in range(dut.num_output_ports())}, {"motor_command": 60})
+        self.assertEqual(
+            {
+                dut.get_input_port(i).get_name(): dut.get_input_port(i).size()
+                for i in range(dut.num_input_ports())
+            },
+            INPUT_SIZES,
+        )
+        self.assertEqual(
+            {
+                dut.get_output_port(i).get_name(): dut.get_output_port(i).size()
+                for i in range(dut.num_output_ports())
+            },
+            {"motor_command": 60},
+        )
 
     def test_follows_the_foot_references(self):
         """Feed-forward torques: a swing leg's J^T R_BW (Kp (p_ref - p) + Kd (v_ref - v)),
@@ -120,23 +158,26 @@ class TestLegController(unittest.TestCase):
         for name, value in inputs.items():
             dut.GetInputPort(name).FixValue(context, value)
         context.SetDiscreteState(dut.EvalUniquePeriodicDiscreteUpdate(context))
-        q_des, v_des, kp, kd, tau = motor_command.unpack(
-            dut.motor_command_output.Eval(context))
+        q_des, v_des, kp, kd, tau = motor_command.unpack(dut.motor_command_output.Eval(context))
         base, joints = inputs["base_state"], inputs["joint_positions"]
-        p_WF, v_WF, (J_legs, tau_g) = self.drake_feet(base, joints,
-                                                      inputs["joint_velocities"])
+        p_WF, v_WF, (J_legs, tau_g) = self.drake_feet(base, joints, inputs["joint_velocities"])
         p_ref, v_ref, _ = inputs["foot_references"].reshape(3, 4, 3)
         forces = inputs["foot_forces"].reshape(4, 3)
         for leg in range(4):
             if STANCE[leg]:
                 force_W = -forces[leg]
             else:
-                force_W = (params.kp_swing * (p_ref[leg] - p_WF[leg])
-                           + params.kd_swing * (v_ref[leg] - v_WF[leg]))
+                force_W = params.kp_swing * (p_ref[leg] - p_WF[leg]) + params.kd_swing * (
+                    v_ref[leg] - v_WF[leg]
+                )
             joints_of_leg = slice(3 * leg, 3 * leg + 3)
             self.assertGreater(np.linalg.norm(J_legs[leg].T @ force_W), 1.0)
-            assert_allclose(tau[joints_of_leg], J_legs[leg].T @ force_W - tau_g[joints_of_leg],
-                            atol=1e-9, err_msg=f"leg {leg}")
+            assert_allclose(
+                tau[joints_of_leg],
+                J_legs[leg].T @ force_W - tau_g[joints_of_leg],
+                atol=1e-9,
+                err_msg=f"leg {leg}",
+            )
         # Joint targets and gains.
         stance_joints = np.repeat(STANCE > 0.5, 3)
         assert_array_equal(q_des[stance_joints], joints[stance_joints])
@@ -145,9 +186,9 @@ class TestLegController(unittest.TestCase):
         p_WF_des = base[4:7] + foot_positions_in_base(self.robot, q_des) @ R_WB.T
         assert_allclose(p_WF_des[[1, 2]], p_ref[[1, 2]], atol=1e-9)
         assert_array_equal(kp, np.where(stance_joints, 0.0, params.kp_joint_swing))
-        assert_array_equal(kd, np.where(stance_joints, params.kd_joint_stance,
-                                        params.kd_joint_swing))
-
+        assert_array_equal(
+            kd, np.where(stance_joints, params.kd_joint_stance, params.kd_joint_swing)
+        )
 
     def test_non_finite_references_hold_the_command(self):
         """A tick whose command would not be finite (here a NaN reference) keeps the
@@ -163,6 +204,7 @@ class TestLegController(unittest.TestCase):
         dut.GetInputPort("foot_references").FixValue(context, bad)
         context.SetDiscreteState(dut.EvalUniquePeriodicDiscreteUpdate(context))
         np.testing.assert_array_equal(dut.motor_command_output.Eval(context), command)
+
 
 if __name__ == "__main__":
     unittest.main()

@@ -31,8 +31,15 @@ from quad_drake.robot.drake_plant import add_robot_to_plant
 from quad_drake.robot.index_maps import IndexMaps
 from quad_drake.robot.model import Robot, RobotConfig
 
-INPUT_SIZES = {"base_state": 13, "joint_positions": 12, "joint_velocities": 12, "contact": 4,
-               "swing_progress": 4, "swing_duration": 4, "footholds": 12}
+INPUT_SIZES = {
+    "base_state": 13,
+    "joint_positions": 12,
+    "joint_velocities": 12,
+    "contact": 4,
+    "swing_progress": 4,
+    "swing_duration": 4,
+    "footholds": 12,
+}
 OPTIONAL_INPUT_SIZES = {"swing_heights": 4, "swing_lift_fractions": 4}
 DURATION = 0.15  # [s] the swings' duration
 
@@ -51,18 +58,19 @@ class Inputs:
 
 
 class TestSwingController(unittest.TestCase):
-
     @classmethod
     def setUpClass(cls):
         cls.robot = Robot(RobotConfig("a1"))
-        cls.plant, scene_graph = AddMultibodyPlant(MultibodyPlantConfig(time_step=0.0),
-                                                   DiagramBuilder())
+        cls.plant, scene_graph = AddMultibodyPlant(
+            MultibodyPlantConfig(time_step=0.0), DiagramBuilder()
+        )
         cls.instance = add_robot_to_plant(cls.plant, scene_graph, cls.robot, friction=0.8)
         cls.plant.Finalize()
         cls.maps = IndexMaps(robot=cls.robot, plant=cls.plant, model_instance=cls.instance)
         cls.plant_context = cls.plant.CreateDefaultContext()
-        cls.feet = [cls.plant.GetFrameByName(name, cls.instance)
-                    for name in cls.robot.foot_frame_names]
+        cls.feet = [
+            cls.plant.GetFrameByName(name, cls.instance) for name in cls.robot.foot_frame_names
+        ]
 
     # ----- helpers -------------------------------------------------------------------------
 
@@ -84,8 +92,9 @@ class TestSwingController(unittest.TestCase):
     def state(context) -> np.ndarray:
         """All of the context's discrete state (latch, previous contact, reference)."""
         values = context.get_discrete_state()
-        return np.concatenate([values.get_vector(i).CopyToVector()
-                               for i in range(values.num_groups())])
+        return np.concatenate(
+            [values.get_vector(i).CopyToVector() for i in range(values.num_groups())]
+        )
 
     @staticmethod
     def references(dut, context):
@@ -96,20 +105,30 @@ class TestSwingController(unittest.TestCase):
         """The feet's positions and velocities (4x3 each, W) from Drake's plant."""
         maps = self.maps
         q = np.zeros(maps.nq)
-        q[maps.drake_q_base:maps.drake_q_base + 7] = inputs.base_state[0:7]
+        q[maps.drake_q_base : maps.drake_q_base + 7] = inputs.base_state[0:7]
         q[maps.drake_q_joints] = inputs.joint_positions
         v = np.zeros(maps.nv)
-        v[maps.drake_v_base:maps.drake_v_base + 6] = inputs.base_state[7:13]
+        v[maps.drake_v_base : maps.drake_v_base + 6] = inputs.base_state[7:13]
         v[maps.drake_v_joints] = inputs.joint_velocities
         plant, context, world = self.plant, self.plant_context, self.plant.world_frame()
         plant.SetPositions(context, self.instance, q)
         plant.SetVelocities(context, self.instance, v)
         v_all = plant.GetVelocities(context)
-        p_WF = np.array([plant.CalcPointsPositions(context, foot, np.zeros(3),
-                                                   world).reshape(3) for foot in self.feet])
-        v_WF = np.array([plant.CalcJacobianTranslationalVelocity(
-            context, JacobianWrtVariable.kV, foot, np.zeros(3), world, world) @ v_all
-            for foot in self.feet])
+        p_WF = np.array(
+            [
+                plant.CalcPointsPositions(context, foot, np.zeros(3), world).reshape(3)
+                for foot in self.feet
+            ]
+        )
+        v_WF = np.array(
+            [
+                plant.CalcJacobianTranslationalVelocity(
+                    context, JacobianWrtVariable.kV, foot, np.zeros(3), world, world
+                )
+                @ v_all
+                for foot in self.feet
+            ]
+        )
         return p_WF, v_WF
 
     def standing_inputs(self) -> Inputs:
@@ -120,9 +139,12 @@ class TestSwingController(unittest.TestCase):
         return Inputs(
             base_state=np.concatenate([[1.0, 0, 0, 0], p_WB, np.zeros(6)]),
             joint_positions=robot.nominal_joint_positions.copy(),
-            joint_velocities=np.zeros(12), contact=np.ones(4), swing_progress=np.zeros(4),
+            joint_velocities=np.zeros(12),
+            contact=np.ones(4),
+            swing_progress=np.zeros(4),
             swing_duration=np.full(4, DURATION),
-            footholds=(robot.nominal_p_BF + p_WB).reshape(12))
+            footholds=(robot.nominal_p_BF + p_WB).reshape(12),
+        )
 
     def diagonal_swing_inputs(self, *, progress: float):
         """Standing inputs with FL and RR in swing at `progress`, their footholds 6 cm
@@ -140,18 +162,27 @@ class TestSwingController(unittest.TestCase):
         """Random attitude (within 0.3 rad), position, velocities, joints near nominal, a
         random contact pattern, swing phases and footholds near the feet."""
         robot = self.robot
-        base = np.concatenate([
-            RollPitchYaw(rng.uniform(-0.3, 0.3, size=3)).ToQuaternion().wxyz(),
-            [rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5),
-             robot.nominal_base_height + rng.uniform(-0.03, 0.03)],
-            rng.normal(scale=0.5, size=3), rng.normal(scale=0.3, size=3)])
+        base = np.concatenate(
+            [
+                RollPitchYaw(rng.uniform(-0.3, 0.3, size=3)).ToQuaternion().wxyz(),
+                [
+                    rng.uniform(-0.5, 0.5),
+                    rng.uniform(-0.5, 0.5),
+                    robot.nominal_base_height + rng.uniform(-0.03, 0.03),
+                ],
+                rng.normal(scale=0.5, size=3),
+                rng.normal(scale=0.3, size=3),
+            ]
+        )
         inputs = Inputs(
             base_state=base,
             joint_positions=robot.nominal_joint_positions + rng.uniform(-0.25, 0.25, 12),
             joint_velocities=rng.normal(scale=2.0, size=12),
             contact=(rng.uniform(size=4) < 0.5).astype(float),
-            swing_progress=rng.uniform(size=4), swing_duration=rng.uniform(0.1, 0.3, 4),
-            footholds=np.zeros(12))
+            swing_progress=rng.uniform(size=4),
+            swing_duration=rng.uniform(0.1, 0.3, 4),
+            footholds=np.zeros(12),
+        )
         p_WF, _ = self.drake_feet(inputs)
         inputs.footholds = (p_WF + rng.uniform(-0.08, 0.08, (4, 3))).reshape(12)
         return inputs
@@ -162,16 +193,26 @@ class TestSwingController(unittest.TestCase):
         """The keys load from YAML; a bad value, NaN or infinity is refused naming its key
         (controller.swing.<key>), by validate() and by the constructor."""
         SwingParams().validate()
-        params = load_typed(schema=SwingParams,
-                            data="height: 0.1\nlift_fraction: 0.2\nstub_distance: 0.05\n")
-        self.assertEqual((params.height, params.lift_fraction, params.stub_distance),
-                         (0.1, 0.2, 0.05))
-        for key, value in (("height", 0.0), ("height", np.nan),
-                           ("touchdown_depth", -0.01), ("touchdown_depth", 0.08),
-                           ("touchdown_depth", np.inf), ("lift_fraction", 0.5),
-                           ("lift_fraction", np.nan), ("reach_speed", -0.1),
-                           ("reach_speed", np.nan), ("stub_distance", -0.01),
-                           ("stub_distance", np.nan), ("stub_distance", np.inf)):
+        params = load_typed(
+            schema=SwingParams, data="height: 0.1\nlift_fraction: 0.2\nstub_distance: 0.05\n"
+        )
+        self.assertEqual(
+            (params.height, params.lift_fraction, params.stub_distance), (0.1, 0.2, 0.05)
+        )
+        for key, value in (
+            ("height", 0.0),
+            ("height", np.nan),
+            ("touchdown_depth", -0.01),
+            ("touchdown_depth", 0.08),
+            ("touchdown_depth", np.inf),
+            ("lift_fraction", 0.5),
+            ("lift_fraction", np.nan),
+            ("reach_speed", -0.1),
+            ("reach_speed", np.nan),
+            ("stub_distance", -0.01),
+            ("stub_distance", np.nan),
+            ("stub_distance", np.inf),
+        ):
             with self.assertRaisesRegex(ValueError, rf"controller\.swing\.{key}"):
                 SwingParams(**{key: value}).validate()
         with self.assertRaisesRegex(ValueError, r"controller\.swing\.height"):
@@ -180,12 +221,20 @@ class TestSwingController(unittest.TestCase):
     def test_ports(self):
         dut, _ = self.make_dut()
         self.assertEqual(dut.get_name(), "swing_controller")
-        self.assertEqual({dut.get_input_port(i).get_name(): dut.get_input_port(i).size()
-                          for i in range(dut.num_input_ports())},
-                         {**INPUT_SIZES, **OPTIONAL_INPUT_SIZES})
-        self.assertEqual({dut.get_output_port(i).get_name(): dut.get_output_port(i).size()
-                          for i in range(dut.num_output_ports())},
-                         {"foot_references": 36, "swing_reference": 12})
+        self.assertEqual(
+            {
+                dut.get_input_port(i).get_name(): dut.get_input_port(i).size()
+                for i in range(dut.num_input_ports())
+            },
+            {**INPUT_SIZES, **OPTIONAL_INPUT_SIZES},
+        )
+        self.assertEqual(
+            {
+                dut.get_output_port(i).get_name(): dut.get_output_port(i).size()
+                for i in range(dut.num_output_ports())
+            },
+            {"foot_references": 36, "swing_reference": 12},
+        )
 
     # ----- kinematics ----------------------------------------------------------------------
 
@@ -222,8 +271,9 @@ class TestSwingController(unittest.TestCase):
         assert_array_equal(v_ref[[0, 3]], 0.0)
         assert_array_equal(a_ref[[0, 3]], 0.0)
         self.update(dut, context)
-        assert_allclose(dut.swing_reference_output.Eval(context).reshape(4, 3)[[0, 3]],
-                        p_WF[[0, 3]], atol=1e-9)
+        assert_allclose(
+            dut.swing_reference_output.Eval(context).reshape(4, 3)[[0, 3]], p_WF[[0, 3]], atol=1e-9
+        )
 
     # ----- swing references and the lift-off latch -----------------------------------------
 
@@ -237,9 +287,13 @@ class TestSwingController(unittest.TestCase):
         inputs, p_WF0, footholds = self.diagonal_swing_inputs(progress=0.1)
         dut, context = self.make_dut()
         self.fix(dut, context, inputs)
-        expected = swing_reference(p_WF0, footholds - [0.0, 0.0, params.touchdown_depth],
-                                   params.height, inputs.swing_progress,
-                                   inputs.swing_duration)
+        expected = swing_reference(
+            p_WF0,
+            footholds - [0.0, 0.0, params.touchdown_depth],
+            params.height,
+            inputs.swing_progress,
+            inputs.swing_duration,
+        )
         references = self.references(dut, context)
         for reference, value in zip(references, expected):
             assert_allclose(reference[[1, 2]], value[[1, 2]], atol=1e-12)
@@ -252,8 +306,11 @@ class TestSwingController(unittest.TestCase):
         assert_array_equal(plan.latch[12:16], 0.0)
         assert_allclose(plan.latch[16:20], p_WF0[:, 2], atol=1e-12)
         self.update(dut, context)
-        assert_allclose(dut.swing_reference_output.Eval(context).reshape(4, 3)[[1, 2]],
-                        expected[0][[1, 2]], atol=1e-12)
+        assert_allclose(
+            dut.swing_reference_output.Eval(context).reshape(4, 3)[[1, 2]],
+            expected[0][[1, 2]],
+            atol=1e-12,
+        )
         # The robot moves 5 cm ahead (joints unchanged, so every foot does).
         inputs.base_state[4] += 0.05
         self.fix(dut, context, inputs)
@@ -273,15 +330,22 @@ class TestSwingController(unittest.TestCase):
         latch = context.get_discrete_state(0).CopyToVector()
         system_plan = dut.calc_plan(context)
         plan = plan_swing(
-            params=params, p_WF=system_plan.p_WF, v_WF=system_plan.v_WF,
+            params=params,
+            p_WF=system_plan.p_WF,
+            v_WF=system_plan.v_WF,
             stance=inputs.contact > 0.5,
-            was_stance=np.ones(4, dtype=bool), latch_previous=latch,
-            progress=inputs.swing_progress, duration=inputs.swing_duration,
-            footholds=inputs.footholds, swing_heights=np.full(4, params.height),
-            lift_fractions=np.full(4, params.lift_fraction))
+            was_stance=np.ones(4, dtype=bool),
+            latch_previous=latch,
+            progress=inputs.swing_progress,
+            duration=inputs.swing_duration,
+            footholds=inputs.footholds,
+            swing_heights=np.full(4, params.height),
+            lift_fractions=np.full(4, params.lift_fraction),
+        )
         for name in ("p_ref", "v_ref", "a_ref", "latch"):
-            assert_allclose(getattr(system_plan, name), getattr(plan, name), atol=1e-12,
-                            err_msg=name)
+            assert_allclose(
+                getattr(system_plan, name), getattr(plan, name), atol=1e-12, err_msg=name
+            )
 
     def test_swing_heights_from_the_footstep_planner(self):
         """swing_heights: a leg's apex is its height above the higher end of its swing; a
@@ -294,9 +358,11 @@ class TestSwingController(unittest.TestCase):
         dut, context = self.make_dut()
         self.fix(dut, context, inputs)
         unconnected = self.references(dut, context)[0].copy()
-        assert_allclose(unconnected[[1, 2], 2],
-                        np.maximum(p_WF0[[1, 2], 2], targets[[1, 2], 2]) + params.height,
-                        atol=1e-12)
+        assert_allclose(
+            unconnected[[1, 2], 2],
+            np.maximum(p_WF0[[1, 2], 2], targets[[1, 2], 2]) + params.height,
+            atol=1e-12,
+        )
         dut.swing_heights_input.FixValue(context, [-1.0, 0.0, -1.0, -1.0])
         assert_allclose(self.references(dut, context)[0], unconnected, atol=1e-15)
         heights = np.array([0.3, 0.12, 0.03, 0.3])  # (stance legs': unused)
@@ -304,16 +370,19 @@ class TestSwingController(unittest.TestCase):
         for progress in (0.25, 0.5, 0.8):
             inputs.swing_progress[[1, 2]] = progress
             self.fix(dut, context, inputs)
-            expected = swing_reference(p_WF0, targets, heights, inputs.swing_progress,
-                                       inputs.swing_duration)
+            expected = swing_reference(
+                p_WF0, targets, heights, inputs.swing_progress, inputs.swing_duration
+            )
             references = self.references(dut, context)
             for reference, value in zip(references, expected):
                 assert_allclose(reference[[1, 2]], value[[1, 2]], atol=1e-12)
             assert_allclose(references[0][[0, 3]], p_WF0[[0, 3]], atol=1e-12)
             if progress == 0.5:
-                assert_allclose(references[0][[1, 2], 2],
-                                np.maximum(p_WF0[[1, 2], 2], targets[[1, 2], 2])
-                                + heights[[1, 2]], atol=1e-12)
+                assert_allclose(
+                    references[0][[1, 2], 2],
+                    np.maximum(p_WF0[[1, 2], 2], targets[[1, 2], 2]) + heights[[1, 2]],
+                    atol=1e-12,
+                )
 
     def test_lift_fractions_from_the_footstep_planner(self):
         """swing_lift_fractions: a leg's foot moves only vertically for that fraction of its
@@ -334,9 +403,14 @@ class TestSwingController(unittest.TestCase):
             self.fix(dut, context, inputs)
             references = self.references(dut, context)
             for leg, fraction in ((1, 0.3), (2, MAX_LIFT_FRACTION)):
-                expected = swing_reference(p_WF0, targets, params.height,
-                                           inputs.swing_progress, inputs.swing_duration,
-                                           lift_fraction=fraction)
+                expected = swing_reference(
+                    p_WF0,
+                    targets,
+                    params.height,
+                    inputs.swing_progress,
+                    inputs.swing_duration,
+                    lift_fraction=fraction,
+                )
                 for reference, value in zip(references, expected):
                     assert_allclose(reference[leg], value[leg], atol=1e-12)
                 if progress < fraction:  # lifting: straight up over the lift-off point
@@ -368,8 +442,7 @@ class TestSwingController(unittest.TestCase):
         self.fix(dut, context, inputs)
         p_ref, v_ref, _ = self.references(dut, context)
         assert_allclose(p_ref[[1, 2], :2], p_WF0[[1, 2], :2], atol=1e-12)
-        assert_allclose(p_ref[[1, 2], 2], p_WF0[[1, 2], 2] - 0.1 * params.reach_speed,
-                        atol=1e-12)
+        assert_allclose(p_ref[[1, 2], 2], p_WF0[[1, 2], 2] - 0.1 * params.reach_speed, atol=1e-12)
         assert_allclose(v_ref[[1, 2]], [[0.0, 0.0, -0.5]] * 2, atol=1e-15)
         assert_allclose(p_ref[[0, 3]], p_WF0[[0, 3]] + [0.0, 0.02, 0.0], atol=1e-12)
 
@@ -388,9 +461,13 @@ class TestSwingController(unittest.TestCase):
         inputs.swing_progress = np.array([0.0, 0.2, 0.2, 0.0])
         self.fix(dut, context, inputs)
         self.update(dut, context)
-        p_ref, _, _ = swing_reference(p_WF0, footholds - [0.0, 0.0, params.touchdown_depth],
-                                      params.height,
-                                      inputs.swing_progress, inputs.swing_duration)
+        p_ref, _, _ = swing_reference(
+            p_WF0,
+            footholds - [0.0, 0.0, params.touchdown_depth],
+            params.height,
+            inputs.swing_progress,
+            inputs.swing_duration,
+        )
         swing = dut.swing_reference_output.Eval(context).reshape(4, 3)
         assert_allclose(swing[[1, 2]], p_ref[[1, 2]], atol=1e-9)
         assert_array_less(p_WF0[[1, 2], 2] + 0.01, swing[[1, 2], 2])
@@ -414,8 +491,9 @@ class TestSwingController(unittest.TestCase):
             liftoff, swing_start = plan.latch[:12].reshape(4, 3), plan.latch[12:16]
             if restarts:
                 assert_allclose(swing_start[[1, 2]], [progress, progress])
-                assert_allclose(liftoff[[1, 2]],
-                                p_WF0[[1, 2]] - [STUB_BACKOFF, 0.0, 0.0], atol=1e-9)
+                assert_allclose(
+                    liftoff[[1, 2]], p_WF0[[1, 2]] - [STUB_BACKOFF, 0.0, 0.0], atol=1e-9
+                )
                 # From the next tick the reference starts over at the backed-off point.
                 self.update(dut, context)
                 restarted = dut.calc_plan(context)
@@ -441,12 +519,17 @@ class TestSwingController(unittest.TestCase):
         zero_quaternion = inputs.base_state.copy()
         zero_quaternion[0:4] = 0.0
         for name, index, value in (
-                ("base_state", 5, np.nan), ("base_state", 0, None),
-                ("joint_positions", 4, np.nan), ("joint_velocities", 3, np.nan),
-                ("swing_progress", 1, np.nan), ("swing_duration", 2, np.inf),
-                ("footholds", 7, np.inf), ("swing_heights", 1, np.inf),
-                ("swing_lift_fractions", 2, np.nan)):
-            good = (getattr(inputs, name) if hasattr(inputs, name) else np.full(4, -1.0))
+            ("base_state", 5, np.nan),
+            ("base_state", 0, None),
+            ("joint_positions", 4, np.nan),
+            ("joint_velocities", 3, np.nan),
+            ("swing_progress", 1, np.nan),
+            ("swing_duration", 2, np.inf),
+            ("footholds", 7, np.inf),
+            ("swing_heights", 1, np.inf),
+            ("swing_lift_fractions", 2, np.nan),
+        ):
+            good = getattr(inputs, name) if hasattr(inputs, name) else np.full(4, -1.0)
             if value is None:
                 bad = zero_quaternion
             else:

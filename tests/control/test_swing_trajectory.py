@@ -26,8 +26,9 @@ class TestSwingReference(unittest.TestCase):
         assert_allclose(p[:, 2], np.maximum(P0[:, 2], PF[:, 2]) + HEIGHT, atol=1e-12)
         assert_allclose(v[:, 2], 0.0, atol=1e-12)
         samples = np.linspace(0, 1, 201)
-        heights = np.array([swing_reference(P0, PF, HEIGHT, np.full(4, s), DURATION)[0][:, 2]
-                            for s in samples])
+        heights = np.array(
+            [swing_reference(P0, PF, HEIGHT, np.full(4, s), DURATION)[0][:, 2] for s in samples]
+        )
         assert_allclose(heights.max(axis=0), np.maximum(P0[:, 2], PF[:, 2]) + HEIGHT, atol=1e-9)
 
     def test_velocity_and_acceleration_match_finite_differences(self):
@@ -38,8 +39,7 @@ class TestSwingReference(unittest.TestCase):
                 continue  # the vertical acceleration switches branches at the apex
             t = s * DURATION
             p_plus, v_plus, _ = swing_reference(P0, PF, HEIGHT, (t + step) / DURATION, DURATION)
-            p_minus, v_minus, _ = swing_reference(P0, PF, HEIGHT, (t - step) / DURATION,
-                                                  DURATION)
+            p_minus, v_minus, _ = swing_reference(P0, PF, HEIGHT, (t - step) / DURATION, DURATION)
             _, v, a = swing_reference(P0, PF, HEIGHT, np.full(4, s), DURATION)
             assert_allclose((p_plus - p_minus) / (2 * step), v, rtol=1e-6, atol=1e-6)
             assert_allclose((v_plus - v_minus) / (2 * step), a, rtol=1e-4, atol=1e-3)
@@ -64,10 +64,12 @@ class TestLiftFirst(unittest.TestCase):
         step = 1e-6
         for s in (0.3, 0.45, 0.6, 0.7):
             t = s * DURATION
-            p_plus, _, _ = swing_reference(P0, PF, HEIGHT, (t + step) / DURATION, DURATION,
-                                           lift_fraction=a)
-            p_minus, _, _ = swing_reference(P0, PF, HEIGHT, (t - step) / DURATION, DURATION,
-                                            lift_fraction=a)
+            p_plus, _, _ = swing_reference(
+                P0, PF, HEIGHT, (t + step) / DURATION, DURATION, lift_fraction=a
+            )
+            p_minus, _, _ = swing_reference(
+                P0, PF, HEIGHT, (t - step) / DURATION, DURATION, lift_fraction=a
+            )
             _, v, _ = swing_reference(P0, PF, HEIGHT, np.full(4, s), DURATION, lift_fraction=a)
             assert_allclose((p_plus - p_minus) / (2 * step), v, rtol=1e-6, atol=1e-6)
 
@@ -80,22 +82,26 @@ class TestApexPlateau(unittest.TestCase):
         r, a = 0.3, 0.15
         apex = np.maximum(P0[:, 2], PF[:, 2]) + HEIGHT
         for s in (0.3, 0.4, 0.5, 0.6, 0.7):
-            p, v, _ = swing_reference(P0, PF, HEIGHT, np.full(4, s), DURATION,
-                                      lift_fraction=a, rise_fraction=r)
+            p, v, _ = swing_reference(
+                P0, PF, HEIGHT, np.full(4, s), DURATION, lift_fraction=a, rise_fraction=r
+            )
             assert_allclose(p[:, 2], apex, atol=1e-12)
             assert_allclose(v[:, 2], 0.0, atol=1e-12)
         # Before the apex it is still rising; the horizontal motion has barely begun.
-        p, _, _ = swing_reference(P0, PF, HEIGHT, np.full(4, 0.2), DURATION,
-                                  lift_fraction=a, rise_fraction=r)
+        p, _, _ = swing_reference(
+            P0, PF, HEIGHT, np.full(4, 0.2), DURATION, lift_fraction=a, rise_fraction=r
+        )
         self.assertTrue(np.all(p[:, 2] < apex - 1e-3))
         step = 1e-6
         for s in (0.1, 0.2, 0.45, 0.8, 0.9):
             t = s * DURATION
             kwargs = dict(lift_fraction=a, rise_fraction=r)
-            p_plus, v_plus, _ = swing_reference(P0, PF, HEIGHT, (t + step) / DURATION,
-                                                DURATION, **kwargs)
-            p_minus, v_minus, _ = swing_reference(P0, PF, HEIGHT, (t - step) / DURATION,
-                                                  DURATION, **kwargs)
+            p_plus, v_plus, _ = swing_reference(
+                P0, PF, HEIGHT, (t + step) / DURATION, DURATION, **kwargs
+            )
+            p_minus, v_minus, _ = swing_reference(
+                P0, PF, HEIGHT, (t - step) / DURATION, DURATION, **kwargs
+            )
             _, v, acc = swing_reference(P0, PF, HEIGHT, np.full(4, s), DURATION, **kwargs)
             assert_allclose((p_plus - p_minus) / (2 * step), v, rtol=1e-6, atol=1e-6)
             assert_allclose((v_plus - v_minus) / (2 * step), acc, rtol=1e-4, atol=1e-3)

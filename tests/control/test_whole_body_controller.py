@@ -29,22 +29,33 @@ from quad_drake.control.contact_force_limits import ContactForceLimits
 from quad_drake.control.controller_config import ControllerConfig
 from quad_drake.control.swing_controller import SwingController, SwingParams
 from quad_drake.control.swing_trajectory import swing_reference
-from quad_drake.control.whole_body_controller import (
-    WholeBodyController,
-    WholeBodyControllerParams,
-)
+from quad_drake.control.whole_body_controller import WholeBodyController, WholeBodyControllerParams
 from quad_drake.robot.drake_plant import add_robot_to_plant
 from quad_drake.robot.index_maps import IndexMaps
 from quad_drake.robot.leg_kinematics import foot_positions_in_base
 from quad_drake.robot.model import Robot, RobotConfig
-from tests.mirror import (MIRROR_STATE, MIRROR_VECTOR, MIRRORED_LEGS, mirror_joints,
-                          mirror_legs)
+from tests.mirror import MIRROR_STATE, MIRROR_VECTOR, MIRRORED_LEGS, mirror_joints, mirror_legs
 
 GRAVITY = 9.81
-INPUT_SIZES = {"base_state": 13, "joint_positions": 12, "joint_velocities": 12, "contact": 4,
-               "foot_references": 36, "foot_forces": 12, "body_reference": 12}
-SWING_INPUTS = ("base_state", "joint_positions", "joint_velocities", "contact",
-                "swing_progress", "swing_duration", "footholds", "swing_heights")
+INPUT_SIZES = {
+    "base_state": 13,
+    "joint_positions": 12,
+    "joint_velocities": 12,
+    "contact": 4,
+    "foot_references": 36,
+    "foot_forces": 12,
+    "body_reference": 12,
+}
+SWING_INPUTS = (
+    "base_state",
+    "joint_positions",
+    "joint_velocities",
+    "contact",
+    "swing_progress",
+    "swing_duration",
+    "footholds",
+    "swing_heights",
+)
 CONSTRAINT_SLACK = 1e-7  # [N] solver residual allowed on the friction pyramid / fz bounds
 
 
@@ -67,7 +78,6 @@ class Inputs:
 
 
 class TestWholeBodyController(unittest.TestCase):
-
     @classmethod
     def setUpClass(cls):
         cls.robot = Robot(RobotConfig("a1"))
@@ -78,16 +88,19 @@ class TestWholeBodyController(unittest.TestCase):
         cls.plant.Finalize()
         cls.maps = IndexMaps(robot=cls.robot, plant=cls.plant, model_instance=cls.instance)
         cls.plant_context = cls.plant.CreateDefaultContext()
-        cls.feet = [cls.plant.GetFrameByName(name, cls.instance)
-                    for name in cls.robot.foot_frame_names]
+        cls.feet = [
+            cls.plant.GetFrameByName(name, cls.instance) for name in cls.robot.foot_frame_names
+        ]
         cls.swing = SwingController(robot=cls.robot, params=SwingParams())
 
     # ----- helpers -------------------------------------------------------------------------
 
     def make_dut(self, **overrides):
-        dut = WholeBodyController(robot=self.robot,
-                                  params=WholeBodyControllerParams(**overrides),
-                                  force_limits=ContactForceLimits())
+        dut = WholeBodyController(
+            robot=self.robot,
+            params=WholeBodyControllerParams(**overrides),
+            force_limits=ContactForceLimits(),
+        )
         return dut, dut.CreateDefaultContext()
 
     def foot_references(self, inputs: Inputs, swing_context=None) -> np.ndarray:
@@ -104,18 +117,17 @@ class TestWholeBodyController(unittest.TestCase):
         for name in INPUT_SIZES:
             if name != "foot_references":
                 dut.GetInputPort(name).FixValue(context, getattr(inputs, name))
-        dut.foot_references_input.FixValue(context, self.foot_references(inputs,
-                                                                          swing_context))
+        dut.foot_references_input.FixValue(context, self.foot_references(inputs, swing_context))
 
     def set_plant_state(self, inputs: Inputs):
         maps = self.maps
         q = np.zeros(maps.nq)
-        q[maps.drake_q_base:maps.drake_q_base + 4] = inputs.base_state[0:4]
-        q[maps.drake_q_base + 4:maps.drake_q_base + 7] = inputs.base_state[4:7]
+        q[maps.drake_q_base : maps.drake_q_base + 4] = inputs.base_state[0:4]
+        q[maps.drake_q_base + 4 : maps.drake_q_base + 7] = inputs.base_state[4:7]
         q[maps.drake_q_joints] = inputs.joint_positions
         v = np.zeros(maps.nv)
-        v[maps.drake_v_base:maps.drake_v_base + 3] = inputs.base_state[7:10]
-        v[maps.drake_v_base + 3:maps.drake_v_base + 6] = inputs.base_state[10:13]
+        v[maps.drake_v_base : maps.drake_v_base + 3] = inputs.base_state[7:10]
+        v[maps.drake_v_base + 3 : maps.drake_v_base + 6] = inputs.base_state[10:13]
         v[maps.drake_v_joints] = inputs.joint_velocities
         self.plant.SetPositions(self.plant_context, self.instance, q)
         self.plant.SetVelocities(self.plant_context, self.instance, v)
@@ -123,9 +135,14 @@ class TestWholeBodyController(unittest.TestCase):
     def foot_positions_W(self, inputs: Inputs) -> np.ndarray:
         self.set_plant_state(inputs)
         world = self.plant.world_frame()
-        return np.array([self.plant.CalcPointsPositions(self.plant_context, foot,
-                                                        np.zeros(3), world).reshape(3)
-                         for foot in self.feet])
+        return np.array(
+            [
+                self.plant.CalcPointsPositions(
+                    self.plant_context, foot, np.zeros(3), world
+                ).reshape(3)
+                for foot in self.feet
+            ]
+        )
 
     def drake_dynamics(self, inputs: Inputs):
         """M, C v - tau_g, the feet's J (3x18 each, wrt v) and Jdot v (3 each), in Drake."""
@@ -133,12 +150,18 @@ class TestWholeBodyController(unittest.TestCase):
         plant, context, world = self.plant, self.plant_context, self.plant.world_frame()
         M = plant.CalcMassMatrix(context)
         bias = plant.CalcBiasTerm(context) - plant.CalcGravityGeneralizedForces(context)
-        J = [plant.CalcJacobianTranslationalVelocity(
-            context, JacobianWrtVariable.kV, foot, np.zeros(3), world, world)
-            for foot in self.feet]
-        J_dot_v = [plant.CalcBiasTranslationalAcceleration(
-            context, JacobianWrtVariable.kV, foot, np.zeros(3), world, world).reshape(3)
-            for foot in self.feet]
+        J = [
+            plant.CalcJacobianTranslationalVelocity(
+                context, JacobianWrtVariable.kV, foot, np.zeros(3), world, world
+            )
+            for foot in self.feet
+        ]
+        J_dot_v = [
+            plant.CalcBiasTranslationalAcceleration(
+                context, JacobianWrtVariable.kV, foot, np.zeros(3), world, world
+            ).reshape(3)
+            for foot in self.feet
+        ]
         return M, bias, J, J_dot_v
 
     def drake_vdot(self, inputs: Inputs, qddot_pinocchio) -> np.ndarray:
@@ -148,9 +171,10 @@ class TestWholeBodyController(unittest.TestCase):
         w_B = R_WB.T @ inputs.base_state[7:10]
         v_B = R_WB.T @ inputs.base_state[10:13]
         vdot = np.zeros(maps.nv)
-        vdot[maps.drake_v_base:maps.drake_v_base + 3] = R_WB @ qddot_pinocchio[3:6]
-        vdot[maps.drake_v_base + 3:maps.drake_v_base + 6] = R_WB @ (
-            qddot_pinocchio[0:3] + np.cross(w_B, v_B))
+        vdot[maps.drake_v_base : maps.drake_v_base + 3] = R_WB @ qddot_pinocchio[3:6]
+        vdot[maps.drake_v_base + 3 : maps.drake_v_base + 6] = R_WB @ (
+            qddot_pinocchio[0:3] + np.cross(w_B, v_B)
+        )
         vdot[maps.drake_v_joints] = qddot_pinocchio[maps.pinocchio_v_joints]
         return vdot
 
@@ -163,9 +187,14 @@ class TestWholeBodyController(unittest.TestCase):
         R_WB = self.rotation(inputs)
         r_W = R_WB @ self.robot.p_BCom_nominal
         w_W = inputs.base_state[7:10]
-        return np.concatenate([RollPitchYaw(RotationMatrix(R_WB)).vector(),
-                               inputs.base_state[4:7] + r_W, w_W,
-                               inputs.base_state[10:13] + np.cross(w_W, r_W)])
+        return np.concatenate(
+            [
+                RollPitchYaw(RotationMatrix(R_WB)).vector(),
+                inputs.base_state[4:7] + r_W,
+                w_W,
+                inputs.base_state[10:13] + np.cross(w_W, r_W),
+            ]
+        )
 
     def static_forces(self, inputs: Inputs) -> np.ndarray:
         """The forces (12, zero for swing legs) that balance the floating-base rows of
@@ -189,10 +218,14 @@ class TestWholeBodyController(unittest.TestCase):
         nominal = Inputs(
             base_state=np.concatenate([[1.0, 0, 0, 0], p_WB, np.zeros(6)]),
             joint_positions=robot.nominal_joint_positions.copy(),
-            joint_velocities=np.zeros(12), contact=np.ones(4),
-            swing_progress=np.zeros(4), swing_duration=np.full(4, 0.15),
-            footholds=(robot.nominal_p_BF + p_WB).reshape(12), foot_forces=np.zeros(12),
-            body_reference=np.zeros(12))
+            joint_velocities=np.zeros(12),
+            contact=np.ones(4),
+            swing_progress=np.zeros(4),
+            swing_duration=np.full(4, 0.15),
+            footholds=(robot.nominal_p_BF + p_WB).reshape(12),
+            foot_forces=np.zeros(12),
+            body_reference=np.zeros(12),
+        )
         nominal.body_reference = self.body_state(nominal)
         quaternion = RotationMatrix(RollPitchYaw(roll, 0.0, 0.0)).ToQuaternion().wxyz()
         nominal.base_state[0:4] = quaternion
@@ -223,19 +256,32 @@ class TestWholeBodyController(unittest.TestCase):
             if contact.sum() >= min_stance:
                 break
         rpy = RollPitchYaw(rng.uniform(-0.3, 0.3, size=3))
-        base = np.concatenate([
-            rpy.ToQuaternion().wxyz(),
-            [rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5),
-             robot.nominal_base_height + rng.uniform(-0.03, 0.03)],
-            rng.normal(scale=0.5, size=3), rng.normal(scale=0.3, size=3)])
+        base = np.concatenate(
+            [
+                rpy.ToQuaternion().wxyz(),
+                [
+                    rng.uniform(-0.5, 0.5),
+                    rng.uniform(-0.5, 0.5),
+                    robot.nominal_base_height + rng.uniform(-0.03, 0.03),
+                ],
+                rng.normal(scale=0.5, size=3),
+                rng.normal(scale=0.3, size=3),
+            ]
+        )
         inputs = Inputs(
             base_state=base,
             joint_positions=robot.nominal_joint_positions + rng.uniform(-0.25, 0.25, 12),
-            joint_velocities=rng.normal(scale=2.0, size=12), contact=contact,
-            swing_progress=rng.uniform(size=4), swing_duration=rng.uniform(0.1, 0.3, 4),
-            footholds=np.zeros(12), foot_forces=np.zeros(12), body_reference=np.zeros(12))
-        inputs.footholds = (self.foot_positions_W(inputs)
-                            + rng.uniform(-0.08, 0.08, (4, 3))).reshape(12)
+            joint_velocities=rng.normal(scale=2.0, size=12),
+            contact=contact,
+            swing_progress=rng.uniform(size=4),
+            swing_duration=rng.uniform(0.1, 0.3, 4),
+            footholds=np.zeros(12),
+            foot_forces=np.zeros(12),
+            body_reference=np.zeros(12),
+        )
+        inputs.footholds = (
+            self.foot_positions_W(inputs) + rng.uniform(-0.08, 0.08, (4, 3))
+        ).reshape(12)
         inputs.body_reference = self.body_state(inputs) + rng.normal(scale=0.02, size=12)
         forces = np.tile([0.0, 0.0, self.weight / contact.sum()], 4).reshape(4, 3)
         forces += rng.normal(scale=10.0, size=(4, 3))
@@ -258,12 +304,10 @@ class TestWholeBodyController(unittest.TestCase):
         base rows hold and the joint rows are the solution's (unclamped) torques."""
         M, bias, J, _ = self.drake_dynamics(inputs)
         vdot = self.drake_vdot(inputs, solution.qddot)
-        generalized = M @ vdot + bias - sum(
-            J[leg].T @ solution.forces_W[leg] for leg in range(4))
+        generalized = M @ vdot + bias - sum(J[leg].T @ solution.forces_W[leg] for leg in range(4))
         base = slice(self.maps.drake_v_base, self.maps.drake_v_base + 6)
         assert_allclose(generalized[base], np.zeros(6), atol=1e-6)
-        assert_allclose(solution.tau_unclamped, generalized[self.maps.drake_v_joints],
-                        atol=1e-6)
+        assert_allclose(solution.tau_unclamped, generalized[self.maps.drake_v_joints], atol=1e-6)
 
     # ----- parameters and ports ------------------------------------------------------------
 
@@ -273,38 +317,56 @@ class TestWholeBodyController(unittest.TestCase):
         controller.force_limits.<key> and controller.period; the swing keys' are in
         test_swing_controller.py), by validate() and by the constructor."""
         WholeBodyControllerParams().validate()
-        params = load_typed(schema=WholeBodyControllerParams,
-                            data="kp_swing: 250\nweight_delta_a: [0.5]\n")
+        params = load_typed(
+            schema=WholeBodyControllerParams, data="kp_swing: 250\nweight_delta_a: [0.5]\n"
+        )
         self.assertEqual(params.kp_swing, 250.0)
         assert_array_equal(params.q1(), np.full(6, 0.5))
-        for key, value in (("weight_delta_a", [1.0, 2.0]), ("weight_delta_f", [0.0]),
-                           ("kp_swing", -1.0), ("kd_swing", np.nan),
-                           ("kp_body_orientation", np.inf), ("weight_delta_a", [np.nan]),
-                           ("kd_joint_stance", -0.1)):
+        for key, value in (
+            ("weight_delta_a", [1.0, 2.0]),
+            ("weight_delta_f", [0.0]),
+            ("kp_swing", -1.0),
+            ("kd_swing", np.nan),
+            ("kp_body_orientation", np.inf),
+            ("weight_delta_a", [np.nan]),
+            ("kd_joint_stance", -0.1),
+        ):
             with self.assertRaisesRegex(ValueError, rf"controller\.whole_body\.{key}"):
                 WholeBodyControllerParams(**{key: value}).validate()
         with self.assertRaisesRegex(ValueError, r"controller\.whole_body\.kp_swing"):
-            WholeBodyController(robot=self.robot,
-                                params=WholeBodyControllerParams(kp_swing=np.nan),
-                                force_limits=ContactForceLimits())
-        for key, value in (("fz_max", -1.0), ("friction_coefficient", 0.0),
-                           ("fz_min", np.nan)):
+            WholeBodyController(
+                robot=self.robot,
+                params=WholeBodyControllerParams(kp_swing=np.nan),
+                force_limits=ContactForceLimits(),
+            )
+        for key, value in (("fz_max", -1.0), ("friction_coefficient", 0.0), ("fz_min", np.nan)):
             with self.assertRaisesRegex(ValueError, rf"controller\.force_limits\.{key}"):
-                WholeBodyController(robot=self.robot, params=WholeBodyControllerParams(),
-                                    force_limits=ContactForceLimits(**{key: value}))
+                WholeBodyController(
+                    robot=self.robot,
+                    params=WholeBodyControllerParams(),
+                    force_limits=ContactForceLimits(**{key: value}),
+                )
         with self.assertRaisesRegex(ValueError, r"controller\.period"):
             ControllerConfig(period=0.0).validate()
 
     def test_ports(self):
         dut, _ = self.make_dut()
         self.assertEqual(dut.get_name(), "whole_body_controller")
-        self.assertEqual({dut.get_input_port(i).get_name(): dut.get_input_port(i).size()
-                          for i in range(dut.num_input_ports())},
-                         # optional, unfixed here:
-                         {**INPUT_SIZES, "mass_scale": 1})
-        self.assertEqual({dut.get_output_port(i).get_name(): dut.get_output_port(i).size()
-                          for i in range(dut.num_output_ports())},
-                         {"motor_command": 60, "statistics": 3})
+        self.assertEqual(
+            {
+                dut.get_input_port(i).get_name(): dut.get_input_port(i).size()
+                for i in range(dut.num_input_ports())
+            },
+            # optional, unfixed here:
+            {**INPUT_SIZES, "mass_scale": 1},
+        )
+        self.assertEqual(
+            {
+                dut.get_output_port(i).get_name(): dut.get_output_port(i).size()
+                for i in range(dut.num_output_ports())
+            },
+            {"motor_command": 60, "statistics": 3},
+        )
 
     # ----- standing ------------------------------------------------------------------------
 
@@ -381,12 +443,17 @@ class TestWholeBodyController(unittest.TestCase):
             fz = f[stance, 2]
             self.assertTrue(np.all(fz >= force_limits.fz_min - CONSTRAINT_SLACK), fz)
             self.assertTrue(np.all(fz <= force_limits.fz_max + CONSTRAINT_SLACK), fz)
-            self.assertTrue(np.all(np.abs(f[stance, 0:2])
-                                   <= force_limits.friction_coefficient * fz[:, None]
-                                   + CONSTRAINT_SLACK), f)
+            self.assertTrue(
+                np.all(
+                    np.abs(f[stance, 0:2])
+                    <= force_limits.friction_coefficient * fz[:, None] + CONSTRAINT_SLACK
+                ),
+                f,
+            )
             command = self.update(dut, context)
             swing_context.SetDiscreteState(
-                self.swing.EvalUniquePeriodicDiscreteUpdate(swing_context))
+                self.swing.EvalUniquePeriodicDiscreteUpdate(swing_context)
+            )
             tau = motor_command.unpack(command)[4]
             self.assertTrue(np.all(np.isfinite(command)))
             self.assertTrue(np.all(np.abs(tau) <= limits + 1e-12))
@@ -425,16 +492,21 @@ class TestWholeBodyController(unittest.TestCase):
         def mirrored(inputs):
             # [quaternion wxyz, p_WB, w_WB, v_WB]: the rotation M R M is (w, -x, y, -z).
             base = inputs.base_state * np.concatenate(
-                [[1, -1, 1, -1], MIRROR_VECTOR, [-1, 1, -1], MIRROR_VECTOR])
+                [[1, -1, 1, -1], MIRROR_VECTOR, [-1, 1, -1], MIRROR_VECTOR]
+            )
             legs = MIRRORED_LEGS
             return Inputs(
-                base_state=base, joint_positions=mirror_joints(inputs.joint_positions),
+                base_state=base,
+                joint_positions=mirror_joints(inputs.joint_positions),
                 joint_velocities=mirror_joints(inputs.joint_velocities),
-                contact=inputs.contact[legs], swing_progress=inputs.swing_progress[legs],
-                swing_duration=inputs.swing_duration[legs], footholds=vectors(inputs.footholds),
+                contact=inputs.contact[legs],
+                swing_progress=inputs.swing_progress[legs],
+                swing_duration=inputs.swing_duration[legs],
+                footholds=vectors(inputs.footholds),
                 foot_forces=vectors(inputs.foot_forces),
                 body_reference=MIRROR_STATE * inputs.body_reference,
-                swing_heights=inputs.swing_heights[legs])
+                swing_heights=inputs.swing_heights[legs],
+            )
 
         rng = np.random.default_rng(3)
         leg_order = np.arange(12).reshape(4, 3)[MIRRORED_LEGS].reshape(12)
@@ -471,63 +543,88 @@ class TestWholeBodyController(unittest.TestCase):
             v = self.plant.GetVelocities(self.plant_context, self.instance)
             p_WF = self.foot_positions_W(inputs)
             v_WF = [J[leg] @ v for leg in range(4)]
-            footholds = inputs.footholds.reshape(4, 3) - [0.0, 0.0,
-                                                          swing_params.touchdown_depth]
+            footholds = inputs.footholds.reshape(4, 3) - [0.0, 0.0, swing_params.touchdown_depth]
             p_ref, v_ref, a_ref = swing_reference(
-                p_WF, footholds, swing_params.height,
-                inputs.swing_progress, inputs.swing_duration)
+                p_WF, footholds, swing_params.height, inputs.swing_progress, inputs.swing_duration
+            )
             for leg in range(4):
                 acceleration = J[leg] @ vdot + J_dot_v[leg]
                 if contact[leg]:
                     expected = np.zeros(3)
                 else:
-                    expected = (a_ref[leg] + params.kp_swing * (p_ref[leg] - p_WF[leg])
-                                + params.kd_swing * (v_ref[leg] - v_WF[leg]))
+                    expected = (
+                        a_ref[leg]
+                        + params.kp_swing * (p_ref[leg] - p_WF[leg])
+                        + params.kd_swing * (v_ref[leg] - v_WF[leg])
+                    )
                     assert_allclose(solution.p_ref[leg], p_ref[leg], atol=1e-12)
-                assert_allclose(acceleration, expected, atol=1e-4 * max(
-                    1.0, np.max(np.abs(expected))), err_msg=f"contact {contact} leg {leg}")
+                assert_allclose(
+                    acceleration,
+                    expected,
+                    atol=1e-4 * max(1.0, np.max(np.abs(expected))),
+                    err_msg=f"contact {contact} leg {leg}",
+                )
             # Body orientation: wdot_W = Kp log(R_ref R^T) + Kd (w_ref - w).
             w_W = inputs.base_state[7:10]
             R_WB = self.rotation(inputs)
             R_ref = RollPitchYaw(inputs.body_reference[0:3]).ToRotationMatrix()
             error = (R_ref @ RotationMatrix(R_WB).inverse()).ToAngleAxis()
-            expected = (params.kp_body_orientation * error.axis() * error.angle()
-                        + params.kd_body_orientation * (inputs.body_reference[6:9] - w_W))
+            expected = (
+                params.kp_body_orientation * error.axis() * error.angle()
+                + params.kd_body_orientation * (inputs.body_reference[6:9] - w_W)
+            )
             base = self.maps.drake_v_base
-            assert_allclose(vdot[base:base + 3], expected, atol=1e-4 * max(
-                1.0, np.max(np.abs(expected))))
+            assert_allclose(
+                vdot[base : base + 3], expected, atol=1e-4 * max(1.0, np.max(np.abs(expected)))
+            )
             # Body position of C = p_WB + R p_BC: a_C = a_B + wdot x r + w x (w x r).
             r_W = R_WB @ self.robot.p_BCom_nominal
-            a_C = (vdot[base + 3:base + 6] + np.cross(vdot[base:base + 3], r_W)
-                   + np.cross(w_W, np.cross(w_W, r_W)))
+            a_C = (
+                vdot[base + 3 : base + 6]
+                + np.cross(vdot[base : base + 3], r_W)
+                + np.cross(w_W, np.cross(w_W, r_W))
+            )
             p_WC = inputs.base_state[4:7] + r_W
             v_WC = inputs.base_state[10:13] + np.cross(w_W, r_W)
-            expected = (params.kp_body_position * (inputs.body_reference[3:6] - p_WC)
-                        + params.kd_body_position * (inputs.body_reference[9:12] - v_WC))
+            expected = params.kp_body_position * (
+                inputs.body_reference[3:6] - p_WC
+            ) + params.kd_body_position * (inputs.body_reference[9:12] - v_WC)
             assert_allclose(a_C, expected, atol=1e-4 * max(1.0, np.max(np.abs(expected))))
 
             # The kinematic hierarchy: delta_q achieves the position errors and qdot_cmd the
             # reference velocities (stance feet: zero), to first order.
             for vector, targets in (
-                    (solution.delta_q, (p_ref - p_WF, R_ref @ RotationMatrix(R_WB).inverse(),
-                                        inputs.body_reference[3:6] - p_WC)),
-                    (solution.qdot_cmd, (v_ref, inputs.body_reference[6:9],
-                                         inputs.body_reference[9:12]))):
+                (
+                    solution.delta_q,
+                    (
+                        p_ref - p_WF,
+                        R_ref @ RotationMatrix(R_WB).inverse(),
+                        inputs.body_reference[3:6] - p_WC,
+                    ),
+                ),
+                (
+                    solution.qdot_cmd,
+                    (v_ref, inputs.body_reference[6:9], inputs.body_reference[9:12]),
+                ),
+            ):
                 feet_targets, orientation_target, position_target = targets
                 if isinstance(orientation_target, RotationMatrix):
                     angle_axis = orientation_target.ToAngleAxis()
                     orientation_target = angle_axis.axis() * angle_axis.angle()
                 drake_vector = self.drake_vdot(inputs, vector) * 0.0
-                drake_vector[base:base + 3] = R_WB @ vector[3:6]
-                drake_vector[base + 3:base + 6] = R_WB @ vector[0:3]
+                drake_vector[base : base + 3] = R_WB @ vector[3:6]
+                drake_vector[base + 3 : base + 6] = R_WB @ vector[0:3]
                 drake_vector[self.maps.drake_v_joints] = vector[self.maps.pinocchio_v_joints]
                 for leg in range(4):
                     expected = np.zeros(3) if contact[leg] else feet_targets[leg]
                     assert_allclose(J[leg] @ drake_vector, expected, atol=1e-6)
-                assert_allclose(drake_vector[base:base + 3], orientation_target, atol=1e-6)
-                assert_allclose(drake_vector[base + 3:base + 6]
-                                + np.cross(drake_vector[base:base + 3], r_W), position_target,
-                                atol=1e-6)
+                assert_allclose(drake_vector[base : base + 3], orientation_target, atol=1e-6)
+                assert_allclose(
+                    drake_vector[base + 3 : base + 6]
+                    + np.cross(drake_vector[base : base + 3], r_W),
+                    position_target,
+                    atol=1e-6,
+                )
 
     def test_flight_phase(self):
         """No stance leg: no forces, delta_a alone satisfies the floating-base rows."""
@@ -575,10 +672,13 @@ class TestWholeBodyController(unittest.TestCase):
         self.fix(dut, context, inputs)
         command = self.update(dut, context)
         q_des, _, kp, kd, _ = motor_command.unpack(command)
-        p_ref, _, _ = swing_reference(p_WF0,
-                                      footholds - [0.0, 0.0, swing_params.touchdown_depth],
-                                      swing_params.height,
-                                      inputs.swing_progress, inputs.swing_duration)
+        p_ref, _, _ = swing_reference(
+            p_WF0,
+            footholds - [0.0, 0.0, swing_params.touchdown_depth],
+            swing_params.height,
+            inputs.swing_progress,
+            inputs.swing_duration,
+        )
         p_BF = foot_positions_in_base(self.robot, q_des)
         R_WB = self.rotation(inputs)
         p_WF_des = inputs.base_state[4:7] + p_BF @ R_WB.T
@@ -587,10 +687,30 @@ class TestWholeBodyController(unittest.TestCase):
             assert_allclose(p_WF_des[leg], p_ref[leg], atol=1e-3)
         assert_allclose(p_WF_des[[0, 3]], p_WF0[[0, 3]], atol=1e-6)
         assert_allclose(dut.calc_solution(context).p_ref[[1, 2]], p_ref[[1, 2]], atol=1e-12)
-        assert_array_equal(kp, np.repeat([params.kp_joint_stance, params.kp_joint_swing,
-                                          params.kp_joint_swing, params.kp_joint_stance], 3))
-        assert_array_equal(kd, np.repeat([params.kd_joint_stance, params.kd_joint_swing,
-                                          params.kd_joint_swing, params.kd_joint_stance], 3))
+        assert_array_equal(
+            kp,
+            np.repeat(
+                [
+                    params.kp_joint_stance,
+                    params.kp_joint_swing,
+                    params.kp_joint_swing,
+                    params.kp_joint_stance,
+                ],
+                3,
+            ),
+        )
+        assert_array_equal(
+            kd,
+            np.repeat(
+                [
+                    params.kd_joint_stance,
+                    params.kd_joint_swing,
+                    params.kd_joint_swing,
+                    params.kd_joint_stance,
+                ],
+                3,
+            ),
+        )
 
     def test_closed_form_is_the_qp_optimum(self):
         """Where the closed-form minimum is feasible it is the QP's optimum: the QP solved
@@ -626,8 +746,7 @@ class TestWholeBodyController(unittest.TestCase):
         self.fix(dut, context, inputs)
         solution = dut.calc_solution(context)
         base_acceleration_W = self.rotation(inputs) @ solution.qddot_cmd[0:3]
-        self.assertAlmostEqual(base_acceleration_W[2], params.kp_body_position * 0.02,
-                               delta=1e-6)
+        self.assertAlmostEqual(base_acceleration_W[2], params.kp_body_position * 0.02, delta=1e-6)
         self.assertGreater(solution.qddot[2], 0.0)
         extra = solution.forces_W[:, 2].sum() - self.weight
         # Less than m a (the legs' COM rises less than the body's), but most of it.
@@ -635,8 +754,7 @@ class TestWholeBodyController(unittest.TestCase):
         self.assertLess(extra, self.robot.mass * 2.0)
         self.assertLess(np.linalg.norm(solution.delta_a), 0.2)
         self.assert_dynamics_hold(inputs, solution)
-        trusting_dut, trusting_context = self.make_dut(weight_delta_a=[0.1],
-                                                       weight_delta_f=[1.0])
+        trusting_dut, trusting_context = self.make_dut(weight_delta_a=[0.1], weight_delta_f=[1.0])
         self.fix(trusting_dut, trusting_context, inputs)
         trusting = trusting_dut.calc_solution(trusting_context)
         self.assertGreater(trusting.forces_W[:, 2].sum(), self.weight)
@@ -656,20 +774,22 @@ class TestWholeBodyController(unittest.TestCase):
         roll = 0.15
         inputs = self.standing_inputs(roll=roll)
         params = WholeBodyControllerParams()
-        for overrides, min_moment in (({}, 0.3), ({"weight_delta_a": [0.1],
-                                                   "weight_delta_f": [1.0]}, 0.0)):
+        for overrides, min_moment in (
+            ({}, 0.3),
+            ({"weight_delta_a": [0.1], "weight_delta_f": [1.0]}, 0.0),
+        ):
             dut, context = self.make_dut(**overrides)
             self.fix(dut, context, inputs)
             solution = dut.calc_solution(context)
             R_WB = self.rotation(inputs)
             angular_acceleration_W = R_WB @ solution.qddot_cmd[3:6]
-            self.assertAlmostEqual(angular_acceleration_W[0], -params.kp_body_orientation
-                                   * roll, delta=1e-6)
+            self.assertAlmostEqual(
+                angular_acceleration_W[0], -params.kp_body_orientation * roll, delta=1e-6
+            )
             p_WC = inputs.base_state[4:7] + R_WB @ self.robot.p_BCom_nominal
             p_WF = self.foot_positions_W(inputs)
             moment = np.sum(np.cross(p_WF - p_WC, solution.forces_W), axis=0)
-            static_moment = np.sum(np.cross(p_WF - p_WC,
-                                            inputs.foot_forces.reshape(4, 3)), axis=0)
+            static_moment = np.sum(np.cross(p_WF - p_WC, inputs.foot_forces.reshape(4, 3)), axis=0)
             self.assertLess(moment[0] - static_moment[0], -min_moment, overrides)
             self.assertLess(moment[0] - static_moment[0], 0.0)
 
@@ -687,8 +807,13 @@ class TestWholeBodyController(unittest.TestCase):
             command = self.update(dut, context).copy()
         statistics = dut.statistics_output.Eval(context).copy()
         assert_array_equal(statistics, [4, 0, 0])
-        for name, index in (("base_state", 5), ("foot_forces", 2), ("joint_velocities", 3),
-                            ("body_reference", 0), ("foot_references", 7)):
+        for name, index in (
+            ("base_state", 5),
+            ("foot_forces", 2),
+            ("joint_velocities", 3),
+            ("body_reference", 0),
+            ("foot_references", 7),
+        ):
             good = dut.GetInputPort(name).Eval(context).copy()
             bad = good.copy()
             bad[index] = np.nan if name != "foot_references" else np.inf
@@ -721,8 +846,7 @@ class TestWholeBodyController(unittest.TestCase):
         assert_allclose(solution.forces_W.reshape(12), inputs.foot_forces, atol=1e-12)
         command = self.update(dut, context)
         self.assertTrue(np.all(np.isfinite(command)))
-        assert_array_equal(dut.statistics_output.Eval(context), [1, 1, float(
-            solution.saturated)])
+        assert_array_equal(dut.statistics_output.Eval(context), [1, 1, float(solution.saturated)])
 
     def test_torque_saturation_is_counted(self):
         inputs = self.standing_inputs()
@@ -738,8 +862,7 @@ class TestWholeBodyController(unittest.TestCase):
         self.assertTrue(solution.saturated)
         tau = motor_command.unpack(self.update(dut, context))[4]
         self.assertTrue(np.all(np.abs(tau) <= self.robot.torque_limits))
-        self.assertGreater(np.max(np.abs(solution.tau_unclamped)
-                                  - self.robot.torque_limits), 0.0)
+        self.assertGreater(np.max(np.abs(solution.tau_unclamped) - self.robot.torque_limits), 0.0)
         assert_array_equal(dut.statistics_output.Eval(context), [1, 0, 1])
 
 

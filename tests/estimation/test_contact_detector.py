@@ -23,8 +23,7 @@ from quad_drake.estimation.contact_detector import ContactDetector, ContactDetec
 from quad_drake.robot.model import Robot, RobotConfig
 
 PERIOD = 0.002
-INPUT_NAMES = ("foot_forces", "joint_positions", "joint_velocities", "joint_torques",
-               "base_state")
+INPUT_NAMES = ("foot_forces", "joint_positions", "joint_velocities", "joint_torques", "base_state")
 
 
 def _params(**changes):
@@ -52,7 +51,6 @@ def _transitions(signal) -> int:
 
 
 class TestContactDetectorParams(unittest.TestCase):
-
     def test_defaults_validate(self):
         params = ContactDetectorParams()
         params.validate()
@@ -63,7 +61,8 @@ class TestContactDetectorParams(unittest.TestCase):
         params = yaml_load_typed(
             schema=ContactDetectorParams,
             data="mode: momentum\non_threshold: 30.0\ndebounce_off_ticks: 3\n",
-            defaults=ContactDetectorParams())
+            defaults=ContactDetectorParams(),
+        )
         self.assertEqual(params.mode, "momentum")
         self.assertEqual(params.on_threshold, 30.0)
         self.assertEqual(params.debounce_off_ticks, 3)
@@ -76,7 +75,7 @@ class TestContactDetectorParams(unittest.TestCase):
             ("on_threshold", dict(on_threshold=0.0)),
             ("on_threshold", dict(on_threshold=float("nan"))),
             ("off_threshold", dict(off_threshold=-1.0)),
-            ("off_threshold", dict(off_threshold=25.0)),   # not below on_threshold
+            ("off_threshold", dict(off_threshold=25.0)),  # not below on_threshold
             ("off_threshold", dict(off_threshold=30.0)),
             ("debounce_on_ticks", dict(debounce_on_ticks=0)),
             ("debounce_on_ticks", dict(debounce_on_ticks=1.5)),
@@ -99,20 +98,25 @@ class TestContactDetectorParams(unittest.TestCase):
 
 
 class TestContactDetectorForce(unittest.TestCase):
-
     def test_ports(self):
         dut = ContactDetector(robot=None, params=ContactDetectorParams())
         self.assertEqual(dut.get_name(), "contact_detector")
         self.assertEqual(dut.num_input_ports(), len(INPUT_NAMES))
-        sizes = {"foot_forces": 4, "joint_positions": 12, "joint_velocities": 12,
-                 "joint_torques": 12, "base_state": 13}
+        sizes = {
+            "foot_forces": 4,
+            "joint_positions": 12,
+            "joint_velocities": 12,
+            "joint_torques": 12,
+            "base_state": 13,
+        }
         for name, size in sizes.items():
             self.assertEqual(dut.GetInputPort(name).size(), size, name)
         self.assertIs(dut.GetInputPort("foot_forces"), dut.foot_forces_input)
         self.assertEqual(dut.num_output_ports(), 2)
         self.assertIs(dut.GetOutputPort("contact"), dut.contact_output)
-        self.assertIs(dut.GetOutputPort("contact_force_filtered"),
-                      dut.contact_force_filtered_output)
+        self.assertIs(
+            dut.GetOutputPort("contact_force_filtered"), dut.contact_force_filtered_output
+        )
         self.assertEqual(dut.contact_output.size(), 4)
         self.assertEqual(dut.contact_force_filtered_output.size(), 4)
         # State-derived outputs: no feedthrough, so no algebraic loop through the controller.
@@ -125,8 +129,9 @@ class TestContactDetectorForce(unittest.TestCase):
         simulator = Simulator(dut, context)
         simulator.Initialize()
         npt.assert_array_equal(dut.contact_output.Eval(context), [0, 1, 0, 1])
-        npt.assert_array_equal(dut.contact_force_filtered_output.Eval(context),
-                               [0.0, 30.0, 24.9, 25.0])
+        npt.assert_array_equal(
+            dut.contact_force_filtered_output.Eval(context), [0.0, 30.0, 24.9, 25.0]
+        )
 
     def test_ramp_hysteresis(self):
         """Up then down, 0.5 N per tick, each leg scaled differently: on at the first tick
@@ -148,8 +153,9 @@ class TestContactDetectorForce(unittest.TestCase):
             npt.assert_array_equal(contact[:, leg], expected, err_msg=f"leg {leg}")
             self.assertEqual(_transitions(contact[:, leg]), 2)
             # Hysteresis: still on while falling through on_threshold down to off_threshold.
-            between = (np.arange(len(f)) > peak) & (f < params.on_threshold) \
-                & (f > params.off_threshold)
+            between = (
+                (np.arange(len(f)) > peak) & (f < params.on_threshold) & (f > params.off_threshold)
+            )
             self.assertTrue(np.any(between))
             npt.assert_array_equal(contact[between, leg], 1.0)
 
@@ -192,14 +198,16 @@ class TestContactDetectorForce(unittest.TestCase):
             [low, high, high, high, high, low, high, high, low, low, high, high],
             [high] * 12,
         ]
-        expected = np.array([
-            [0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1],
-            [0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1],
-            [0, 0, 0, 1, 1, 1, 1, 1, 1, 0, 0, 0],
-            [1] * 12,
-        ], dtype=float)
-        contact, _ = _run(ContactDetector(robot=None, params=params),
-                          np.array(sequences).T)
+        expected = np.array(
+            [
+                [0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1],
+                [0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1],
+                [0, 0, 0, 1, 1, 1, 1, 1, 1, 0, 0, 0],
+                [1] * 12,
+            ],
+            dtype=float,
+        )
+        contact, _ = _run(ContactDetector(robot=None, params=params), np.array(sequences).T)
         npt.assert_array_equal(contact.T, expected)
 
     def test_state_lives_in_the_context(self):
@@ -255,34 +263,43 @@ class TestContactDetectorMomentum(unittest.TestCase):
         model = self.robot.pinocchio_model
         data = model.createData()
         rng = np.random.default_rng(5)
-        q = self.robot.pinocchio_q(self.robot.nominal_joint_positions + rng.normal(0, 0.2, 12),
-                                   p_WB=(0.1, 0.2, 0.3),
-                                   quaternion_xyzw=np.array([0.1, 0.2, -0.1, 0.97])
-                                   / np.linalg.norm([0.1, 0.2, -0.1, 0.97]))
+        q = self.robot.pinocchio_q(
+            self.robot.nominal_joint_positions + rng.normal(0, 0.2, 12),
+            p_WB=(0.1, 0.2, 0.3),
+            quaternion_xyzw=np.array([0.1, 0.2, -0.1, 0.97])
+            / np.linalg.norm([0.1, 0.2, -0.1, 0.97]),
+        )
         jacobians = dut.foot_point_jacobians(q)
         pinocchio.computeJointJacobians(model, data, q)
         pinocchio.updateFramePlacements(model, data)
         d = np.array([0.0, 0.0, -self.robot.foot_radius])
         for leg, name in enumerate(self.robot.foot_frame_names):
-            J6 = pinocchio.getFrameJacobian(model, data, model.getFrameId(name),
-                                            pinocchio.LOCAL_WORLD_ALIGNED)
+            J6 = pinocchio.getFrameJacobian(
+                model, data, model.getFrameId(name), pinocchio.LOCAL_WORLD_ALIGNED
+            )
             for _ in range(3):
                 f = rng.normal(0.0, 30.0, 3)
-                npt.assert_allclose(jacobians[leg].T @ f,
-                                    J6.T @ np.concatenate([f, np.cross(d, f)]),
-                                    atol=1e-12, err_msg=name)
+                npt.assert_allclose(
+                    jacobians[leg].T @ f,
+                    J6.T @ np.concatenate([f, np.cross(d, f)]),
+                    atol=1e-12,
+                    err_msg=name,
+                )
 
     def test_static_equilibrium(self):
         """At rest the estimate is exact from the first tick and stays so."""
         params = _params(mode="momentum")
         dut = ContactDetector(robot=self.robot, params=params)
         rng = np.random.default_rng(3)
-        q = self.robot.pinocchio_q(self.robot.nominal_joint_positions + rng.normal(0, 0.1, 12),
-                                   p_WB=(0.3, -0.2, 0.31),
-                                   quaternion_xyzw=np.array([0.05, -0.08, 0.3, 0.95])
-                                   / np.linalg.norm([0.05, -0.08, 0.3, 0.95]))
-        feet_forces_W = np.array([[3.0, -2.0, 60.0], [0.0, 0.0, 0.0],
-                                  [-4.0, 1.0, 45.0], [0.0, 0.0, 5.0]])
+        q = self.robot.pinocchio_q(
+            self.robot.nominal_joint_positions + rng.normal(0, 0.1, 12),
+            p_WB=(0.3, -0.2, 0.31),
+            quaternion_xyzw=np.array([0.05, -0.08, 0.3, 0.95])
+            / np.linalg.norm([0.05, -0.08, 0.3, 0.95]),
+        )
+        feet_forces_W = np.array(
+            [[3.0, -2.0, 60.0], [0.0, 0.0, 0.0], [-4.0, 1.0, 45.0], [0.0, 0.0, 5.0]]
+        )
         tau = self._joint_torques_for(dut, q, feet_forces_W)
         simulator = Simulator(dut)
         context = simulator.get_mutable_context()
@@ -291,8 +308,9 @@ class TestContactDetectorMomentum(unittest.TestCase):
         npt.assert_array_equal(dut.contact_output.Eval(context), 0.0)  # not started yet
         for tick in range(20):
             simulator.AdvanceTo((tick + 0.5) * PERIOD)
-            npt.assert_allclose(dut.contact_force_filtered_output.Eval(context),
-                                feet_forces_W[:, 2], atol=1e-6)
+            npt.assert_allclose(
+                dut.contact_force_filtered_output.Eval(context), feet_forces_W[:, 2], atol=1e-6
+            )
             npt.assert_array_equal(dut.contact_output.Eval(context), [1, 0, 1, 0])
 
     def test_momentum_mode_needs_no_foot_sensor(self):
@@ -320,9 +338,12 @@ class TestContactDetectorMomentum(unittest.TestCase):
         nominal = robot.nominal_joint_positions
 
         def vertical_forces(t):
-            pulse = lambda start, length, height: height * np.where(  # noqa: E731
-                (t >= start) & (t <= start + length),
-                0.5 - 0.5 * np.cos(2 * np.pi * (t - start) / length), 0.0)
+            def pulse(start, length, height):
+                inside = (t >= start) & (t <= start + length)
+                return height * np.where(
+                    inside, 0.5 - 0.5 * np.cos(2 * np.pi * (t - start) / length), 0.0
+                )
+
             return np.array([pulse(0.10, 0.20, 60.0), 0.0, 30.0, pulse(0.20, 0.16, 50.0)])
 
         q = robot.pinocchio_q(nominal, p_WB=(0.0, 0.0, 0.5))
@@ -334,6 +355,7 @@ class TestContactDetectorMomentum(unittest.TestCase):
         ticks = 200
         estimate, reference, contact, true_force = [], [], [], []
         residual = None
+        external_mean = np.zeros(12)
         tau = np.zeros(12)
         peak_joint_rate = 0.0
         for tick in range(ticks):
@@ -352,13 +374,21 @@ class TestContactDetectorMomentum(unittest.TestCase):
             jacobians = dut.foot_point_jacobians(q)
             if residual is None:
                 residual = np.concatenate(
-                    [J[2, v_rows[3 * leg:3 * leg + 3]] * f
-                     for leg, (J, f) in enumerate(zip(jacobians, vertical_forces(t)))])
+                    [
+                        J[2, v_rows[3 * leg : 3 * leg + 3]] * f
+                        for leg, (J, f) in enumerate(zip(jacobians, vertical_forces(t)))
+                    ]
+                )
             else:
                 residual = (1 - gain * PERIOD) * residual + gain * PERIOD * external_mean
-            reference.append([np.linalg.solve(J[:, v_rows[3 * leg:3 * leg + 3]].T,
-                                              residual[3 * leg:3 * leg + 3])[2]
-                              for leg, J in enumerate(jacobians)])
+            reference.append(
+                [
+                    np.linalg.solve(
+                        J[:, v_rows[3 * leg : 3 * leg + 3]].T, residual[3 * leg : 3 * leg + 3]
+                    )[2]
+                    for leg, J in enumerate(jacobians)
+                ]
+            )
             # Advance the "world" over the next tick.
             target = nominal + 0.4 * np.sin(2 * np.pi * 4.0 * t + np.arange(12))
             tau = 40.0 * (target - q[q_rows]) - 1.0 * v[v_rows]

@@ -35,12 +35,18 @@ from quad_drake.scenario import Scenario
 
 GRAVITY_W = np.array([0.0, 0.0, -9.81])
 PERIOD = 0.002
-INPUT_NAMES = ("imu_orientation", "imu_angular_velocity", "imu_acceleration",
-               "joint_positions", "joint_velocities", "contact", "stance_progress")
+INPUT_NAMES = (
+    "imu_orientation",
+    "imu_angular_velocity",
+    "imu_acceleration",
+    "joint_positions",
+    "joint_velocities",
+    "contact",
+    "stance_progress",
+)
 
 
-def _sensor_signals(robot, *, p_WB, v_WB, a_WB, R_WB, w_B, p_WF, v_WF, contact, progress,
-                    rng=None):
+def _sensor_signals(robot, *, p_WB, v_WB, a_WB, R_WB, w_B, p_WF, v_WF, contact, progress, rng=None):
     """The filter's inputs for one instant (see module docstring); noisy when rng is given.
 
     R_WB (3x3) and w_B (w_WB in B) give the base's attitude. Noise (standard deviations):
@@ -107,8 +113,10 @@ class _Harness:
         return self.outputs()
 
     def outputs(self):
-        return {name: self.estimator.GetOutputPort(name).Eval(self.context).copy()
-                for name in ("base_state", "foot_positions", "covariance_diagonal")}
+        return {
+            name: self.estimator.GetOutputPort(name).Eval(self.context).copy()
+            for name in ("base_state", "foot_positions", "covariance_diagonal")
+        }
 
 
 class _TrotMotion:
@@ -181,9 +189,19 @@ class _TrotMotion:
         p_WF, v_WF, contact, progress = self.feet(t)
         R_WB = RollPitchYaw(roll, 0.0, 0.0).ToRotationMatrix().matrix()
         w_B = np.array([roll_rate, 0.0, 0.0])  # about x only: w_B = w_W
-        return _sensor_signals(self.robot, p_WB=p_WB, v_WB=v_WB, a_WB=a_WB, R_WB=R_WB,
-                               w_B=w_B, p_WF=p_WF, v_WF=v_WF, contact=contact,
-                               progress=progress, rng=rng)
+        return _sensor_signals(
+            self.robot,
+            p_WB=p_WB,
+            v_WB=v_WB,
+            a_WB=a_WB,
+            R_WB=R_WB,
+            w_B=w_B,
+            p_WF=p_WF,
+            v_WF=v_WF,
+            contact=contact,
+            progress=progress,
+            rng=rng,
+        )
 
 
 class TestLinearKalmanFilter(unittest.TestCase):
@@ -191,39 +209,67 @@ class TestLinearKalmanFilter(unittest.TestCase):
     def setUpClass(cls):
         cls.robot = Robot(RobotConfig("a1"))
 
-    def _make(self, *, rolling_feet=False, initial_x=0.0, initial_y=0.0,
-              initial_ground_height=0.0, **overrides):
+    def _make(
+        self,
+        *,
+        rolling_feet=False,
+        initial_x=0.0,
+        initial_y=0.0,
+        initial_ground_height=0.0,
+        **overrides,
+    ):
         # The synthetic feet are points: a planted one does not roll.
         return LinearKalmanFilter(
-            robot=self.robot, params=LinearKalmanFilterParams(**overrides),
+            robot=self.robot,
+            params=LinearKalmanFilterParams(**overrides),
             start=StartOnMap(x=initial_x, y=initial_y, ground_height=initial_ground_height),
-            rolling_feet=rolling_feet)
+            rolling_feet=rolling_feet,
+        )
 
     def test_ports(self):
         """Port names and sizes, and the system's name."""
         estimator = self._make()
         self.assertEqual(estimator.get_name(), "state_estimator")
-        inputs = {estimator.get_input_port(i).get_name(): estimator.get_input_port(i).size()
-                  for i in range(estimator.num_input_ports())}
-        self.assertEqual(inputs, {
-            "imu_orientation": 4, "imu_angular_velocity": 3, "imu_acceleration": 3,
-            "joint_positions": 12, "joint_velocities": 12, "contact": 4,
-            "stance_progress": 4})
-        outputs = {estimator.get_output_port(i).get_name(): estimator.get_output_port(i).size()
-                   for i in range(estimator.num_output_ports())}
-        self.assertEqual(outputs, {"base_state": 13, "foot_positions": 12,
-                                   "covariance_diagonal": 18})
+        inputs = {
+            estimator.get_input_port(i).get_name(): estimator.get_input_port(i).size()
+            for i in range(estimator.num_input_ports())
+        }
+        self.assertEqual(
+            inputs,
+            {
+                "imu_orientation": 4,
+                "imu_angular_velocity": 3,
+                "imu_acceleration": 3,
+                "joint_positions": 12,
+                "joint_velocities": 12,
+                "contact": 4,
+                "stance_progress": 4,
+            },
+        )
+        outputs = {
+            estimator.get_output_port(i).get_name(): estimator.get_output_port(i).size()
+            for i in range(estimator.num_output_ports())
+        }
+        self.assertEqual(
+            outputs, {"base_state": 13, "foot_positions": 12, "covariance_diagonal": 18}
+        )
         for name in outputs:  # views of the discrete state: no feedthrough from the inputs
             for name_in in inputs:
-                self.assertFalse(estimator.HasDirectFeedthrough(
-                    estimator.GetInputPort(name_in).get_index(),
-                    estimator.GetOutputPort(name).get_index()))
+                self.assertFalse(
+                    estimator.HasDirectFeedthrough(
+                        estimator.GetInputPort(name_in).get_index(),
+                        estimator.GetOutputPort(name).get_index(),
+                    )
+                )
 
     def test_invalid_params(self):
-        for key, value in (("measurement_noise_foot_height", float("nan")),
-                           ("process_noise_velocity", -1.0),
-                           ("measurement_noise_foot_height", 0.0), ("trust_window", 0.7),
-                           ("trust_window", -0.1)):
+        for key, value in (
+            ("measurement_noise_foot_height", float("nan")),
+            ("process_noise_velocity", -1.0),
+            ("measurement_noise_foot_height", 0.0),
+            ("trust_window", 0.7),
+            ("trust_window", -0.1),
+        ):
             with self.assertRaisesRegex(ValueError, f"controller.kalman.{key}:"):
                 LinearKalmanFilterParams(**{key: value}).validate()
 
@@ -265,9 +311,17 @@ class TestLinearKalmanFilter(unittest.TestCase):
 
         def signals(t):
             return _sensor_signals(
-                robot, p_WB=p_WB_0 + velocity * t, v_WB=velocity, a_WB=np.zeros(3),
-                R_WB=R_WB, w_B=np.zeros(3), p_WF=p_WF, v_WF=np.zeros((4, 3)),
-                contact=np.ones(4), progress=np.full(4, 0.5))
+                robot,
+                p_WB=p_WB_0 + velocity * t,
+                v_WB=velocity,
+                a_WB=np.zeros(3),
+                R_WB=R_WB,
+                w_B=np.zeros(3),
+                p_WF=p_WF,
+                v_WF=np.zeros((4, 3)),
+                contact=np.ones(4),
+                progress=np.full(4, 0.5),
+            )
 
         harness = _Harness(self._make(), signals(0.0))
         num_ticks = int(round(1.0 / PERIOD))
@@ -284,8 +338,7 @@ class TestLinearKalmanFilter(unittest.TestCase):
         rng = np.random.default_rng(20130917)
         signals = motion.signals(0.0, rng)
         p_WF, *_ = motion.feet(0.0)
-        estimator = self._make(
-            initial_ground_height=p_WF[:, 2].min() - self.robot.foot_radius)
+        estimator = self._make(initial_ground_height=p_WF[:, 2].min() - self.robot.foot_radius)
         harness = _Harness(estimator, signals)
         num_ticks = int(round(3.0 / PERIOD))
         velocity_errors, height_errors, feet_errors = [], [], []
@@ -345,9 +398,17 @@ class TestLinearKalmanFilter(unittest.TestCase):
             # R_WB = R_yaw R_roll: w_B = R_roll^T [0, 0, yaw rate] + [roll rate, 0, 0].
             w_B = R_roll.T @ [0.0, 0.0, yaw_rate] + [roll_rate, 0.0, 0.0]
             return _sensor_signals(
-                robot, p_WB=p_WB, v_WB=np.zeros(3), a_WB=np.zeros(3), R_WB=R_yaw @ R_roll,
-                w_B=w_B, p_WF=p_WF, v_WF=np.zeros((4, 3)), contact=np.ones(4),
-                progress=np.full(4, 0.5))
+                robot,
+                p_WB=p_WB,
+                v_WB=np.zeros(3),
+                a_WB=np.zeros(3),
+                R_WB=R_yaw @ R_roll,
+                w_B=w_B,
+                p_WF=p_WF,
+                v_WF=np.zeros((4, 3)),
+                contact=np.ones(4),
+                progress=np.full(4, 0.5),
+            )
 
         harness = _Harness(self._make(initial_x=0.2, initial_y=-0.1), signals(0.0))
         num_ticks = int(round(1.0 / PERIOD))
@@ -378,8 +439,9 @@ class TestLinearKalmanFilter(unittest.TestCase):
                 after = harness.step(tick, bad)
                 for output, value in after.items():
                     self.assertTrue(np.all(np.isfinite(value)), (name, output))
-                    assert_allclose(value, before[output], rtol=0, atol=0,
-                                    err_msg=f"{name} -> {output}")
+                    assert_allclose(
+                        value, before[output], rtol=0, atol=0, err_msg=f"{name} -> {output}"
+                    )
         # Valid inputs again: the filter resumes.
         tick += 1
         resumed = harness.step(tick, signals)
@@ -395,8 +457,7 @@ class TestLinearKalmanFilter(unittest.TestCase):
         for value in harness.outputs().values():
             self.assertTrue(np.all(np.isfinite(value)))
         outputs = harness.step(1, signals)
-        self.assertAlmostEqual(outputs["base_state"][6], 0.1 + robot.nominal_base_height,
-                               places=9)
+        self.assertAlmostEqual(outputs["base_state"][6], 0.1 + robot.nominal_base_height, places=9)
 
 
 class TestGroundTruthEstimator(unittest.TestCase):
@@ -413,8 +474,13 @@ class TestGroundTruthEstimator(unittest.TestCase):
         plant_context = plant.CreateDefaultContext()
         base = plant.GetBodyByName(robot.floating_body_name, instance)
         quaternion = rng.normal(size=4)
-        plant.SetFreeBodyPose(plant_context, base, RigidTransform(
-            Quaternion(quaternion / np.linalg.norm(quaternion)), rng.uniform(-1, 1, 3)))
+        plant.SetFreeBodyPose(
+            plant_context,
+            base,
+            RigidTransform(
+                Quaternion(quaternion / np.linalg.norm(quaternion)), rng.uniform(-1, 1, 3)
+            ),
+        )
         q_joints = rng.uniform(robot.joint_lower_limits, robot.joint_upper_limits)
         for name, value in zip(robot.joint_names, q_joints):
             plant.GetJointByName(name, instance).set_angle(plant_context, value)
@@ -422,27 +488,32 @@ class TestGroundTruthEstimator(unittest.TestCase):
 
         context = estimator.CreateDefaultContext()
         estimator.GetInputPort("plant_state").FixValue(
-            context, plant.GetPositionsAndVelocities(plant_context))
+            context, plant.GetPositionsAndVelocities(plant_context)
+        )
         base_state = estimator.GetOutputPort("base_state").Eval(context)
         X_WB = plant.EvalBodyPoseInWorld(plant_context, base)
         V_WB = plant.EvalBodySpatialVelocityInWorld(plant_context, base)
-        assert_allclose(RotationMatrix(Quaternion(base_state[0:4])).matrix(),
-                        X_WB.rotation().matrix(), atol=1e-12)
+        assert_allclose(
+            RotationMatrix(Quaternion(base_state[0:4])).matrix(),
+            X_WB.rotation().matrix(),
+            atol=1e-12,
+        )
         assert_allclose(base_state[4:7], X_WB.translation(), atol=1e-12)
         assert_allclose(base_state[7:10], V_WB.rotational(), atol=1e-12)
         assert_allclose(base_state[10:13], V_WB.translational(), atol=1e-12)
 
         feet = estimator.GetOutputPort("foot_positions").Eval(context).reshape(4, 3)
         for leg, frame_name in enumerate(robot.foot_frame_names):
-            p_WF = plant.GetFrameByName(frame_name, instance).CalcPoseInWorld(
-                plant_context).translation()
+            p_WF = (
+                plant.GetFrameByName(frame_name, instance)
+                .CalcPoseInWorld(plant_context)
+                .translation()
+            )
             assert_allclose(feet[leg], p_WF, atol=1e-12)
         # And the project's own kinematics agree (the foot frame is the sphere centre).
         p_BF = foot_positions_in_base(robot, q_joints)
-        assert_allclose(feet, X_WB.translation() + p_BF @ X_WB.rotation().matrix().T,
-                        atol=1e-9)
-        assert_allclose(estimator.GetOutputPort("covariance_diagonal").Eval(context),
-                        np.zeros(18))
+        assert_allclose(feet, X_WB.translation() + p_BF @ X_WB.rotation().matrix().T, atol=1e-9)
+        assert_allclose(estimator.GetOutputPort("covariance_diagonal").Eval(context), np.zeros(18))
 
 
 if __name__ == "__main__":

@@ -7,11 +7,7 @@ from numpy.testing import assert_allclose
 from pydrake.systems.analysis import Simulator
 
 from quad_drake.control.controller_config import ControllerConfig
-from quad_drake.estimation.mass_estimator import (
-    MassEstimator,
-    MassEstimatorParams,
-    mass_scale,
-)
+from quad_drake.estimation.mass_estimator import MassEstimator, MassEstimatorParams, mass_scale
 from quad_drake.robot.model import Robot, RobotConfig
 
 GRAVITY = 9.81
@@ -22,10 +18,12 @@ class TestMassEstimator(unittest.TestCase):
     def setUpClass(cls):
         cls.robot = Robot(RobotConfig("a1"))
 
-    def make_dut(self, *, forces, acceleration=(0.0, 0.0, GRAVITY), contact=(1, 1, 1, 1),
-                 start_time=1.0):
-        dut = MassEstimator(robot=self.robot, params=MassEstimatorParams(enabled=True),
-                            start_time=start_time)
+    def make_dut(
+        self, *, forces, acceleration=(0.0, 0.0, GRAVITY), contact=(1, 1, 1, 1), start_time=1.0
+    ):
+        dut = MassEstimator(
+            robot=self.robot, params=MassEstimatorParams(enabled=True), start_time=start_time
+        )
         context = dut.CreateDefaultContext()
         dut.foot_forces_input.FixValue(context, np.asarray(forces, dtype=float))
         dut.imu_acceleration_input.FixValue(context, np.asarray(acceleration, dtype=float))
@@ -48,8 +46,9 @@ class TestMassEstimator(unittest.TestCase):
     def test_an_accelerating_body_is_not_a_heavier_one(self):
         """Pushing up at 1 m/s^2 takes m (g + 1) of force: the specific force says so."""
         force = self.robot.mass * (GRAVITY + 1.0)
-        dut, context = self.make_dut(forces=np.full(4, force / 4),
-                                     acceleration=(0.0, 0.0, GRAVITY + 1.0))
+        dut, context = self.make_dut(
+            forces=np.full(4, force / 4), acceleration=(0.0, 0.0, GRAVITY + 1.0)
+        )
         self.assertAlmostEqual(self.scale_at(dut, context, 1.1), 1.0, places=9)
 
     def test_samples_need_all_four_feet(self):
@@ -62,16 +61,24 @@ class TestMassEstimator(unittest.TestCase):
         Simulator(dut, context).AdvanceTo(1.2)  # no event declared: inputs unconnected
         self.assertEqual(float(dut.mass_scale_output.Eval(context)[0]), 1.0)
         # Twice the weight is a sensor fault, not a payload: clamped to 1 + 0.3.
-        self.assertAlmostEqual(mass_scale(2 * self.robot.mass * GRAVITY, GRAVITY,
-                                          model_mass=self.robot.mass, max_deviation=0.3),
-                               1.3)
+        self.assertAlmostEqual(
+            mass_scale(
+                2 * self.robot.mass * GRAVITY,
+                GRAVITY,
+                model_mass=self.robot.mass,
+                max_deviation=0.3,
+            ),
+            1.3,
+        )
         self.assertEqual(mass_scale(10.0, 0.0, model_mass=1.0, max_deviation=0.3), 1.0)
 
     def test_ratio_of_the_averages(self):
         forces = np.array([100.0, 120.0])
         accelerations = np.array([9.0, 11.0])
-        assert_allclose(mass_scale(forces.sum(), accelerations.sum(), model_mass=11.0,
-                                   max_deviation=0.5), 220.0 / 20.0 / 11.0)
+        assert_allclose(
+            mass_scale(forces.sum(), accelerations.sum(), model_mass=11.0, max_deviation=0.5),
+            220.0 / 20.0 / 11.0,
+        )
 
     def test_window_is_the_last_half_of_the_stand(self):
         """With the gait starting at 2 s the robot is weighed over [1, 2) s: by 1.99 s it

@@ -50,16 +50,34 @@ class Record:
     early: np.ndarray
 
 
-_OUTPUTS = ("contact", "swing_progress", "stance_progress", "swing_duration",
-            "stance_duration", "contact_table")
+_OUTPUTS = (
+    "contact",
+    "swing_progress",
+    "stance_progress",
+    "swing_duration",
+    "stance_duration",
+    "contact_table",
+)
 
 
-def _scheduler(*, early_contact=True, gait="trot", cycle_duration=CYCLE, start_time=START,
-               gaits=None, late_contact=False, **params):
+def _scheduler(
+    *,
+    early_contact=True,
+    gait="trot",
+    cycle_duration=CYCLE,
+    start_time=START,
+    gaits=None,
+    late_contact=False,
+    **params,
+):
     return GaitScheduler(
-        params=GaitSchedulerParams(gait=gait, cycle_duration=cycle_duration,
-                                   start_time=start_time, period=PERIOD, **params),
-        gaits=gaits, early_contact=early_contact, late_contact=late_contact)
+        params=GaitSchedulerParams(
+            gait=gait, cycle_duration=cycle_duration, start_time=start_time, period=PERIOD, **params
+        ),
+        gaits=gaits,
+        early_contact=early_contact,
+        late_contact=late_contact,
+    )
 
 
 def _simulate(dut, ticks, sensor=None, commands=None, reference=None, gate=None):
@@ -97,22 +115,26 @@ def _simulate(dut, ticks, sensor=None, commands=None, reference=None, gate=None)
 def _pulse(leg, first, stop, base=None):
     """A sensor: `leg` detects contact at ticks first .. stop - 1; the other legs (and `leg`
     outside the pulse) report base(n) (default no contact)."""
+
     def sensor(n):
         values = np.zeros(4) if base is None else np.array(base(n), dtype=float)
         if first <= n < stop:
             values[leg] = 1.0
         return values
+
     return sensor
 
 
 def _assert_records_equal(test, a, b, rows=slice(None), legs=slice(None)):
     for key in _OUTPUTS[:-1] + ("offsets", "fractions", "early"):
-        npt.assert_array_equal(getattr(a, key)[rows, legs], getattr(b, key)[rows, legs],
-                               err_msg=key)
+        npt.assert_array_equal(
+            getattr(a, key)[rows, legs], getattr(b, key)[rows, legs], err_msg=key
+        )
     table_a = a.contact_table.reshape(len(a.contact), STEPS, 4)
     table_b = b.contact_table.reshape(len(b.contact), STEPS, 4)
-    npt.assert_array_equal(table_a[rows][..., legs], table_b[rows][..., legs],
-                           err_msg="contact_table")
+    npt.assert_array_equal(
+        table_a[rows][..., legs], table_b[rows][..., legs], err_msg="contact_table"
+    )
 
 
 def _assert_tables_predict(test, record, first, stop):
@@ -122,8 +144,9 @@ def _assert_tables_predict(test, record, first, stop):
     npt.assert_array_equal(tables[:, 0, :], record.contact)
     test.assertLessEqual(stop + STRIDE * (STEPS - 1), len(record.contact))
     for n in range(first, stop):
-        npt.assert_array_equal(tables[n], record.contact[n: n + STRIDE * STEPS: STRIDE],
-                               err_msg=f"table of tick {n}")
+        npt.assert_array_equal(
+            tables[n], record.contact[n : n + STRIDE * STEPS : STRIDE], err_msg=f"table of tick {n}"
+        )
 
 
 class TestEarlyContactSegment(unittest.TestCase):
@@ -132,7 +155,7 @@ class TestEarlyContactSegment(unittest.TestCase):
     def test_trot_leg_at_70_percent(self):
         # FR of the trot (sigma 0, phi 0.5) touching down at phase 0.85 (70 % of its swing).
         offset, fraction, delta = early_contact_segment(0.85, 0.0, 0.5)
-        self.assertAlmostEqual(float(delta), 0.15, delta=EPS)   # sigma_gait - sigma_feedback
+        self.assertAlmostEqual(float(delta), 0.15, delta=EPS)  # sigma_gait - sigma_feedback
         self.assertAlmostEqual(float(offset), 0.85, delta=EPS)  # sigma - dp (mod 1) = now
         self.assertAlmostEqual(float(fraction), 0.65, delta=EPS)  # phi + dp
         # The lift-off sigma' + phi' is the gait's sigma + phi.
@@ -142,18 +165,20 @@ class TestEarlyContactSegment(unittest.TestCase):
         walk = gait_named("walk")  # offsets 0.25, 0.75, 0, 0.5; fractions 0.75
         phase = 0.2  # RL (swing 0.25 .. 0.5 of its cycle u) is not in swing; the others
         offsets, fractions, delta = early_contact_segment(
-            phase, walk.stance_offsets, walk.stance_fractions)
+            phase, walk.stance_offsets, walk.stance_fractions
+        )
         npt.assert_allclose(delta, np.mod(np.array(walk.stance_offsets) - phase, 1.0))
         npt.assert_allclose(offsets, phase, atol=EPS)
         npt.assert_allclose(fractions, np.array(walk.stance_fractions) + delta)
-        npt.assert_allclose(np.mod(offsets + fractions, 1.0),
-                            np.mod(np.add(walk.stance_offsets, walk.stance_fractions), 1.0),
-                            atol=EPS)
+        npt.assert_allclose(
+            np.mod(offsets + fractions, 1.0),
+            np.mod(np.add(walk.stance_offsets, walk.stance_fractions), 1.0),
+            atol=EPS,
+        )
         self.assertTrue(np.all((offsets >= 0) & (offsets < 1)))
 
 
 class TestEarlyContact(unittest.TestCase):
-
     @classmethod
     def setUpClass(cls):
         # The time-based schedule: detected_contact unconnected, early contact off.
@@ -170,8 +195,9 @@ class TestEarlyContact(unittest.TestCase):
         # The sensor is read by the update only: no algebraic loop through the scheduler.
         port = dut.detected_contact_input.get_index()
         for output in range(dut.num_output_ports()):
-            self.assertFalse(dut.HasDirectFeedthrough(port, output),
-                             dut.get_output_port(output).get_name())
+            self.assertFalse(
+                dut.HasDirectFeedthrough(port, output), dut.get_output_port(output).get_name()
+            )
 
     def test_baseline_ticks(self):
         """The schedule the other tests script against (module docstring)."""
@@ -203,21 +229,30 @@ class TestEarlyContact(unittest.TestCase):
         # The leg is in stance from that tick, over the lengthened segment (130 ticks).
         npt.assert_array_equal(record.contact[during, FR], 1.0)
         npt.assert_array_equal(record.swing_progress[during, FR], 0.0)
-        npt.assert_allclose(record.stance_progress[during, FR],
-                            np.arange(LIFTOFF - EARLY) / (LIFTOFF - EARLY), atol=1e-9)
+        npt.assert_allclose(
+            record.stance_progress[during, FR],
+            np.arange(LIFTOFF - EARLY) / (LIFTOFF - EARLY),
+            atol=1e-9,
+        )
         # Its lift-off time is unchanged; from it on the gait's values are back and every
         # output is the baseline's.
         self.assertEqual(record.contact[LIFTOFF, FR], 0.0)
         npt.assert_array_equal(record.early[LIFTOFF:], False)
-        npt.assert_array_equal(record.offsets[LIFTOFF:], np.broadcast_to(
-            gait.stance_offsets, record.offsets[LIFTOFF:].shape))
-        npt.assert_array_equal(record.fractions[LIFTOFF:], np.broadcast_to(
-            gait.stance_fractions, record.fractions[LIFTOFF:].shape))
+        npt.assert_array_equal(
+            record.offsets[LIFTOFF:],
+            np.broadcast_to(gait.stance_offsets, record.offsets[LIFTOFF:].shape),
+        )
+        npt.assert_array_equal(
+            record.fractions[LIFTOFF:],
+            np.broadcast_to(gait.stance_fractions, record.fractions[LIFTOFF:].shape),
+        )
         for key in ("contact", "stance_progress", "swing_duration", "stance_duration"):
-            npt.assert_array_equal(getattr(record, key)[LIFTOFF:],
-                                   getattr(base, key)[LIFTOFF:], err_msg=key)
-        npt.assert_allclose(record.swing_progress[LIFTOFF:], base.swing_progress[LIFTOFF:],
-                            atol=1e-12)
+            npt.assert_array_equal(
+                getattr(record, key)[LIFTOFF:], getattr(base, key)[LIFTOFF:], err_msg=key
+            )
+        npt.assert_allclose(
+            record.swing_progress[LIFTOFF:], base.swing_progress[LIFTOFF:], atol=1e-12
+        )
         # The durations stay the gait's throughout.
         npt.assert_array_equal(record.swing_duration, base.swing_duration)
         npt.assert_array_equal(record.stance_duration, base.stance_duration)
@@ -230,12 +265,14 @@ class TestEarlyContact(unittest.TestCase):
                 values = np.zeros(12)
                 values[3 * FR + 2] = 0.001 * n if n < rising_until else -0.001 * n
                 return values
+
             return heights
+
         sensor = _pulse(FR, EARLY, LIFTOFF)
         rising = _simulate(_scheduler(), 300, sensor, reference=reference(EARLY + 10))
-        npt.assert_array_equal(rising.contact[EARLY:EARLY + 10, FR], 0.0)
-        npt.assert_array_equal(rising.early[EARLY:EARLY + 10, FR], False)
-        npt.assert_array_equal(rising.contact[EARLY + 10:LIFTOFF - 50, FR], 1.0)
+        npt.assert_array_equal(rising.contact[EARLY : EARLY + 10, FR], 0.0)
+        npt.assert_array_equal(rising.early[EARLY : EARLY + 10, FR], False)
+        npt.assert_array_equal(rising.contact[EARLY + 10 : LIFTOFF - 50, FR], 1.0)
         self.assertTrue(rising.early[EARLY + 10, FR])
         # Descending all along: eq. 9 at the contact tick, as without the input.
         descending = _simulate(_scheduler(), 300, sensor, reference=reference(0))
@@ -248,15 +285,19 @@ class TestEarlyContact(unittest.TestCase):
         # when the gate opens (the foot has found the tread), eq. 9 from that tick.
         def gate(n):
             return [0.0 if EARLY <= n < EARLY + 10 else 1.0, 1.0, 1.0, 1.0]
+
         sensor = _pulse(FR, EARLY, LIFTOFF)
         gated = _simulate(_scheduler(), 300, sensor, gate=gate)
-        npt.assert_array_equal(gated.contact[EARLY:EARLY + 10, FR], 0.0)
-        npt.assert_array_equal(gated.early[EARLY:EARLY + 10, FR], False)
+        npt.assert_array_equal(gated.contact[EARLY : EARLY + 10, FR], 0.0)
+        npt.assert_array_equal(gated.early[EARLY : EARLY + 10, FR], False)
         self.assertTrue(gated.early[EARLY + 10, FR])
-        npt.assert_array_equal(gated.contact[EARLY + 10:LIFTOFF - 50, FR], 1.0)
+        npt.assert_array_equal(gated.contact[EARLY + 10 : LIFTOFF - 50, FR], 1.0)
         # Open all along: as without the input.
-        _assert_records_equal(self, _simulate(_scheduler(), 300, sensor, gate=lambda n: [1] * 4),
-                              _simulate(_scheduler(), 300, sensor))
+        _assert_records_equal(
+            self,
+            _simulate(_scheduler(), 300, sensor, gate=lambda n: [1] * 4),
+            _simulate(_scheduler(), 300, sensor),
+        )
 
     def test_early_in_swing_is_ignored(self):
         # The foot still on the ground after lift-off (and until 49 % of the swing).
@@ -264,8 +305,9 @@ class TestEarlyContact(unittest.TestCase):
         self.assertLess(self.baseline.swing_progress[198, FR], 0.5)
         _assert_records_equal(self, ignored, self.baseline)
         # A higher minimum ignores the 70 % contact too.
-        strict = _simulate(_scheduler(early_contact_min_progress=0.8), 480,
-                           _pulse(FR, EARLY, EARLY + 5))
+        strict = _simulate(
+            _scheduler(early_contact_min_progress=0.8), 480, _pulse(FR, EARLY, EARLY + 5)
+        )
         _assert_records_equal(self, strict, self.baseline)
 
     def test_threshold_tick(self):
@@ -278,8 +320,9 @@ class TestEarlyContact(unittest.TestCase):
         self.assertIn(first, (199, 200, 201))
         _assert_records_equal(self, record, base, rows=slice(0, first))
         npt.assert_array_equal(record.contact[first:LIFTOFF, FR], 1.0)
-        self.assertAlmostEqual(record.fractions[first, FR],
-                               0.5 + np.mod(-base.phase[first], 1.0), delta=EPS)
+        self.assertAlmostEqual(
+            record.fractions[first, FR], 0.5 + np.mod(-base.phase[first], 1.0), delta=EPS
+        )
         npt.assert_array_equal(record.contact[LIFTOFF:], base.contact[LIFTOFF:])
 
     def test_other_legs_unaffected(self):
@@ -293,8 +336,9 @@ class TestEarlyContact(unittest.TestCase):
         npt.assert_array_equal(record.contact[EARLY:TOUCHDOWN, RL], 0.0)
         # A second early touchdown (RL at 90 %) changes RL alone, by its own dp.
         rl_early = SWING_START + 90
-        both = _simulate(_scheduler(), 480,
-                         _pulse(RL, rl_early, LIFTOFF, base=_pulse(FR, EARLY, LIFTOFF)))
+        both = _simulate(
+            _scheduler(), 480, _pulse(RL, rl_early, LIFTOFF, base=_pulse(FR, EARLY, LIFTOFF))
+        )
         _assert_records_equal(self, both, record, legs=[FR, FL, RR])
         self.assertAlmostEqual(both.offsets[rl_early, RL], 0.95, delta=EPS)
         self.assertAlmostEqual(both.fractions[rl_early, RL], 0.55, delta=EPS)
@@ -344,28 +388,39 @@ class TestEarlyContact(unittest.TestCase):
                 gait = gait_named(name)
                 cycle_ticks = int(round(gait.cycle_duration / PERIOD))
                 ticks = 50 + 3 * cycle_ticks + STRIDE * STEPS
-                base = _simulate(_scheduler(gait=name, cycle_duration=gait.cycle_duration,
-                                            early_contact=False), ticks)
+                base = _simulate(
+                    _scheduler(gait=name, cycle_duration=gait.cycle_duration, early_contact=False),
+                    ticks,
+                )
                 # FR's first full swing after the start (past the first cycle).
                 swinging = base.contact[:, FR] < 0.5
-                lift = 50 + cycle_ticks + int(np.argmax(
-                    swinging[50 + cycle_ticks:] & ~swinging[49 + cycle_ticks:-1]))
+                lift = (
+                    50
+                    + cycle_ticks
+                    + int(
+                        np.argmax(swinging[50 + cycle_ticks :] & ~swinging[49 + cycle_ticks : -1])
+                    )
+                )
                 touch = lift + int(np.argmax(~swinging[lift:]))
                 next_lift = touch + int(np.argmax(swinging[touch:]))
                 early = lift + int(round(0.7 * (touch - lift)))
                 record = _simulate(
-                    _scheduler(gait=name, cycle_duration=gait.cycle_duration), ticks,
-                    _pulse(FR, early, next_lift))
+                    _scheduler(gait=name, cycle_duration=gait.cycle_duration),
+                    ticks,
+                    _pulse(FR, early, next_lift),
+                )
                 _assert_records_equal(self, record, base, rows=slice(0, early))
                 npt.assert_array_equal(record.contact[early:next_lift, FR], 1.0)
-                npt.assert_array_equal(record.contact[:, [FL, RR, RL]],
-                                       base.contact[:, [FL, RR, RL]])
+                npt.assert_array_equal(
+                    record.contact[:, [FL, RR, RL]], base.contact[:, [FL, RR, RL]]
+                )
                 npt.assert_array_equal(record.contact[next_lift:], base.contact[next_lift:])
                 # Eq. 9's lift-off is the gait's.
                 npt.assert_allclose(
                     np.mod(record.offsets[early, FR] + record.fractions[early, FR], 1.0),
                     np.mod(gait.stance_offsets[FR] + gait.stance_fractions[FR], 1.0),
-                    atol=EPS)
+                    atol=EPS,
+                )
                 npt.assert_array_equal(record.offsets[next_lift:, FR], gait.stance_offsets[FR])
                 _assert_tables_predict(self, record, early, ticks - STRIDE * (STEPS - 1))
 
@@ -375,25 +430,31 @@ class TestEarlyContact(unittest.TestCase):
         # which lifts FR off there (its sensor then stops saying contact); no swing is cut.
         gaits = [gait_named("trot", CYCLE), gait_named("walk")]
         dut = _scheduler(gaits=gaits)
-        record = _simulate(dut, 900, _pulse(FR, EARLY, TOUCHDOWN),
-                           commands={0: 0, EARLY + 1: 1})
+        record = _simulate(dut, 900, _pulse(FR, EARLY, TOUCHDOWN), commands={0: 0, EARLY + 1: 1})
         switch = int(np.argmax(record.active == 1))
         self.assertEqual(switch, TOUCHDOWN)
         npt.assert_array_equal(record.early[EARLY:switch, FR], True)
         npt.assert_array_equal(record.early[switch:], False)
         npt.assert_array_equal(record.contact[EARLY:switch, FR], 1.0)
         walk = gaits[1]
-        npt.assert_array_equal(record.offsets[switch:], np.broadcast_to(
-            walk.stance_offsets, record.offsets[switch:].shape))
-        npt.assert_array_equal(record.fractions[switch:], np.broadcast_to(
-            walk.stance_fractions, record.fractions[switch:].shape))
+        npt.assert_array_equal(
+            record.offsets[switch:],
+            np.broadcast_to(walk.stance_offsets, record.offsets[switch:].shape),
+        )
+        npt.assert_array_equal(
+            record.fractions[switch:],
+            np.broadcast_to(walk.stance_fractions, record.fractions[switch:].shape),
+        )
         # No swing interrupted or restarted except FR's early touchdown.
         contact = record.contact > 0.5
         for n in range(1, len(contact)):
             for leg in range(4):
                 if not contact[n - 1, leg] and not contact[n, leg]:
-                    self.assertGreater(record.swing_progress[n, leg],
-                                       record.swing_progress[n - 1, leg], f"{n} {leg}")
+                    self.assertGreater(
+                        record.swing_progress[n, leg],
+                        record.swing_progress[n - 1, leg],
+                        f"{n} {leg}",
+                    )
                 elif not contact[n - 1, leg] and not (n == EARLY and leg == FR):
                     self.assertGreater(record.swing_progress[n - 1, leg], 0.97, f"{n} {leg}")
         _assert_tables_predict(self, record, EARLY + 1, 900 - STRIDE * (STEPS - 1))
@@ -432,7 +493,7 @@ class TestLateContact(unittest.TestCase):
         npt.assert_array_equal(record.contact[found:LIFTOFF, FR], 1.0)
         later = slice(LIFTOFF, NEXT_TOUCHDOWN + 20)
         npt.assert_array_equal(record.contact[later], base.contact[later])
-        npt.assert_array_equal(record.contact[NEXT_TOUCHDOWN + 20:, FR], 0.0)
+        npt.assert_array_equal(record.contact[NEXT_TOUCHDOWN + 20 :, FR], 0.0)
         # The other legs never notice.
         npt.assert_array_equal(record.contact[:, [FL, RR, RL]], base.contact[:, [FL, RR, RL]])
 
@@ -442,9 +503,11 @@ class TestLateContact(unittest.TestCase):
         record = _simulate(_scheduler(), 480, sensor)  # early contact only
         npt.assert_array_equal(record.contact[TOUCHDOWN:LIFTOFF, FR], 1.0)
         # A contact found within the grace period never starts reaching.
-        quick = _simulate(_scheduler(late_contact=True), 480,
-                          _pulse(FR, TOUCHDOWN + 10, LIFTOFF,
-                                 base=lambda n: base.contact[n] * [0, 1, 1, 1]))
+        quick = _simulate(
+            _scheduler(late_contact=True),
+            480,
+            _pulse(FR, TOUCHDOWN + 10, LIFTOFF, base=lambda n: base.contact[n] * [0, 1, 1, 1]),
+        )
         npt.assert_array_equal(quick.contact[TOUCHDOWN:LIFTOFF, FR], 1.0)
 
 
@@ -464,12 +527,13 @@ class TestLiftoffWait(unittest.TestCase):
         def sensor(n):
             standing = n < START / PERIOD
             values = np.zeros(4)
-            values[FR] = (standing or n < SWING_START or found <= n < LIFTOFF
-                          or NEXT_TOUCHDOWN <= n)
-            values[RL] = (standing or n < SWING_START or TOUCHDOWN <= n < LIFTOFF
-                          or NEXT_TOUCHDOWN <= n)
+            values[FR] = standing or n < SWING_START or found <= n < LIFTOFF or NEXT_TOUCHDOWN <= n
+            values[RL] = (
+                standing or n < SWING_START or TOUCHDOWN <= n < LIFTOFF or NEXT_TOUCHDOWN <= n
+            )
             values[[FL, RR]] = standing or SWING_START <= n < released or LIFTOFF <= n
             return values
+
         return _simulate(_scheduler(late_contact=True, liftoff_max_wait=wait), 480, sensor)
 
     def test_waits_for_the_touchdown_then_swings_in_the_time_left(self):
@@ -487,7 +551,7 @@ class TestLiftoffWait(unittest.TestCase):
             # Back to the gait's fraction at that touchdown.
             npt.assert_allclose(record.fractions[LIFTOFF:, leg], 0.5)
         # FR reaches meanwhile (0.2 of its stance on), and stands once it finds ground.
-        npt.assert_array_equal(record.contact[TOUCHDOWN + 20:found, FR], 0.0)
+        npt.assert_array_equal(record.contact[TOUCHDOWN + 20 : found, FR], 0.0)
         npt.assert_array_equal(record.contact[found:LIFTOFF, FR], 1.0)
         # After the wait the tables predict the contacts that follow.
         _assert_tables_predict(self, record, found, found + 20)
@@ -495,8 +559,8 @@ class TestLiftoffWait(unittest.TestCase):
     def test_waits_no_longer_than_the_bound(self):
         record = self._record(found=LIFTOFF)  # FR never finds ground
         for leg in (FL, RR):
-            npt.assert_array_equal(record.contact[SWING_START:TOUCHDOWN + 50, leg], 1.0)
-            npt.assert_array_equal(record.contact[TOUCHDOWN + 51:LIFTOFF, leg], 0.0)
+            npt.assert_array_equal(record.contact[SWING_START : TOUCHDOWN + 50, leg], 1.0)
+            npt.assert_array_equal(record.contact[TOUCHDOWN + 51 : LIFTOFF, leg], 0.0)
             npt.assert_array_equal(record.contact[LIFTOFF:NEXT_TOUCHDOWN, leg], 1.0)
 
     def test_off_lifts_off_on_schedule(self):

@@ -46,8 +46,17 @@ def _simulate(dut, duration, commands=None):
     if 0 in commands:
         dut.gait_command_input.FixValue(context, [commands.pop(0)])
     simulator.Initialize()
-    rows = {key: [] for key in ("contact", "swing_progress", "stance_progress",
-                                "swing_duration", "stance_duration", "contact_table")}
+    rows = {
+        key: []
+        for key in (
+            "contact",
+            "swing_progress",
+            "stance_progress",
+            "swing_duration",
+            "stance_duration",
+            "contact_table",
+        )
+    }
     times, phases, active = [], [], []
     for tick in range(int(round(duration / PERIOD)) + 1):
         simulator.AdvanceTo(tick * PERIOD)
@@ -58,15 +67,20 @@ def _simulate(dut, duration, commands=None):
         active.append(dut.active_gait_index(context))
         if tick in commands:
             dut.gait_command_input.FixValue(context, [commands[tick]])
-    return Record(times=np.array(times), phase=np.array(phases), active=np.array(active),
-                  **{key: np.array(value) for key, value in rows.items()})
+    return Record(
+        times=np.array(times),
+        phase=np.array(phases),
+        active=np.array(active),
+        **{key: np.array(value) for key, value in rows.items()},
+    )
 
 
 def _scheduler(gait="trot", cycle_duration=None, start_time=0.1, gaits=None):
     if cycle_duration is None:
         cycle_duration = gait_named(gait).cycle_duration
-    params = GaitSchedulerParams(gait=gait, cycle_duration=cycle_duration,
-                                 start_time=start_time, period=PERIOD)
+    params = GaitSchedulerParams(
+        gait=gait, cycle_duration=cycle_duration, start_time=start_time, period=PERIOD
+    )
     return GaitScheduler(params=params, gaits=gaits)
 
 
@@ -75,10 +89,10 @@ def _circular_distance(a, b):
 
 
 class TestGaitLibrary(unittest.TestCase):
-
     def test_names_and_validity(self):
-        self.assertEqual(set(GAIT_NAMES),
-                         {"stand", "trot", "walking_trot", "pace", "bound", "walk"})
+        self.assertEqual(
+            set(GAIT_NAMES), {"stand", "trot", "walking_trot", "pace", "bound", "walk"}
+        )
         for name in GAIT_NAMES:
             gait = gait_named(name)
             gait.validate()
@@ -94,8 +108,12 @@ class TestGaitLibrary(unittest.TestCase):
         with self.assertRaisesRegex(ValueError, "cycle_duration"):
             gait_named("trot", cycle_duration=0.0)
         with self.assertRaisesRegex(ValueError, "stance_fractions"):
-            Gait(name="x", cycle_duration=0.3, stance_offsets=[0, 0, 0, 0],
-                 stance_fractions=[0.5, 0.5, 0.0, 0.5]).validate()
+            Gait(
+                name="x",
+                cycle_duration=0.3,
+                stance_offsets=[0, 0, 0, 0],
+                stance_fractions=[0.5, 0.5, 0.0, 0.5],
+            ).validate()
 
     def test_patterns(self):
         trot = gait_named("trot")
@@ -118,32 +136,46 @@ class TestGaitLibrary(unittest.TestCase):
     def test_durations(self):
         for name in GAIT_NAMES:
             gait = gait_named(name)
-            npt.assert_allclose(gait.stance_durations() + gait.swing_durations(),
-                                gait.cycle_duration)
+            npt.assert_allclose(
+                gait.stance_durations() + gait.swing_durations(), gait.cycle_duration
+            )
 
 
 class TestGaitSchedulerParams(unittest.TestCase):
-
     def test_defaults(self):
         params = GaitSchedulerParams()
         params.validate()
-        self.assertEqual((params.gait, params.cycle_duration, params.start_time, params.period,
-                          params.mpc_dt, params.horizon_steps,
-                          params.early_contact_min_progress),
-                         ("trot", 0.3, 1.0, 0.002, 0.03, 10, 0.5))
+        self.assertEqual(
+            (
+                params.gait,
+                params.cycle_duration,
+                params.start_time,
+                params.period,
+                params.mpc_dt,
+                params.horizon_steps,
+                params.early_contact_min_progress,
+            ),
+            ("trot", 0.3, 1.0, 0.002, 0.03, 10, 0.5),
+        )
 
     def test_invalid(self):
-        cases = [(dict(cycle_duration=0.0), "controller.schedule.cycle_duration"),
-                 (dict(cycle_duration=-0.3), "controller.schedule.cycle_duration"),
-                 (dict(gait="gallop"), "controller.gait"),
-                 (dict(period=0.0), "controller.period"),
-                 (dict(start_time=-1.0), "controller.schedule.start_time"),
-                 (dict(mpc_dt=0.0), "controller.mpc.dt"),
-                 (dict(horizon_steps=0), "controller.mpc.horizon_steps"),
-                 (dict(early_contact_min_progress=0.0),
-                  "controller.schedule.early_contact_min_progress"),
-                 (dict(early_contact_min_progress=1.5),
-                  "controller.schedule.early_contact_min_progress")]
+        cases = [
+            (dict(cycle_duration=0.0), "controller.schedule.cycle_duration"),
+            (dict(cycle_duration=-0.3), "controller.schedule.cycle_duration"),
+            (dict(gait="gallop"), "controller.gait"),
+            (dict(period=0.0), "controller.period"),
+            (dict(start_time=-1.0), "controller.schedule.start_time"),
+            (dict(mpc_dt=0.0), "controller.mpc.dt"),
+            (dict(horizon_steps=0), "controller.mpc.horizon_steps"),
+            (
+                dict(early_contact_min_progress=0.0),
+                "controller.schedule.early_contact_min_progress",
+            ),
+            (
+                dict(early_contact_min_progress=1.5),
+                "controller.schedule.early_contact_min_progress",
+            ),
+        ]
         for change, key in cases:
             with self.subTest(change=change):
                 params = GaitSchedulerParams(**change)
@@ -158,7 +190,6 @@ class TestGaitSchedulerParams(unittest.TestCase):
 
 
 class TestGaitScheduler(unittest.TestCase):
-
     def assert_continuous(self, record):
         """No swing is interrupted, restarted or skipped ahead (module docstring)."""
         contact = record.contact > 0.5
@@ -181,14 +212,28 @@ class TestGaitScheduler(unittest.TestCase):
     def test_ports(self):
         dut = _scheduler()
         self.assertEqual(dut.get_name(), "gait_scheduler")
-        sizes = {"contact": 4, "swing_progress": 4, "stance_progress": 4,
-                 "swing_duration": 4, "stance_duration": 4, "contact_table": 40}
-        self.assertEqual({dut.get_output_port(i).get_name(): dut.get_output_port(i).size()
-                          for i in range(dut.num_output_ports())}, sizes)
-        self.assertEqual({dut.get_input_port(i).get_name(): dut.get_input_port(i).size()
-                          for i in range(dut.num_input_ports())},
-                         {"gait_command": 1, "detected_contact": 4, "swing_reference": 12,
-                          "touchdown_gate": 4})
+        sizes = {
+            "contact": 4,
+            "swing_progress": 4,
+            "stance_progress": 4,
+            "swing_duration": 4,
+            "stance_duration": 4,
+            "contact_table": 40,
+        }
+        self.assertEqual(
+            {
+                dut.get_output_port(i).get_name(): dut.get_output_port(i).size()
+                for i in range(dut.num_output_ports())
+            },
+            sizes,
+        )
+        self.assertEqual(
+            {
+                dut.get_input_port(i).get_name(): dut.get_input_port(i).size()
+                for i in range(dut.num_input_ports())
+            },
+            {"gait_command": 1, "detected_contact": 4, "swing_reference": 12, "touchdown_gate": 4},
+        )
         self.assertEqual(dut.gait_command_input.get_name(), "gait_command")
         self.assertEqual(dut.detected_contact_input.get_name(), "detected_contact")
 
@@ -229,14 +274,21 @@ class TestGaitScheduler(unittest.TestCase):
                 ticks = int(round(cycle / PERIOD))
                 window = slice(len(record.times) - ticks, len(record.times))
                 contact = record.contact[window] > 0.5
-                npt.assert_allclose(contact.mean(axis=0), gait.stance_fractions,
-                                    atol=PERIOD / cycle + EPS)
-                npt.assert_allclose(record.swing_duration[window] + record.stance_duration[window],
-                                    cycle, atol=1e-12)
-                npt.assert_allclose(record.stance_duration[window],
-                                    np.tile(gait.stance_durations(), (ticks, 1)), atol=1e-12)
+                npt.assert_allclose(
+                    contact.mean(axis=0), gait.stance_fractions, atol=PERIOD / cycle + EPS
+                )
+                npt.assert_allclose(
+                    record.swing_duration[window] + record.stance_duration[window],
+                    cycle,
+                    atol=1e-12,
+                )
+                npt.assert_allclose(
+                    record.stance_duration[window],
+                    np.tile(gait.stance_durations(), (ticks, 1)),
+                    atol=1e-12,
+                )
                 # Stance starts (swing -> stance) happen at the gait phase of the offsets.
-                previous = record.contact[window.start - 1: window.stop - 1] > 0.5
+                previous = record.contact[window.start - 1 : window.stop - 1] > 0.5
                 phases = record.phase[window]
                 for leg in range(4):
                     starts = np.flatnonzero(contact[:, leg] & ~previous[:, leg])
@@ -247,7 +299,9 @@ class TestGaitScheduler(unittest.TestCase):
                     self.assertEqual(len(starts), 1, f"leg {leg}")
                     self.assertLessEqual(
                         _circular_distance(phases[starts[0]], gait.stance_offsets[leg]),
-                        PERIOD / cycle + EPS, f"leg {leg}")
+                        PERIOD / cycle + EPS,
+                        f"leg {leg}",
+                    )
                 self.assert_continuous(record)
 
     def test_trot_pairs(self):
@@ -259,13 +313,17 @@ class TestGaitScheduler(unittest.TestCase):
         npt.assert_equal(contact[:, FR], contact[:, RL])
         npt.assert_equal(contact[:, FL], contact[:, RR])
         npt.assert_equal(contact[:, FR], 1 - contact[:, FL])
-        npt.assert_equal(record.swing_progress[started][:, FR],
-                         record.swing_progress[started][:, RL])
+        npt.assert_equal(
+            record.swing_progress[started][:, FR], record.swing_progress[started][:, RL]
+        )
         # Half a cycle (75 ticks) apart exactly.
         half = 75
         npt.assert_equal(contact[half:, FR], contact[:-half, FL])
-        npt.assert_allclose(record.swing_progress[started][half:, FR],
-                            record.swing_progress[started][:-half, FL], atol=1e-9)
+        npt.assert_allclose(
+            record.swing_progress[started][half:, FR],
+            record.swing_progress[started][:-half, FL],
+            atol=1e-9,
+        )
 
     def test_switch_from_stand(self):
         for name in GAIT_NAMES:
@@ -282,14 +340,16 @@ class TestGaitScheduler(unittest.TestCase):
         gaits = [gait_named(name) for name in GAIT_NAMES]
         for a, b in itertools.permutations(range(len(gaits)), 2):
             for command_time in (0.35, 0.42):
-                with self.subTest(from_gait=gaits[a].name, to_gait=gaits[b].name,
-                                  command_time=command_time):
+                with self.subTest(
+                    from_gait=gaits[a].name, to_gait=gaits[b].name, command_time=command_time
+                ):
                     dut = _scheduler(gaits[a].name, start_time=0.1, gaits=gaits)
                     tick = int(round(command_time / PERIOD))
                     # Room for the wait (<= one old cycle), a hold (<= one new cycle) and
                     # one steady cycle of the new gait.
-                    duration = command_time + gaits[a].cycle_duration \
-                        + 2 * gaits[b].cycle_duration + 0.02
+                    duration = (
+                        command_time + gaits[a].cycle_duration + 2 * gaits[b].cycle_duration + 0.02
+                    )
                     commands = {0: a, tick: b}
                     record = _simulate(dut, duration, commands=commands)
                     self.assert_continuous(record)
@@ -297,18 +357,22 @@ class TestGaitScheduler(unittest.TestCase):
                     # The switch waits at most one cycle of the old gait.
                     switched = np.flatnonzero(record.active == b)
                     self.assertGreater(len(switched), 0)
-                    self.assertLessEqual(record.times[switched[0]] - command_time,
-                                         gaits[a].cycle_duration + 2 * PERIOD)
-                    npt.assert_equal(record.active[switched[0]:], b)
+                    self.assertLessEqual(
+                        record.times[switched[0]] - command_time,
+                        gaits[a].cycle_duration + 2 * PERIOD,
+                    )
+                    npt.assert_equal(record.active[switched[0] :], b)
                     # A leg that touches down is held rather than lifted off at once.
                     s = switched[0]
-                    just_landed = (record.contact[s - 1] < 0.5)
+                    just_landed = record.contact[s - 1] < 0.5
                     npt.assert_equal(record.contact[s][just_landed], 1.0)
                     # Holds end: over the last cycle every leg runs the new gait.
                     ticks = int(round(gaits[b].cycle_duration / PERIOD))
-                    npt.assert_allclose((record.contact[-ticks:] > 0.5).mean(axis=0),
-                                        gaits[b].stance_fractions,
-                                        atol=PERIOD / gaits[b].cycle_duration + EPS)
+                    npt.assert_allclose(
+                        (record.contact[-ticks:] > 0.5).mean(axis=0),
+                        gaits[b].stance_fractions,
+                        atol=PERIOD / gaits[b].cycle_duration + EPS,
+                    )
 
     def test_same_pattern_switch_keeps_phase(self):
         for name, command_tick in (("trot", 200), ("trot", 230), ("walking_trot", 213)):
@@ -321,10 +385,13 @@ class TestGaitScheduler(unittest.TestCase):
                 self.assertGreater(switch, command_tick)
                 self.assertLess(
                     _circular_distance(record.phase[switch], record.phase[switch - 1]),
-                    PERIOD / 0.3 + EPS)
+                    PERIOD / 0.3 + EPS,
+                )
                 self.assert_continuous(record)
-                npt.assert_allclose(record.swing_duration[switch:], np.broadcast_to(
-                    slow.swing_durations(), record.swing_duration[switch:].shape))
+                npt.assert_allclose(
+                    record.swing_duration[switch:],
+                    np.broadcast_to(slow.swing_durations(), record.swing_duration[switch:].shape),
+                )
         # Tick 213 was in the walking trot's double support: the switch was immediate.
         self.assertEqual(switch, command_tick + 1)
 
@@ -340,8 +407,9 @@ class TestGaitScheduler(unittest.TestCase):
             # A table assumes the command stays; skip those made before a later command.
             if any(n <= tick < horizon for tick in commands if tick > 0):
                 continue
-            npt.assert_equal(table[n], record.contact[n: horizon + 1: stride],
-                             err_msg=f"table of tick {n}")
+            npt.assert_equal(
+                table[n], record.contact[n : horizon + 1 : stride], err_msg=f"table of tick {n}"
+            )
             if record.active[n] == -1 and record.active[horizon] >= 0:
                 spans_start += 1
             if 0 <= record.active[n] != record.active[horizon]:
@@ -361,8 +429,7 @@ class TestGaitScheduler(unittest.TestCase):
 
     def test_cycles_off_the_tick_grid(self):
         # Cycle durations, a start time and segment boundaries that fall between ticks.
-        gaits = [gait_named("trot", 0.317), gait_named("walk", 0.533),
-                 gait_named("bound", 0.291)]
+        gaits = [gait_named("trot", 0.317), gait_named("walk", 0.533), gait_named("bound", 0.291)]
         dut = _scheduler("trot", cycle_duration=0.317, start_time=0.1031, gaits=gaits)
         commands = {0: 0, 301: 1, 777: 2}
         record = _simulate(dut, 2.2, commands=commands)
@@ -372,8 +439,9 @@ class TestGaitScheduler(unittest.TestCase):
         self.assertGreater(spans_switch, 0)
         npt.assert_equal(np.unique(record.active), [-1, 0, 1, 2])
         ticks = int(0.291 / PERIOD)
-        npt.assert_allclose((record.contact[-ticks:] > 0.5).mean(axis=0), 0.5,
-                            atol=2 * PERIOD / 0.291)
+        npt.assert_allclose(
+            (record.contact[-ticks:] > 0.5).mean(axis=0), 0.5, atol=2 * PERIOD / 0.291
+        )
 
     def test_outputs_are_state_derived(self):
         calls = []

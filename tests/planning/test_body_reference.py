@@ -7,28 +7,33 @@ import numpy as np
 from numpy.testing import assert_allclose
 from pydrake.systems.analysis import Simulator
 
+from quad_drake.common.rotations import rotation_from_roll_pitch_yaw
 from quad_drake.planning.body_reference import (
     BodyReference,
     BodyReferenceParams,
     reach_limited_height,
 )
 from quad_drake.robot.model import Robot, RobotConfig
-from quad_drake.common.rotations import rotation_from_roll_pitch_yaw
 
 
 class TestReachLimitedHeight(unittest.TestCase):
     def test_feet_within_reach_leave_the_height(self):
-        height = reach_limited_height(p_WB=[0.0, 0.0, 0.3], rpy=(0.0, 0.0, 0.0),
-                                      p_BS=[[0.0, 0.0, 0.0]], p_WF=[[0.05, 0.0, 0.0]],
-                                      max_length=0.34)
+        height = reach_limited_height(
+            p_WB=[0.0, 0.0, 0.3],
+            rpy=(0.0, 0.0, 0.0),
+            p_BS=[[0.0, 0.0, 0.0]],
+            p_WF=[[0.05, 0.0, 0.0]],
+            max_length=0.34,
+        )
         self.assertEqual(height, 0.3)
 
     def test_foot_out_of_reach_lowers_the_base_to_exactly_the_reach(self):
         p_BS = np.array([[0.18, -0.13, 0.0], [-0.18, -0.13, 0.0]])
         rpy = (0.0, -0.45, 0.2)  # nose up, as on stairs
         p_WF = np.array([[0.35, -0.1, 0.15], [-0.2, -0.15, -0.05]])
-        height = reach_limited_height(p_WB=[0.0, 0.0, 0.4], rpy=rpy, p_BS=p_BS, p_WF=p_WF,
-                                      max_length=0.34)
+        height = reach_limited_height(
+            p_WB=[0.0, 0.0, 0.4], rpy=rpy, p_BS=p_BS, p_WF=p_WF, max_length=0.34
+        )
         self.assertLess(height, 0.4)
         p_WS = np.array([0.0, 0.0, height]) + p_BS @ rotation_from_roll_pitch_yaw(*rpy).T
         lengths = np.linalg.norm(p_WS - p_WF, axis=1)
@@ -42,14 +47,17 @@ class TestBodyReferenceReach(unittest.TestCase):
     walking plane through the four puts the body where RR cannot reach; with
     max_leg_extension the height reference comes down until it can."""
 
-    def _desired_height(self, max_leg_extension, lowest_base_above_feet=0.15,
-                        contact=(1, 1, 1, 1)):
+    def _desired_height(self, max_leg_extension, lowest_base_above_feet=0.15, contact=(1, 1, 1, 1)):
         robot = Robot(RobotConfig("a1"))
-        params = BodyReferenceParams(max_leg_extension=max_leg_extension,
-                                     plane_time_constant=0.0, height_offset=0.03,
-                                     lowest_base_above_feet=lowest_base_above_feet)
-        dut = BodyReference(robot=robot, params=params, horizon_steps=4, mpc_dt=0.03,
-                            walking_plane=True)
+        params = BodyReferenceParams(
+            max_leg_extension=max_leg_extension,
+            plane_time_constant=0.0,
+            height_offset=0.03,
+            lowest_base_above_feet=lowest_base_above_feet,
+        )
+        dut = BodyReference(
+            robot=robot, params=params, horizon_steps=4, mpc_dt=0.03, walking_plane=True
+        )
         simulator = Simulator(dut)
         context = simulator.get_mutable_context()
         p_WB = np.array([0.0, 0.0, 0.32])
@@ -110,16 +118,17 @@ class TestBodyReferenceLead(unittest.TestCase):
 
     def _desired(self, max_position_error):
         robot = Robot(RobotConfig("a1"))
-        params = BodyReferenceParams(max_position_error=max_position_error,
-                                     plane_time_constant=0.0)
-        dut = BodyReference(robot=robot, params=params, horizon_steps=4, mpc_dt=0.03,
-                            walking_plane=True)
+        params = BodyReferenceParams(max_position_error=max_position_error, plane_time_constant=0.0)
+        dut = BodyReference(
+            robot=robot, params=params, horizon_steps=4, mpc_dt=0.03, walking_plane=True
+        )
         simulator = Simulator(dut)
         context = simulator.get_mutable_context()
         feet = robot.nominal_p_BF.copy()
         feet[:, 2] = 0.5 * feet[:, 0]  # a flight's slope: 15 cm rise per 30 cm tread
         dut.base_state_input.FixValue(
-            context, np.concatenate([[1, 0, 0, 0], [0.0, 0.0, 0.3], np.zeros(6)]))
+            context, np.concatenate([[1, 0, 0, 0], [0.0, 0.0, 0.3], np.zeros(6)])
+        )
         dut.command_input.FixValue(context, [0.3, 0.0, 0.0])
         dut.foot_positions_input.FixValue(context, feet.reshape(12))
         dut.contact_input.FixValue(context, np.ones(4))
@@ -143,4 +152,3 @@ class TestBodyReferenceLead(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
-

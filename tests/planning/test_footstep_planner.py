@@ -19,15 +19,21 @@ class TestRaibertFootholds(unittest.TestCase):
 
     def footholds(self, *, v=(0.0, 0.0), command=(0.0, 0.0, 0.0), yaw=0.0, remaining=0.1):
         return raibert_footholds(
-            p_BH_shoulders=self.shoulders, p_WB=np.array([1.0, 2.0, 0.27]), yaw=yaw,
-            v_WB=np.array([*v, 0.0]), command=np.array(command),
-            swing_remaining=np.full(4, remaining), stance_duration=np.full(4, 0.15),
-            height=0.27, params=self.params, max_step=0.35 * self.robot.max_leg_reach)
+            p_BH_shoulders=self.shoulders,
+            p_WB=np.array([1.0, 2.0, 0.27]),
+            yaw=yaw,
+            v_WB=np.array([*v, 0.0]),
+            command=np.array(command),
+            swing_remaining=np.full(4, remaining),
+            stance_duration=np.full(4, 0.15),
+            height=0.27,
+            params=self.params,
+            max_step=0.35 * self.robot.max_leg_reach,
+        )
 
     def test_at_rest_under_the_shoulders(self):
         footholds = self.footholds()
-        assert_allclose(footholds[:, :2], np.array([1.0, 2.0]) + self.shoulders[:, :2],
-                        atol=1e-12)
+        assert_allclose(footholds[:, :2], np.array([1.0, 2.0]) + self.shoulders[:, :2], atol=1e-12)
 
     def test_tracking_speed_steps_half_the_stance_ahead(self):
         """v = v_des = 0.5 m/s: p_f = hip(touchdown) + T_stance / 2 v."""
@@ -59,8 +65,9 @@ class TestRaibertFootholds(unittest.TestCase):
 
     def test_yaw_rotates_the_hips(self):
         yawed = self.footholds(yaw=np.pi / 2)
-        assert_allclose(yawed[0, :2], [1.0 - self.shoulders[0, 1], 2.0 + self.shoulders[0, 0]],
-                        atol=1e-12)
+        assert_allclose(
+            yawed[0, :2], [1.0 - self.shoulders[0, 1], 2.0 + self.shoulders[0, 0]], atol=1e-12
+        )
 
     def test_mirrored_inputs_give_mirrored_footholds(self):
         """No side of its own: with y -> -y (legs FR <-> FL, RR <-> RL, the yaw, lateral
@@ -74,11 +81,17 @@ class TestRaibertFootholds(unittest.TestCase):
         def footholds(sign):
             order = MIRRORED_LEGS if sign < 0 else [0, 1, 2, 3]
             return raibert_footholds(
-                p_BH_shoulders=shoulders, p_WB=np.array([1.0, 2.0 * sign, 0.27]),
-                yaw=0.3 * sign, v_WB=np.array([0.4, 0.15 * sign, 0.0]),
+                p_BH_shoulders=shoulders,
+                p_WB=np.array([1.0, 2.0 * sign, 0.27]),
+                yaw=0.3 * sign,
+                v_WB=np.array([0.4, 0.15 * sign, 0.0]),
                 command=np.array([0.5, -0.1 * sign, 0.8 * sign]),
-                swing_remaining=remaining[order], stance_duration=stance[order],
-                height=0.27, params=self.params, max_step=0.35 * self.robot.max_leg_reach)
+                swing_remaining=remaining[order],
+                stance_duration=stance[order],
+                height=0.27,
+                params=self.params,
+                max_step=0.35 * self.robot.max_leg_reach,
+            )
 
         plain = footholds(+1)
         self.assertGreater(np.ptp(plain[:, 0] - shoulders[:, 0]), 0.01)  # legs step differently
@@ -91,11 +104,14 @@ class TestFollowTheLeader(unittest.TestCase):
     def test_snaps_hind_legs_within_radius_only(self):
         from quad_drake.planning.footstep_planner import follow_the_leader
 
-        raibert = np.array([[0.9, -0.13, 0.02], [0.9, 0.13, 0.02],
-                            [0.52, -0.13, 0.02], [0.60, 0.13, 0.02]])
+        raibert = np.array(
+            [[0.9, -0.13, 0.02], [0.9, 0.13, 0.02], [0.52, -0.13, 0.02], [0.60, 0.13, 0.02]]
+        )
         nan = [np.nan] * 3
-        leaders = {2: np.array([[0.55, -0.12, 0.17], [0.40, -0.13, 0.02], nan]),
-                   3: np.array([[0.75, 0.13, 0.17], nan, nan])}
+        leaders = {
+            2: np.array([[0.55, -0.12, 0.17], [0.40, -0.13, 0.02], nan]),
+            3: np.array([[0.75, 0.13, 0.17], nan, nan]),
+        }
         swing = np.array([True, True, True, True])
         footholds, snapped = follow_the_leader(raibert, leaders, swing, snap_radius=0.08)
         # RR: the nearest of FR's touchdowns (3 cm away) with its height.
@@ -147,8 +163,10 @@ class TestBlockedSwing(unittest.TestCase):
         simulator.AdvanceTo(0.02)
         dut.contact_input.FixValue(context, [0.0, 1.0, 1.0, 1.0])
         simulator.AdvanceTo(0.03)
-        return (dut.swing_lift_fractions_output.Eval(context),
-                dut.swing_heights_output.Eval(context))
+        return (
+            dut.swing_lift_fractions_output.Eval(context),
+            dut.swing_heights_output.Eval(context),
+        )
 
     def test_short_touchdown_lifts_the_next_swing(self):
         fractions, heights = self._run(lambda x: x - 0.10)  # 10 cm short: blocked

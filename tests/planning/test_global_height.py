@@ -25,8 +25,9 @@ class TestGlobalHeightLine(unittest.TestCase):
         assert_allclose(line.height(risers), 0.15 * (np.arange(5) + 0.5), atol=0.02)
 
     def test_descending_has_negative_slope(self):
-        stairs = Stairs(step_height=0.15, step_depth=0.30, num_steps=5, start_x=0.8,
-                        descending=True)
+        stairs = Stairs(
+            step_height=0.15, step_depth=0.30, num_steps=5, start_x=0.8, descending=True
+        )
         self.assertAlmostEqual(fit_global_height_line(stairs).slope, -0.5, delta=0.02)
 
     def test_reference_height_and_pitch(self):
@@ -45,8 +46,7 @@ class TestGlobalHeightLine(unittest.TestCase):
         self.assertTrue(-angle < pitch < 0.0)
 
     def test_yawed_flight(self):
-        stairs = Stairs(step_height=0.15, step_depth=0.30, num_steps=5, start_x=0.8,
-                        yaw_deg=10.0)
+        stairs = Stairs(step_height=0.15, step_depth=0.30, num_steps=5, start_x=0.8, yaw_deg=10.0)
         line = fit_global_height_line(stairs)
         # A point on the flight's axis 1 m past the first riser.
         yaw = math.radians(10.0)

@@ -39,8 +39,7 @@ class TestSpeedLimit(unittest.TestCase):
         dut = TerrainSpeedLimit(params=params)
         context = dut.CreateDefaultContext()
         dut.command_input.FixValue(context, command)
-        dut.base_state_input.FixValue(context, _base_state() if base_state is None
-                                      else base_state)
+        dut.base_state_input.FixValue(context, _base_state() if base_state is None else base_state)
         dut.terrain_map_input.FixValue(context, AbstractValue.Make(terrain))
         return dut.command_output.Eval(context)
 
@@ -58,25 +57,26 @@ class TestSpeedLimit(unittest.TestCase):
         npt.assert_allclose(limited[0] / limited[1], 0.4 / 0.3, rtol=1e-12)
         self.assertEqual(limited[2], 0.5)  # the yaw rate is not limited
         # A command already within the limit is left as it is.
-        npt.assert_array_equal(self._command(_map(step_x=0.8), [0.2, 0.0, 0.0]),
-                               [0.2, 0.0, 0.0])
+        npt.assert_array_equal(self._command(_map(step_x=0.8), [0.2, 0.0, 0.0]), [0.2, 0.0, 0.0])
 
     def test_only_steps_in_the_strip_count(self):
         # Beyond `ahead`, or more than `behind` behind the base: not limited.
-        npt.assert_array_equal(self._command(_map(step_x=1.1), [0.4, 0.0, 0.0]),
-                               [0.4, 0.0, 0.0])
+        npt.assert_array_equal(self._command(_map(step_x=1.1), [0.4, 0.0, 0.0]), [0.4, 0.0, 0.0])
         npt.assert_array_equal(
-            self._command(_map(step_x=-0.35, rise=-0.18), [0.4, 0.0, 0.0]), [0.4, 0.0, 0.0])
+            self._command(_map(step_x=-0.35, rise=-0.18), [0.4, 0.0, 0.0]), [0.4, 0.0, 0.0]
+        )
         # Within `behind` (the hind legs still on the flight): limited.
         limited = self._command(_map(step_x=-0.25, rise=-0.18), [0.4, 0.0, 0.0])
         npt.assert_allclose(limited, [0.25, 0.0, 0.0], rtol=1e-12)
         # Heading along +y, the step in +x is beside the strip.
         npt.assert_array_equal(
             self._command(_map(step_x=0.3), [0.4, 0.0, 0.0], _base_state(yaw=math.pi / 2)),
-            [0.4, 0.0, 0.0])
+            [0.4, 0.0, 0.0],
+        )
         # A rise under min_rise (uneven ground, map noise) is no step.
-        npt.assert_array_equal(self._command(_map(step_x=0.5, rise=0.04), [0.4, 0.0, 0.0]),
-                               [0.4, 0.0, 0.0])
+        npt.assert_array_equal(
+            self._command(_map(step_x=0.5, rise=0.04), [0.4, 0.0, 0.0]), [0.4, 0.0, 0.0]
+        )
 
     def test_unknown_cells_do_not_count(self):
         unseen_step = _map(step_x=0.8, known_x=0.8)
@@ -86,15 +86,17 @@ class TestSpeedLimit(unittest.TestCase):
         npt.assert_array_equal(self._command(empty, [0.4, 0.0, 0.0]), [0.4, 0.0, 0.0])
 
     def test_configuration(self):
-        with self.assertRaisesRegex(ValueError,
-                                    "speed_limit.max_speed: needs controller.perception"):
+        with self.assertRaisesRegex(
+            ValueError, "speed_limit.max_speed: needs controller.perception"
+        ):
             ControllerConfig(speed_limit=SpeedLimitParams(max_speed=0.25)).validate()
         for value in (-0.1, float("nan")):
             with self.assertRaisesRegex(ValueError, "controller.speed_limit.max_speed"):
                 SpeedLimitParams(max_speed=value).validate()
         # The baseline (MIT's controller) has no limit.
-        config = ControllerConfig(perception=True, baseline=True,
-                                  speed_limit=SpeedLimitParams(max_speed=0.25))
+        config = ControllerConfig(
+            perception=True, baseline=True, speed_limit=SpeedLimitParams(max_speed=0.25)
+        )
         self.assertFalse(config.resolved().speed_limit.enabled)
 
 

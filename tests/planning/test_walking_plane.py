@@ -9,11 +9,28 @@ from numpy.testing import assert_allclose
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 
 from quad_drake.planning.walking_plane import (
-    PAPER_K_OX, PAPER_K_OY, PAPER_K_VX, PAPER_K_VY, PitchRollHeuristics,
-    body_height_above_plane, contact_points_in_body, desired_height_W, fit_walking_plane,
-    height_reference_shift, normal_in_yaw_frame, paper_normal, paper_plane_normal,
-    pitch_roll_from_normal, plane_from_paper_normal, plane_height_at, plane_in_world,
-    record_touchdown, update_contact_points, velocity_heuristics, walking_plane_reference)
+    PAPER_K_OX,
+    PAPER_K_OY,
+    PAPER_K_VX,
+    PAPER_K_VY,
+    PitchRollHeuristics,
+    body_height_above_plane,
+    contact_points_in_body,
+    desired_height_W,
+    fit_walking_plane,
+    height_reference_shift,
+    normal_in_yaw_frame,
+    paper_normal,
+    paper_plane_normal,
+    pitch_roll_from_normal,
+    plane_from_paper_normal,
+    plane_height_at,
+    plane_in_world,
+    record_touchdown,
+    update_contact_points,
+    velocity_heuristics,
+    walking_plane_reference,
+)
 
 DEG = math.pi / 180
 # Nominal A1-like footprint, rows FR, FL, RR, RL (x forward, y left).
@@ -50,8 +67,9 @@ class TestFitWalkingPlane(unittest.TestCase):
         assert_allclose(fit.normal, self.normal, atol=1e-12)
         self.assertAlmostEqual(fit.offset, self.offset, places=12)
         assert_allclose(self.points @ fit.normal, fit.offset, atol=1e-12)
-        self.assertAlmostEqual(body_height_above_plane(fit.normal, fit.offset),
-                               -self.offset, places=12)
+        self.assertAlmostEqual(
+            body_height_above_plane(fit.normal, fit.offset), -self.offset, places=12
+        )
         self.assertGreater(body_height_above_plane(fit.normal, fit.offset), 0.25)
 
     def test_three_points_are_enough(self):
@@ -78,8 +96,7 @@ class TestFitWalkingPlane(unittest.TestCase):
         self.assertAlmostEqual(fit.offset, self.offset, delta=0.005)
         # Many noisy points: much closer.
         xy = rng.uniform([-0.2, -0.15], [0.2, 0.15], size=(400, 2))
-        many = points_on_plane(self.R_plane, self.p0, xy) + rng.normal(scale=0.002,
-                                                                       size=(400, 3))
+        many = points_on_plane(self.R_plane, self.p0, xy) + rng.normal(scale=0.002, size=(400, 3))
         fit = fit_walking_plane(many)
         self.assertLess(angle_between(fit.normal, self.normal), 0.2 * DEG)
         self.assertAlmostEqual(fit.offset, self.offset, delta=0.001)
@@ -114,10 +131,15 @@ class TestFitWalkingPlane(unittest.TestCase):
         self.assertAlmostEqual(offset_W, fit_W.offset, places=12)
 
     def test_collinear_points_flagged(self):
-        line = np.array([[0.18, 0.0, -0.28], [0.06, 0.0, -0.28], [-0.06, 0.0, -0.28],
-                         [-0.18, 0.0, -0.28]])
-        for points in (line, line + [0.0, 0.0005, 0.0] * np.array([[1], [-1], [1], [-1]]),
-                       line[:2], np.repeat(line[:1], 4, axis=0)):
+        line = np.array(
+            [[0.18, 0.0, -0.28], [0.06, 0.0, -0.28], [-0.06, 0.0, -0.28], [-0.18, 0.0, -0.28]]
+        )
+        for points in (
+            line,
+            line + [0.0, 0.0005, 0.0] * np.array([[1], [-1], [1], [-1]]),
+            line[:2],
+            np.repeat(line[:1], 4, axis=0),
+        ):
             fit = fit_walking_plane(points)
             self.assertFalse(fit.valid, points)
             # Fallback: the level plane through the points' mean.
@@ -126,8 +148,7 @@ class TestFitWalkingPlane(unittest.TestCase):
 
     def test_wall_like_fit_flagged(self):
         """Feet spread more in height than sideways: a plane steeper than max_tilt."""
-        points = np.array([[0.2, 0.0, 0.0], [-0.2, 0.0, 0.0], [0.2, 0.01, 0.3],
-                           [-0.2, 0.01, 0.3]])
+        points = np.array([[0.2, 0.0, 0.0], [-0.2, 0.0, 0.0], [0.2, 0.01, 0.3], [-0.2, 0.01, 0.3]])
         self.assertFalse(fit_walking_plane(points).valid)
         self.assertTrue(fit_walking_plane(points, max_tilt=89.9 * DEG).valid)
 
@@ -152,8 +173,7 @@ class TestPitchRollFromNormal(unittest.TestCase):
     def test_flat(self):
         for normal in ([0, 0, 1], [0, 0, -1], [0, 0, 3.5]):
             assert_allclose(pitch_roll_from_normal(normal), [0.0, 0.0], atol=1e-15)
-            assert_allclose(pitch_roll_from_normal(normal, exact=True), [0.0, 0.0],
-                            atol=1e-15)
+            assert_allclose(pitch_roll_from_normal(normal, exact=True), [0.0, 0.0], atol=1e-15)
 
     def test_slope_rising_along_heading_gives_nose_up(self):
         alpha = 15 * DEG
@@ -183,8 +203,7 @@ class TestPitchRollFromNormal(unittest.TestCase):
     def test_combined_tilt_exact_and_eq7(self):
         roll, pitch = 5 * DEG, 10 * DEG
         normal = rotation(roll=roll, pitch=pitch)[:, 2]
-        assert_allclose(pitch_roll_from_normal(normal, exact=True), [pitch, roll],
-                        atol=1e-12)
+        assert_allclose(pitch_roll_from_normal(normal, exact=True), [pitch, roll], atol=1e-12)
         eq7_pitch, eq8_roll = pitch_roll_from_normal(normal)
         self.assertAlmostEqual(eq8_roll, roll, places=12)
         self.assertAlmostEqual(eq7_pitch, math.asin(normal[0]), places=12)
@@ -219,8 +238,7 @@ class TestHeightReference(unittest.TestCase):
     def test_flat_ground(self):
         normal, offset = np.array([0.0, 0.0, 1.0]), 0.05
         self.assertAlmostEqual(desired_height_W(normal, offset, [3.0, -1.0], 0.3), 0.35)
-        self.assertAlmostEqual(
-            height_reference_shift(normal, offset, [3.0, -1.0, 0.30], 0.3), 0.05)
+        self.assertAlmostEqual(height_reference_shift(normal, offset, [3.0, -1.0, 0.30], 0.3), 0.05)
         self.assertAlmostEqual(plane_height_at(normal, offset, [3.0, -1.0]), 0.05)
 
     def test_slope_along_normal_and_vertical(self):
@@ -230,11 +248,12 @@ class TestHeightReference(unittest.TestCase):
         x = 0.5
         z = desired_height_W(normal, offset, [x, 0.0], 0.3)
         self.assertAlmostEqual(z, math.tan(alpha) * x + 0.3 / math.cos(alpha), places=12)
-        self.assertAlmostEqual(body_height_above_plane(normal, offset, [x, 0.0, z]), 0.3,
-                               places=12)
+        self.assertAlmostEqual(body_height_above_plane(normal, offset, [x, 0.0, z]), 0.3, places=12)
         self.assertAlmostEqual(
             desired_height_W(normal, offset, [x, 0.0], 0.3, along_normal=False),
-            math.tan(alpha) * x + 0.3, places=12)
+            math.tan(alpha) * x + 0.3,
+            places=12,
+        )
 
     def test_staircase_front_higher(self):
         """Rear feet on a tread, front feet on the next one 15 cm up; level body 0.28 m
@@ -252,8 +271,7 @@ class TestHeightReference(unittest.TestCase):
         self.assertGreater(rotation(pitch=reference.pitch)[2, 0], 0.0)  # body x climbs
         shift = height_reference_shift(reference.normal_W, reference.offset_W, p_WB, h_star)
         self.assertGreater(shift, 0.0)
-        self.assertAlmostEqual(shift, rise / 2 + h_star / math.cos(alpha) - h_star,
-                               places=12)
+        self.assertAlmostEqual(shift, rise / 2 + h_star / math.cos(alpha) - h_star, places=12)
         self.assertAlmostEqual(reference.height, p_WB[2] + shift, places=12)
 
     def test_staircase_through_the_history_and_the_body_frame(self):
@@ -263,12 +281,14 @@ class TestHeightReference(unittest.TestCase):
         standing = np.column_stack([FOOTPRINT, np.zeros(4)])
         points_W = update_contact_points(np.zeros((4, 3)), standing, [1, 1, 1, 1])
         stepped = standing + [[0.05, 0, rise], [0.05, 0, rise], [0, 0, 0], [0, 0, 0]]
-        points_W = update_contact_points(points_W, stepped, [1, 1, 1, 1],
-                                         previous_contact=[0, 0, 1, 1])
+        points_W = update_contact_points(
+            points_W, stepped, [1, 1, 1, 1], previous_contact=[0, 0, 1, 1]
+        )
         assert_allclose(points_W[:, 2], [rise, rise, 0.0, 0.0])
         R_WB, p_WB = rotation(pitch=-5 * DEG), np.array([0.02, 0.0, h_star])
-        fit_B = fit_walking_plane(contact_points_in_body(points_W, R_WB, p_WB),
-                                  up=R_WB.T @ [0, 0, 1])
+        fit_B = fit_walking_plane(
+            contact_points_in_body(points_W, R_WB, p_WB), up=R_WB.T @ [0, 0, 1]
+        )
         normal_W, offset_W = plane_in_world(fit_B.normal, fit_B.offset, R_WB, p_WB)
         reference = walking_plane_reference(points_W, p_WB[:2], 0.0, h_star)
         assert_allclose(normal_W, reference.normal_W, atol=1e-12)
@@ -277,8 +297,7 @@ class TestHeightReference(unittest.TestCase):
         self.assertGreater(height_reference_shift(normal_W, offset_W, p_WB, h_star), 0.0)
 
     def test_degenerate_history_falls_back_to_level_at_mean_foot_height(self):
-        points_W = np.array([[0.2, 0.0, 0.1], [0.1, 0.0, 0.1], [0.0, 0.0, 0.1],
-                             [-0.1, 0.0, 0.1]])
+        points_W = np.array([[0.2, 0.0, 0.1], [0.1, 0.0, 0.1], [0.0, 0.0, 0.1], [-0.1, 0.0, 0.1]])
         reference = walking_plane_reference(points_W, [0.0, 0.0], 0.3, 0.28)
         self.assertFalse(reference.valid)
         assert_allclose([reference.pitch, reference.roll], [0.0, 0.0], atol=1e-15)
@@ -288,10 +307,13 @@ class TestHeightReference(unittest.TestCase):
 class TestVelocityHeuristics(unittest.TestCase):
     def test_defaults_are_the_papers_a1_values(self):
         heuristics = PitchRollHeuristics()
-        self.assertEqual((heuristics.k_vx, heuristics.k_ox, heuristics.k_vy, heuristics.k_oy),
-                         (0.072, 0.047, -0.33, 0.00027))
-        self.assertEqual((PAPER_K_VX, PAPER_K_OX, PAPER_K_VY, PAPER_K_OY),
-                         (0.072, 0.047, -0.33, 0.00027))
+        self.assertEqual(
+            (heuristics.k_vx, heuristics.k_ox, heuristics.k_vy, heuristics.k_oy),
+            (0.072, 0.047, -0.33, 0.00027),
+        )
+        self.assertEqual(
+            (PAPER_K_VX, PAPER_K_OX, PAPER_K_VY, PAPER_K_OY), (0.072, 0.047, -0.33, 0.00027)
+        )
         heuristics.validate()
 
     def test_arithmetic(self):
@@ -305,18 +327,28 @@ class TestVelocityHeuristics(unittest.TestCase):
 
     def test_added_to_the_plane_reference(self):
         points_W = np.column_stack([FOOTPRINT, np.zeros(4)])
-        reference = walking_plane_reference(points_W, [0.0, 0.0], 0.0, 0.28,
-                                            v_desired_Y=[0.4, 0.1],
-                                            heuristics=PitchRollHeuristics())
+        reference = walking_plane_reference(
+            points_W,
+            [0.0, 0.0],
+            0.0,
+            0.28,
+            v_desired_Y=[0.4, 0.1],
+            heuristics=PitchRollHeuristics(),
+        )
         self.assertAlmostEqual(reference.pitch, 0.072 * 0.4 + 0.047, places=15)
         self.assertAlmostEqual(reference.roll, -0.33 * 0.1 + 0.00027, places=15)
         with self.assertRaises(ValueError):
-            walking_plane_reference(points_W, [0.0, 0.0], 0.0, 0.28,
-                                    heuristics=PitchRollHeuristics())
+            walking_plane_reference(
+                points_W, [0.0, 0.0], 0.0, 0.28, heuristics=PitchRollHeuristics()
+            )
 
     def test_validate_names_the_key(self):
-        for key, value in (("k_vx", float("nan")), ("k_ox", 2.7), ("k_vy", "fast"),
-                           ("k_oy", float("inf"))):
+        for key, value in (
+            ("k_vx", float("nan")),
+            ("k_ox", 2.7),
+            ("k_vy", "fast"),
+            ("k_oy", float("inf")),
+        ):
             heuristics = PitchRollHeuristics(**{key: value})
             with self.assertRaisesRegex(ValueError, rf"^controller\.heuristics\.{key}: "):
                 heuristics.validate()
@@ -342,7 +374,7 @@ class TestContactHistory(unittest.TestCase):
         """Alternating diagonal pairs (FR+RL, FL+RR) stepping 0.1 m forward each time."""
         points = np.column_stack([FOOTPRINT, np.zeros(4)])
         feet = points.copy()
-        for step, pair in enumerate(([0, 3], [1, 2], [0, 3], [1, 2], [0, 3])):
+        for pair in ([0, 3], [1, 2], [0, 3], [1, 2], [0, 3]):
             for leg in pair:
                 feet[leg, 0] += 0.1
                 points = record_touchdown(points, leg, feet[leg])
@@ -354,8 +386,12 @@ class TestContactHistory(unittest.TestCase):
         stance = update_contact_points(self.points, feet.reshape(-1), [1, 0, 0, 1])
         assert_allclose(stance[[0, 3]], feet[[0, 3]])
         assert_allclose(stance[[1, 2]], self.points[[1, 2]])
-        touchdown = update_contact_points(self.points, feet, [True, True, False, True],
-                                          previous_contact=[True, False, False, True])
+        touchdown = update_contact_points(
+            self.points,
+            feet,
+            [True, True, False, True],
+            previous_contact=[True, False, False, True],
+        )
         assert_allclose(touchdown[1], feet[1])
         assert_allclose(np.delete(touchdown, 1, axis=0), np.delete(self.points, 1, axis=0))
 
@@ -363,13 +399,11 @@ class TestContactHistory(unittest.TestCase):
         X_WB1 = RigidTransform(RollPitchYaw(0.1, -0.2, 0.7), [1.0, 2.0, 0.3])
         X_WB2 = RigidTransform(RollPitchYaw(-0.05, 0.1, 0.9), [1.3, 2.1, 0.35])
         points_W = np.column_stack([FOOTPRINT, [0.0, 0.05, 0.1, 0.0]])
-        points_B1 = contact_points_in_body(points_W, X_WB1.rotation().matrix(),
-                                           X_WB1.translation())
+        points_B1 = contact_points_in_body(points_W, X_WB1.rotation().matrix(), X_WB1.translation())
         assert_allclose(points_B1, X_WB1.inverse().multiply(points_W.T).T, atol=1e-12)
         # The paper moves the traces by the body's displacement X_B2B1; same result.
         moved = (X_WB2.inverse() @ X_WB1).multiply(points_B1.T).T
-        points_B2 = contact_points_in_body(points_W, X_WB2.rotation().matrix(),
-                                           X_WB2.translation())
+        points_B2 = contact_points_in_body(points_W, X_WB2.rotation().matrix(), X_WB2.translation())
         assert_allclose(points_B2, moved, atol=1e-12)
 
 

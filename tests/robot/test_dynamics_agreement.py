@@ -27,8 +27,7 @@ def assert_close(actual, desired, err_msg=""):
     """Agreement to TOLERANCE, scaled by the magnitude of the expected values."""
     desired = np.asarray(desired)
     scale = max(1.0, float(np.max(np.abs(desired))))
-    np.testing.assert_allclose(actual, desired, rtol=0, atol=TOLERANCE * scale,
-                               err_msg=err_msg)
+    np.testing.assert_allclose(actual, desired, rtol=0, atol=TOLERANCE * scale, err_msg=err_msg)
 
 
 class _DynamicsAgreementCases:
@@ -56,12 +55,11 @@ class _DynamicsAgreementCases:
             quaternion_wxyz = rng.normal(size=4)
             quaternion_wxyz /= np.linalg.norm(quaternion_wxyz)
             q = np.zeros(dut.nq)
-            q[dut.drake_q_base:dut.drake_q_base + 4] = quaternion_wxyz
-            q[dut.drake_q_base + 4:dut.drake_q_base + 7] = rng.uniform(-1.0, 1.0, size=3)
-            q[dut.drake_q_joints] = rng.uniform(robot.joint_lower_limits,
-                                                robot.joint_upper_limits)
+            q[dut.drake_q_base : dut.drake_q_base + 4] = quaternion_wxyz
+            q[dut.drake_q_base + 4 : dut.drake_q_base + 7] = rng.uniform(-1.0, 1.0, size=3)
+            q[dut.drake_q_joints] = rng.uniform(robot.joint_lower_limits, robot.joint_upper_limits)
             v = np.zeros(dut.nv)
-            v[dut.drake_v_base:dut.drake_v_base + 6] = rng.normal(size=6)
+            v[dut.drake_v_base : dut.drake_v_base + 6] = rng.normal(size=6)
             v[dut.drake_v_joints] = rng.normal(scale=3.0, size=12)
             samples.append((q, v))
         return samples
@@ -118,13 +116,14 @@ class _DynamicsAgreementCases:
         model = self.robot.pinocchio_model
         start = self.dut.drake_v_base
         for context, q, _, q_pin, v_pin, data in self._contexts():
-            C_drake = (self.plant.CalcBiasTerm(context)
-                       - self.plant.CalcGravityGeneralizedForces(context))
+            C_drake = self.plant.CalcBiasTerm(context) - self.plant.CalcGravityGeneralizedForces(
+                context
+            )
             M_drake = self.plant.CalcMassMatrix(context)
             R_WB = pin.Quaternion(q_pin[3:7]).toRotationMatrix()
             v_B, w_B = v_pin[0:3], v_pin[3:6]
             k = np.zeros(self.dut.nv)
-            k[start + 3:start + 6] = R_WB @ np.cross(w_B, v_B)
+            k[start + 3 : start + 6] = R_WB @ np.cross(w_B, v_B)
             T = self.dut.velocity_map(q)
             nle_pin = pin.nonLinearEffects(model, data, q_pin, v_pin)
             assert_close(nle_pin, T.T @ (C_drake + M_drake @ k))
@@ -139,8 +138,9 @@ class _DynamicsAgreementCases:
             T = self.dut.velocity_map(q)
             assert_close(g_pin, -T.T @ tau_g_drake)
             # The base's linear rows carry the weight (m g expressed in B).
-            self.assertAlmostEqual(np.linalg.norm(g_pin[0:3]), self.robot.mass * 9.81,
-                                   delta=0.01 * self.robot.mass)
+            self.assertAlmostEqual(
+                np.linalg.norm(g_pin[0:3]), self.robot.mass * 9.81, delta=0.01 * self.robot.mass
+            )
 
     def test_foot_poses_in_world(self):
         """Drake's and Pinocchio's foot frames have the same pose in the world."""
@@ -149,12 +149,10 @@ class _DynamicsAgreementCases:
         for context, _, _, q_pin, _, data in self._contexts():
             pin.framesForwardKinematics(model, data, q_pin)
             for name in self.robot.foot_frame_names:
-                X_WF_drake = self.plant.GetFrameByName(name, self.instance).CalcPose(
-                    context, world)
+                X_WF_drake = self.plant.GetFrameByName(name, self.instance).CalcPose(context, world)
                 X_WF_pin = data.oMf[model.getFrameId(name)]
                 assert_close(X_WF_pin.translation, X_WF_drake.translation(), err_msg=name)
-                assert_close(X_WF_pin.rotation, X_WF_drake.rotation().matrix(),
-                             err_msg=name)
+                assert_close(X_WF_pin.rotation, X_WF_drake.rotation().matrix(), err_msg=name)
 
     def test_foot_translational_jacobians(self):
         """J_pin (LOCAL_WORLD_ALIGNED, linear rows) == J_drake (kV, in W) @ T."""
@@ -164,11 +162,16 @@ class _DynamicsAgreementCases:
             T = self.dut.velocity_map(q)
             for name in self.robot.foot_frame_names:
                 J_drake = self.plant.CalcJacobianTranslationalVelocity(
-                    context, JacobianWrtVariable.kV,
-                    self.plant.GetFrameByName(name, self.instance), np.zeros(3),
-                    world, world)
-                J_pin = pin.computeFrameJacobian(model, data, q_pin, model.getFrameId(name),
-                                                 pin.LOCAL_WORLD_ALIGNED)[:3]
+                    context,
+                    JacobianWrtVariable.kV,
+                    self.plant.GetFrameByName(name, self.instance),
+                    np.zeros(3),
+                    world,
+                    world,
+                )
+                J_pin = pin.computeFrameJacobian(
+                    model, data, q_pin, model.getFrameId(name), pin.LOCAL_WORLD_ALIGNED
+                )[:3]
                 assert_close(J_pin, J_drake @ T, err_msg=name)
                 # Both give the same foot velocity for the same motion.
                 assert_close(J_pin @ v_pin, J_drake @ v, err_msg=name)

@@ -63,8 +63,9 @@ class _LegKinematicsCases:
         data = model.createData()
         q = self.robot.pinocchio_q(joint_positions)
         pin.framesForwardKinematics(model, data, q)
-        p_BF = np.array([data.oMf[model.getFrameId(name)].translation
-                         for name in self.robot.foot_frame_names])
+        p_BF = np.array(
+            [data.oMf[model.getFrameId(name)].translation for name in self.robot.foot_frame_names]
+        )
         return p_BF, model, data, q
 
     def test_foot_positions_match_pinocchio(self):
@@ -106,11 +107,12 @@ class _LegKinematicsCases:
                 frame_id = model.getFrameId(name)
                 J_local = pin.computeFrameJacobian(model, data, q, frame_id, pin.LOCAL)
                 R_BF = data.oMf[frame_id].rotation
-                columns = [model.joints[model.getJointId(joint)].idx_v
-                           for joint in self.robot.joint_names[3 * leg:3 * leg + 3]]
+                columns = [
+                    model.joints[model.getJointId(joint)].idx_v
+                    for joint in self.robot.joint_names[3 * leg : 3 * leg + 3]
+                ]
                 expected = R_BF @ J_local[:3, columns]
-                np.testing.assert_allclose(dut[leg], expected, rtol=0, atol=1e-12,
-                                           err_msg=name)
+                np.testing.assert_allclose(dut[leg], expected, rtol=0, atol=1e-12, err_msg=name)
 
     def test_inverse_kinematics_round_trip(self):
         """inverse_kinematics(foot_positions_in_base(q)) == q for knee-backward q."""
@@ -120,8 +122,9 @@ class _LegKinematicsCases:
             dut = inverse_kinematics(self.robot, p_BF)
             self.assertEqual(dut.shape, (12,))
             np.testing.assert_allclose(dut, joint_positions, rtol=0, atol=1e-9)
-            np.testing.assert_allclose(foot_positions_in_base(self.robot, dut), p_BF,
-                                       rtol=0, atol=1e-9)
+            np.testing.assert_allclose(
+                foot_positions_in_base(self.robot, dut), p_BF, rtol=0, atol=1e-9
+            )
             self.assertTrue(np.all(dut.reshape(4, 3)[:, 2] < 0))
 
     def test_nominal_stance(self):
@@ -146,10 +149,13 @@ class _LegKinematicsCases:
         data = model.createData()
         q = robot.pinocchio_q(q_nominal, p_WB=(0.0, 0.0, robot.nominal_base_height))
         pin.framesForwardKinematics(model, data, q)
-        foot_bottoms = np.array([data.oMf[model.getFrameId(name)].translation[2]
-                                 for name in robot.foot_frame_names]) - robot.foot_radius
+        foot_bottoms = (
+            np.array(
+                [data.oMf[model.getFrameId(name)].translation[2] for name in robot.foot_frame_names]
+            )
+            - robot.foot_radius
+        )
         np.testing.assert_allclose(foot_bottoms, np.zeros(4), rtol=0, atol=1e-12)
-
 
     def test_shoulders_are_the_thigh_joints_at_zero_hip_angle(self):
         """Robot.p_BS (the Raibert hips, the reach limit's shoulders) against Pinocchio's
@@ -158,8 +164,12 @@ class _LegKinematicsCases:
         model = robot.pinocchio_model
         data = model.createData()
         pin.forwardKinematics(model, data, robot.pinocchio_q(np.zeros(12)))
-        thighs = np.array([data.oMi[model.getJointId(f"{leg}_thigh_joint")].translation
-                           for leg in robot.leg_names])
+        thighs = np.array(
+            [
+                data.oMi[model.getJointId(f"{leg}_thigh_joint")].translation
+                for leg in robot.leg_names
+            ]
+        )
         np.testing.assert_allclose(robot.p_BS, thighs, rtol=0, atol=1e-12)
 
 

@@ -43,8 +43,10 @@ class _PushAndLift(LeafSystem):
         self._body_index = body_index
         self._push = push
         self.DeclareAbstractOutputPort(
-            "forces", lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
-            self._calc_forces)
+            "forces",
+            lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
+            self._calc_forces,
+        )
 
     def _calc_forces(self, context, output):
         lift = np.clip((context.get_time() - 0.2) / 0.02, 0.0, 1.0) * 0.9 * MASS * GRAVITY
@@ -59,10 +61,12 @@ def _contact_history(*, push, v0, z0, duration):
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlant(Scenario().plant_config, builder)
     Flat().add_to_plant(plant, MU)
-    body = plant.AddRigidBody("foot", SpatialInertia(
-        MASS, np.zeros(3), UnitInertia.TriaxiallySymmetric(100.0)))
-    plant.RegisterCollisionGeometry(body, RigidTransform(), Sphere(RADIUS), "foot",
-                                    CoulombFriction(MU, MU))
+    body = plant.AddRigidBody(
+        "foot", SpatialInertia(MASS, np.zeros(3), UnitInertia.TriaxiallySymmetric(100.0))
+    )
+    plant.RegisterCollisionGeometry(
+        body, RigidTransform(), Sphere(RADIUS), "foot", CoulombFriction(MU, MU)
+    )
     plant.Finalize()
     forces = builder.AddSystem(_PushAndLift(body_index=body.index(), push=push))
     builder.Connect(forces.get_output_port(), plant.get_applied_spatial_force_input_port())
@@ -77,16 +81,16 @@ def _contact_history(*, push, v0, z0, duration):
         for i in range(results.num_point_pair_contacts()):
             info = results.point_pair_contact_info(i)
             f = info.contact_force()
-            history.append((float(np.hypot(f[0], f[1])), abs(float(f[2])),
-                            info.slip_speed()))
+            history.append((float(np.hypot(f[0], f[1])), abs(float(f[2])), info.slip_speed()))
     return np.array(history)
 
 
 class TestContactFriction(unittest.TestCase):
     def test_unloading_foot_stays_inside_the_cone(self):
         """Pushed at 0.5 m g while lifted off: |f_t| <= mu f_n at every loaded tick."""
-        history = _contact_history(push=0.5 * MASS * GRAVITY, v0=np.zeros(3),
-                                   z0=RADIUS - 5e-4, duration=0.25)
+        history = _contact_history(
+            push=0.5 * MASS * GRAVITY, v0=np.zeros(3), z0=RADIUS - 5e-4, duration=0.25
+        )
         loaded = history[history[:, 1] > 1.0]
         self.assertGreater(len(loaded), 100)
         ratio = loaded[:, 0] / loaded[:, 1]
@@ -97,8 +101,12 @@ class TestContactFriction(unittest.TestCase):
     def test_touchdown_while_sliding_gets_full_friction(self):
         """Dropped while pushed sideways past the cone (1.2 m g): it slides, and
         |f_t| = mu f_n from the first loaded tick."""
-        history = _contact_history(push=1.2 * MASS * GRAVITY, v0=np.array([0.5, 0.0, -0.3]),
-                                   z0=RADIUS + 0.003, duration=0.1)
+        history = _contact_history(
+            push=1.2 * MASS * GRAVITY,
+            v0=np.array([0.5, 0.0, -0.3]),
+            z0=RADIUS + 0.003,
+            duration=0.1,
+        )
         loaded = history[history[:, 1] > 1.0]
         self.assertGreater(len(loaded), 5)
         self.assertTrue(np.all(loaded[:, 2] > 1e-2))

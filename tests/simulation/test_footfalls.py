@@ -24,7 +24,8 @@ class TestClassifyFootfall(unittest.TestCase):
 
     def test_tread_past_the_riser(self):
         kind, riser, u_nose, sole = classify_footfall(
-            self.stairs, np.array([0.9, 0.0, 0.15 + RADIUS]), RADIUS)
+            self.stairs, np.array([0.9, 0.0, 0.15 + RADIUS]), RADIUS
+        )
         self.assertEqual((kind, riser), ("tread", 0))
         self.assertAlmostEqual(u_nose, 0.10)
         self.assertAlmostEqual(sole, 0.0)
@@ -39,22 +40,22 @@ class TestClassifyFootfall(unittest.TestCase):
 
     def test_against_the_riser_face(self):
         kind, riser, u_nose, sole = classify_footfall(
-            self.stairs, np.array([0.8 - RADIUS, 0.0, 0.08]), RADIUS)
+            self.stairs, np.array([0.8 - RADIUS, 0.0, 0.08]), RADIUS
+        )
         self.assertEqual((kind, riser), ("riser_face", 0))
         self.assertAlmostEqual(u_nose, -RADIUS)
         self.assertAlmostEqual(sole, 0.06)  # above the lower tread under the centre
 
     def test_descending_upper_side_is_before_the_riser(self):
-        down = Stairs(step_height=0.15, step_depth=0.30, num_steps=3, start_x=0.8,
-                      descending=True)
+        down = Stairs(step_height=0.15, step_depth=0.30, num_steps=3, start_x=0.8, descending=True)
         top = down.levels()[0]
         # Just past the first riser going down, 1 cm over the lower tread, on the corner.
         kind, _, u_nose, _ = classify_footfall(
-            down, np.array([0.81, 0.0, top + math.sqrt(RADIUS**2 - 0.01**2)]), RADIUS)
+            down, np.array([0.81, 0.0, top + math.sqrt(RADIUS**2 - 0.01**2)]), RADIUS
+        )
         self.assertAlmostEqual(u_nose, -0.01)
         self.assertEqual(kind, "nose")
-        kind, _, u_nose, _ = classify_footfall(down, np.array([0.7, 0.0, top + RADIUS]),
-                                               RADIUS)
+        kind, _, u_nose, _ = classify_footfall(down, np.array([0.7, 0.0, top + RADIUS]), RADIUS)
         self.assertEqual(kind, "tread")
         self.assertAlmostEqual(u_nose, 0.10)
 
@@ -78,8 +79,13 @@ class TestFootfalls(unittest.TestCase):
 
 class TestFootfallsApp(unittest.TestCase):
     def _run(self, *args):
-        return subprocess.run([sys.executable, str(ROOT / "apps" / "footfalls.py"), *args],
-                              capture_output=True, text=True, cwd=ROOT, timeout=300)
+        return subprocess.run(
+            [sys.executable, str(ROOT / "apps" / "footfalls.py"), *args],
+            capture_output=True,
+            text=True,
+            cwd=ROOT,
+            timeout=300,
+        )
 
     @pytest.mark.slow
     def test_refuses_a_terrain_without_noses(self):
@@ -94,8 +100,15 @@ class TestFootfallsApp(unittest.TestCase):
         leg is on a tread at ground level."""
         with tempfile.TemporaryDirectory() as out:
             path = Path(out) / "footfalls.csv"
-            result = self._run("--scenario", "stairs_blind_15cm", "--duration", "2.6",
-                               "--quiet", "--csv", str(path))
+            result = self._run(
+                "--scenario",
+                "stairs_blind_15cm",
+                "--duration",
+                "2.6",
+                "--quiet",
+                "--csv",
+                str(path),
+            )
             self.assertEqual(result.returncode, 0, result.stderr)
             rows = list(csv.DictReader(path.open()))
         self.assertEqual({row["leg"] for row in rows}, {"FR", "FL", "RR", "RL"})

@@ -25,18 +25,19 @@ class TestLimitIntervals(unittest.TestCase):
         self.assertAlmostEqual(interval.duration, 0.060)
 
     def test_tolerance_min_duration_and_order(self):
-        self.q[60:70, 0] = -2.695   # FR hip at its lower limit, 18 ms (first to last sample)
-        self.q[10:40, 4] = -0.92    # FL thigh 0.02 from the upper limit: outside 0.01
-        self.q[80:, 2] = -0.9       # FR calf at the limit until the last sample, 38 ms
+        self.q[60:70, 0] = -2.695  # FR hip at its lower limit, 18 ms (first to last sample)
+        self.q[10:40, 4] = -0.92  # FL thigh 0.02 from the upper limit: outside 0.01
+        self.q[80:, 2] = -0.9  # FR calf at the limit until the last sample, 38 ms
         found = limit_intervals(self.times, self.q, self.lower, self.upper)
-        self.assertEqual([(i.leg, i.joint, i.bound) for i in found],
-                         [("FR", "hip", "lower"), ("FR", "calf", "upper")])
+        self.assertEqual(
+            [(i.leg, i.joint, i.bound) for i in found],
+            [("FR", "hip", "lower"), ("FR", "calf", "upper")],
+        )
         self.assertAlmostEqual(found[0].duration, 0.018)
         self.assertAlmostEqual(found[1].end, self.times[-1])
         wider = limit_intervals(self.times, self.q, self.lower, self.upper, tolerance=0.03)
         self.assertEqual(wider[0].start, self.times[10])  # the thigh now counts, first
-        longer = limit_intervals(self.times, self.q, self.lower, self.upper,
-                                 min_duration=0.019)
+        longer = limit_intervals(self.times, self.q, self.lower, self.upper, min_duration=0.019)
         self.assertEqual([(i.leg, i.joint) for i in longer], [("FR", "calf")])
 
     def test_no_joint_at_a_limit_gives_nothing(self):

@@ -10,8 +10,14 @@ from quad_drake.simulation.runner import RunOptions, run_scenario
 DURATION_S = 3.0
 # The command starts at 1.5 s: 3 s covers the rise, the stand-to-trot switch and 1.5 s of
 # commanded motion.
-SCENARIOS = ("trot_flat", "trot_fast", "trot_lateral", "turn_in_place", "velocity_schedule",
-             "trot_go1")
+SCENARIOS = (
+    "trot_flat",
+    "trot_fast",
+    "trot_lateral",
+    "turn_in_place",
+    "velocity_schedule",
+    "trot_go1",
+)
 
 
 class TestLocomotionSmoke(unittest.TestCase):
@@ -44,9 +50,13 @@ class TestLocomotionSmoke(unittest.TestCase):
         gravity feed-forward lifts it (measured 10.9 mm rms over 5 s, against 1.3 mm)."""
         errors = {}
         for weighing in (True, False):
-            scenario = load_scenario(scenario_name="trot_flat", scenario_text=(
-                "{plant_mass_scale: 0.9, controller: {mass: {enabled: %s}}}"
-                % str(weighing).lower()))
+            scenario = load_scenario(
+                scenario_name="trot_flat",
+                scenario_text=(
+                    f"{{plant_mass_scale: 0.9, controller: {{mass: {{enabled: "
+                    f"{str(weighing).lower()}}}}}}}"
+                ),
+            )
             report = run_scenario(scenario, "trot_flat", RunOptions(duration=DURATION_S))
             self.assertFalse(report["fell"], report["fall_reason"])
             errors[weighing] = report["base_height_rms_error_m"]
@@ -61,8 +71,9 @@ class TestLocomotionSmoke(unittest.TestCase):
     @pytest.mark.slow
     def test_leg_controller_path_still_trots(self):
         """The J^T f leg controller (controller.wbic: false) stays working beside WBIC."""
-        scenario = load_scenario(scenario_name="trot_flat",
-                                 scenario_text="controller: {wbic: false}")
+        scenario = load_scenario(
+            scenario_name="trot_flat", scenario_text="controller: {wbic: false}"
+        )
         report = run_scenario(scenario, "trot_flat", RunOptions(duration=DURATION_S))
         self.assertFalse(report["fell"], report["fall_reason"])
         self.assertIn("leg_controller", report["timing"])
@@ -74,6 +85,7 @@ class TestSeed(unittest.TestCase):
     def test_seed_drives_the_sensor_noise(self):
         """Same seed, same run; another seed, another run (the IMU and foot sensors are
         noisy, so the estimate differs)."""
+
         def run(seed):
             scenario = load_scenario(scenario_name="trot_flat", scenario_text=f"seed: {seed}")
             return run_scenario(scenario, "trot_flat", RunOptions(duration=2.0))

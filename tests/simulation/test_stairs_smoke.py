@@ -12,8 +12,7 @@ from quad_drake.simulation.runner import RunOptions, run_scenario
 
 def _run(name, duration):
     """The named scenario's report after `duration` simulated seconds."""
-    return run_scenario(load_scenario(scenario_name=name), name,
-                        RunOptions(duration=duration))
+    return run_scenario(load_scenario(scenario_name=name), name, RunOptions(duration=duration))
 
 
 class TestPaperScenarios(unittest.TestCase):
@@ -51,27 +50,36 @@ class TestPaperScenarios(unittest.TestCase):
 
 class TestBaselineSwitch(unittest.TestCase):
     def test_baseline_turns_every_modification_off(self):
-        scenario = load_scenario(scenario_name="stairs_blind_15cm",
-                                 scenario_text="controller: {baseline: true}")
+        scenario = load_scenario(
+            scenario_name="stairs_blind_15cm", scenario_text="controller: {baseline: true}"
+        )
         modified = load_scenario(scenario_name="stairs_blind_15cm").controller.resolved()
         resolved = scenario.controller.resolved()
         self.assertTrue(modified.early_contact and modified.walking_plane)
-        for key in ("early_contact", "walking_plane", "pitch_roll_heuristics",
-                    "global_height_heuristic"):
+        for key in (
+            "early_contact",
+            "walking_plane",
+            "pitch_roll_heuristics",
+            "global_height_heuristic",
+        ):
             self.assertFalse(getattr(resolved, key), key)
         self.assertFalse(resolved.footstep.follow_the_leader)
         self.assertEqual(resolved.footstep.foothold_height, "stance_mean")
         self.assertGreater(modified.swing.stub_distance, 0.0)
         self.assertEqual(resolved.swing.stub_distance, 0.0)
         self.assertEqual(resolved.swing.lift_fraction, 0.0)
-        balance = load_scenario(scenario_name="balance_step",
-                                scenario_text="controller: {baseline: true}")
-        self.assertGreater(load_scenario(scenario_name="balance_step")
-                           .controller.footstep.blocked_distance, 0.0)
+        balance = load_scenario(
+            scenario_name="balance_step", scenario_text="controller: {baseline: true}"
+        )
+        self.assertGreater(
+            load_scenario(scenario_name="balance_step").controller.footstep.blocked_distance, 0.0
+        )
         self.assertEqual(balance.controller.resolved().footstep.blocked_distance, 0.0)
         # Timing, gains and the swing height are the scenario's, not the modification's.
         self.assertEqual(resolved.schedule, modified.schedule)
         self.assertEqual(resolved.swing.height, modified.swing.height)
         self.assertEqual(resolved.whole_body, modified.whole_body)
-        self.assertEqual(dataclasses.replace(resolved, baseline=False).resolved(),
-                         dataclasses.replace(resolved, baseline=False))
+        self.assertEqual(
+            dataclasses.replace(resolved, baseline=False).resolved(),
+            dataclasses.replace(resolved, baseline=False),
+        )

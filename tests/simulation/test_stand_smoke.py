@@ -67,6 +67,9 @@ class TestPlantMassScale(unittest.TestCase):
         sim = make_diagram(scenario)
         simulator = prepare_simulator(scenario, sim)
         plant_context = sim.plant.GetMyContextFromRoot(simulator.get_context())
-        self.assertAlmostEqual(sim.plant.CalcTotalMass(plant_context, [sim.model_instance]),
-                               1.1 * sim.robot.mass, places=9)
+        self.assertAlmostEqual(
+            sim.plant.CalcTotalMass(plant_context, [sim.model_instance]),
+            1.1 * sim.robot.mass,
+            places=9,
+        )
         self.assertAlmostEqual(sim.robot.mass, 13.741, places=3)

@@ -23,8 +23,9 @@ class TestFusion(unittest.TestCase):
         for _ in range(30):
             points = np.array([[0.0, 0.0, 0.10 + 0.01 * rng.standard_normal()]])
             terrain.fuse(points, 1e-4)
-            variances.append(terrain.variance[terrain.cell_of([0.0, 0.0])[0],
-                                              terrain.cell_of([0.0, 0.0])[1]])
+            variances.append(
+                terrain.variance[terrain.cell_of([0.0, 0.0])[0], terrain.cell_of([0.0, 0.0])[1]]
+            )
         self.assertTrue(np.all(np.diff(variances) < 0))
         npt.assert_allclose(variances[-1], 1e-4 / 30, rtol=1e-6)
         self.assertAlmostEqual(float(terrain.height_at([0.0, 0.0])), 0.10, delta=0.01)
@@ -57,8 +58,10 @@ class TestFusion(unittest.TestCase):
         self.assertLess(terrain.variance[cell], 2e-6)
 
     def test_motion_update_and_recentering(self):
-        terrain = ElevationMap(TerrainMapParams(size=0.4, resolution=0.02),
-                               map_filter=MapFilter(motion_variance_rate=1e-3))
+        terrain = ElevationMap(
+            TerrainMapParams(size=0.4, resolution=0.02),
+            map_filter=MapFilter(motion_variance_rate=1e-3),
+        )
         terrain.fuse([[0.1, 0.0, 0.2]], 1e-4)
         cell = tuple(terrain.cell_of([0.1, 0.0]))
         terrain.grow_variance(2.0)
@@ -71,8 +74,9 @@ class TestFusion(unittest.TestCase):
 
 def _step_map():
     """A 10 cm step at x = 0 (x < 0 at 0, x >= 0 at 0.10), every cell known."""
-    terrain = ElevationMap(TerrainMapParams(size=0.6, resolution=0.02),
-                           map_filter=MapFilter(edge_margin=0.04))
+    terrain = ElevationMap(
+        TerrainMapParams(size=0.6, resolution=0.02), map_filter=MapFilter(edge_margin=0.04)
+    )
     centers = terrain.cell_centers()
     z = np.where(centers[..., 0] >= -1e-9, 0.10, 0.0)
     terrain.fuse(np.concatenate([centers.reshape(-1, 2), z.reshape(-1, 1)], axis=1), 1e-6)
@@ -112,8 +116,9 @@ class TestSteppableAndSearch(unittest.TestCase):
         # A radius smaller than the margin finds nothing.
         self.assertIsNone(nearest_steppable(candidates, [0.005, 0.0], radius=0.02))
         # A point already steppable is its own answer.
-        npt.assert_allclose(candidates[nearest_steppable(candidates, [0.2, 0.0], 0.1)],
-                            [0.2, 0.0], atol=1e-12)
+        npt.assert_allclose(
+            candidates[nearest_steppable(candidates, [0.2, 0.0], 0.1)], [0.2, 0.0], atol=1e-12
+        )
 
 
 class TestMapperTiming(unittest.TestCase):
@@ -145,8 +150,7 @@ class TestMapperTiming(unittest.TestCase):
 
             def _calc(self, context, output: BasicVector):
                 z = p_WB[2] + (0.05 if context.get_time() > 0.02 else 0.0)
-                output.SetFromVector(np.concatenate([[1.0, 0, 0, 0], p_WB[:2], [z],
-                                                     np.zeros(6)]))
+                output.SetFromVector(np.concatenate([[1.0, 0, 0, 0], p_WB[:2], [z], np.zeros(6)]))
 
         builder = DiagramBuilder()
         pose = builder.AddSystem(Pose())
@@ -190,11 +194,13 @@ class TestCameraMapOfStairs(unittest.TestCase):
         plant.WeldFrames(plant.world_frame(), trunk.body_frame(), RigidTransform(p_WB))
         plant.Finalize()
         camera = DepthCameraParams()
-        noise = add_depth_camera(builder, plant=plant, scene_graph=scene_graph, body=trunk,
-                                 params=camera)
+        noise = add_depth_camera(
+            builder, plant=plant, scene_graph=scene_graph, body=trunk, params=camera
+        )
         mapper = builder.AddSystem(TerrainMapper(camera=camera, params=TerrainMapParams()))
-        base = builder.AddSystem(ConstantVectorSource(
-            np.concatenate([[1.0, 0, 0, 0], p_WB, np.zeros(6)])))
+        base = builder.AddSystem(
+            ConstantVectorSource(np.concatenate([[1.0, 0, 0, 0], p_WB, np.zeros(6)]))
+        )
         builder.Connect(noise.depth_output, mapper.depth_input)
         builder.Connect(base.get_output_port(), mapper.base_state_input)
         diagram = builder.Build()
@@ -202,7 +208,8 @@ class TestCameraMapOfStairs(unittest.TestCase):
         diagram.SetRandomContext(simulator.get_mutable_context(), RandomGenerator(3))
         simulator.AdvanceTo(1.0)  # 10 frames
         terrain = mapper.terrain_map_output.Eval(
-            mapper.GetMyContextFromRoot(simulator.get_context()))
+            mapper.GetMyContextFromRoot(simulator.get_context())
+        )
         known = terrain.known()
         centers = terrain.cell_centers()
         truth = stairs.height_at(centers[..., 0], centers[..., 1])
@@ -233,8 +240,9 @@ class TestFootholdAdaptation(unittest.TestCase):
         from quad_drake.planning.footstep_planner import adapt_footholds, path_clearance
 
         terrain = _step_map()
-        footholds = np.array([[0.01, 0.0, 0.02], [0.2, 0.1, 0.02], [-0.2, 0.0, 0.02],
-                              [0.0, 0.1, 0.02]])
+        footholds = np.array(
+            [[0.01, 0.0, 0.02], [0.2, 0.1, 0.02], [-0.2, 0.0, 0.02], [0.0, 0.1, 0.02]]
+        )
         swing = np.array([True, True, False, True])
         adapted = adapt_footholds(terrain, footholds, swing, radius=0.1, foot_radius=0.02)
         steppable = terrain.steppable()
@@ -245,10 +253,10 @@ class TestFootholdAdaptation(unittest.TestCase):
         self.assertGreater(abs(adapted[0, 0]), 0.04)  # off the edge
         npt.assert_allclose(adapted[2], footholds[2])  # stance: untouched
         # The swing from the floor up onto the step clears the step by the clearance.
-        apex = path_clearance(terrain, [[-0.1, 0.0, 0.02]], [[0.1, 0.0, 0.12]], 0.05,
-                              foot_radius=0.02)
+        apex = path_clearance(
+            terrain, [[-0.1, 0.0, 0.02]], [[0.1, 0.0, 0.12]], 0.05, foot_radius=0.02
+        )
         npt.assert_allclose(apex, [0.05], atol=1e-9)
-
 
     def test_latched_tread_and_edge_fallback(self):
         """A swing latched to the floor stays on the floor although the Raibert point moved
@@ -260,20 +268,23 @@ class TestFootholdAdaptation(unittest.TestCase):
         footholds = np.array([[0.06, 0.0, 0.0]] * 4)
         swing = np.array([True, False, False, False])
         latched = np.array([0.02, np.nan, np.nan, np.nan])  # the floor's foot-centre height
-        adapted = adapt_footholds(terrain, footholds, swing, radius=0.2, foot_radius=0.02,
-                                  latched_heights=latched)
+        adapted = adapt_footholds(
+            terrain, footholds, swing, radius=0.2, foot_radius=0.02, latched_heights=latched
+        )
         self.assertLess(adapted[0, 0], 0.0)
         self.assertAlmostEqual(adapted[0, 2], 0.02)
         # Nothing on its tread within the radius: the foothold keeps the latched height.
-        short = adapt_footholds(terrain, footholds, swing, radius=0.1, foot_radius=0.02,
-                                latched_heights=latched)
+        short = adapt_footholds(
+            terrain, footholds, swing, radius=0.1, foot_radius=0.02, latched_heights=latched
+        )
         self.assertAlmostEqual(short[0, 2], 0.02)
         free = adapt_footholds(terrain, footholds, swing, radius=0.2, foot_radius=0.02)
         self.assertGreater(free[0, 0], 0.0)  # the nearest steppable cell, on the step
         self.assertAlmostEqual(free[0, 2], 0.12)
         # Nothing steppable within 1 cm of the nose: the height is the step's.
-        edge = adapt_footholds(terrain, np.array([[0.005, 0.0, 0.0]] * 4), swing,
-                               radius=0.01, foot_radius=0.02)
+        edge = adapt_footholds(
+            terrain, np.array([[0.005, 0.0, 0.0]] * 4), swing, radius=0.01, foot_radius=0.02
+        )
         self.assertAlmostEqual(edge[0, 2], 0.12)
 
     def test_swing_lifts_first_only_for_a_riser_just_ahead(self):
@@ -283,8 +294,8 @@ class TestFootholdAdaptation(unittest.TestCase):
         start = [[-0.05, 0.0, 0.02], [-0.25, 0.0, 0.02], [0.05, 0.0, 0.12]]
         end = [[0.15, 0.0, 0.12], [0.05, 0.0, 0.12], [0.25, 0.0, 0.12]]
         npt.assert_array_equal(
-            riser_distance(terrain, start, end, foot_radius=0.02) <= 0.10,
-            [True, False, False])  # 5 cm before it; 25 cm before it; on the step already
+            riser_distance(terrain, start, end, foot_radius=0.02) <= 0.10, [True, False, False]
+        )  # 5 cm before it; 25 cm before it; on the step already
 
 
 class TestNormals(unittest.TestCase):
@@ -297,8 +308,9 @@ class TestNormals(unittest.TestCase):
         terrain.fuse(np.column_stack([centers, z]), 1e-6)
         inner = (slice(4, -4), slice(4, -4))
         self.assertGreater(terrain.steppable()[inner].mean(), 0.99)
-        raw = ElevationMap(TerrainMapParams(size=0.6, resolution=0.02),
-                           map_filter=MapFilter(normal_radius=0.0))
+        raw = ElevationMap(
+            TerrainMapParams(size=0.6, resolution=0.02), map_filter=MapFilter(normal_radius=0.0)
+        )
         raw.fuse(np.column_stack([centers, z]), 1e-6)
         self.assertLess(raw.steppable()[inner].mean(), 0.9)
 
@@ -306,15 +318,16 @@ class TestNormals(unittest.TestCase):
 class TestPerceptiveScenario(unittest.TestCase):
     @pytest.mark.slow
     def test_stairs_perceptive_maps_the_stairs_while_walking(self):
+        from pydrake.geometry import Meshcat
+
         from quad_drake.scenario import load_scenario
         from quad_drake.simulation.runner import RunOptions, run_scenario
 
-        from pydrake.geometry import Meshcat
-
         scenario = load_scenario(scenario_name="stairs_perceptive_15cm")
         meshcat = Meshcat()
-        report = run_scenario(scenario, "stairs_perceptive_15cm",
-                              RunOptions(duration=2.5, meshcat=meshcat))
+        report = run_scenario(
+            scenario, "stairs_perceptive_15cm", RunOptions(duration=2.5, meshcat=meshcat)
+        )
         self.assertFalse(report["fell"], report["fall_reason"])
         # 10 Hz camera: ~25 frames fused.
         self.assertGreaterEqual(report["timing"]["terrain_mapper"]["count"], 20)
@@ -407,8 +420,7 @@ class TestOverlayInputs(unittest.TestCase):
         from quad_drake.robot.model import Robot, RobotConfig
 
         robot = Robot(RobotConfig("a1"))
-        params = FootstepPlannerParams(foothold_height="liftoff",
-                                       step_lift_fraction_at_riser=0.35)
+        params = FootstepPlannerParams(foothold_height="liftoff", step_lift_fraction_at_riser=0.35)
         dut = FootstepPlanner(robot=robot, params=params, terrain_map=True)
         simulator = Simulator(dut)
         context = simulator.get_mutable_context()

@@ -10,8 +10,7 @@ from pydrake.multibody.plant import AddMultibodyPlant
 from pydrake.systems.framework import DiagramBuilder
 
 from quad_drake.scenario import Scenario
-from quad_drake.terrain.terrains import (
-    GROUND_HALF_EXTENT, Flat, Slope, Stairs, Step, TerrainError)
+from quad_drake.terrain.terrains import GROUND_HALF_EXTENT, Flat, Slope, Stairs, Step, TerrainError
 
 _PROBE = 0.002
 """Vertical offset of the probes above and below height_at [m]."""
@@ -40,8 +39,9 @@ def _probe_points(terrain, max_grade):
     h = terrain.height_at(x, y)
     keep = np.ones(x.shape, dtype=bool)
     for angle in np.arange(8) * math.pi / 4:
-        h_near = terrain.height_at(x + _EDGE_CLEARANCE * math.cos(angle),
-                                   y + _EDGE_CLEARANCE * math.sin(angle))
+        h_near = terrain.height_at(
+            x + _EDGE_CLEARANCE * math.cos(angle), y + _EDGE_CLEARANCE * math.sin(angle)
+        )
         keep &= np.abs(h_near - h) <= max_grade * _EDGE_CLEARANCE * 1.001 + 1e-12
     return x[keep], y[keep], h[keep]
 
@@ -53,8 +53,10 @@ class TestHeightMatchesGeometry(unittest.TestCase):
         "flat": (Flat(), 0.0),
         "stairs_up": (Stairs(), 0.0),
         "stairs_down": (Stairs(descending=True), 0.0),
-        "stairs_irregular": (Stairs(step_heights=[0.10, 0.18, 0.05, 0.12], num_steps=4,
-                                    step_depth=0.35), 0.0),
+        "stairs_irregular": (
+            Stairs(step_heights=[0.10, 0.18, 0.05, 0.12], num_steps=4, step_depth=0.35),
+            0.0,
+        ),
         "stairs_yaw20": (Stairs(yaw_deg=20.0), 0.0),
         "stairs_down_yaw-20": (Stairs(descending=True, yaw_deg=-20.0, start_x=1.2), 0.0),
         "step": (Step(height=0.10, x=0.10, depth=0.30, width=0.20, y=-0.20), 0.0),
@@ -73,10 +75,14 @@ class TestHeightMatchesGeometry(unittest.TestCase):
                 for xi, yi, hi in zip(x, y, h):
                     above = query.ComputeSignedDistanceToPoint([xi, yi, hi + _PROBE], threshold)
                     below = query.ComputeSignedDistanceToPoint([xi, yi, hi - _PROBE], threshold)
-                    self.assertTrue(all(d.distance > 0 for d in above),
-                                    f"({xi:.3f}, {yi:.3f}, {hi:.3f} + probe) is inside geometry")
-                    self.assertTrue(any(d.distance < 0 for d in below),
-                                    f"({xi:.3f}, {yi:.3f}, {hi:.3f} - probe) is in no geometry")
+                    self.assertTrue(
+                        all(d.distance > 0 for d in above),
+                        f"({xi:.3f}, {yi:.3f}, {hi:.3f} + probe) is inside geometry",
+                    )
+                    self.assertTrue(
+                        any(d.distance < 0 for d in below),
+                        f"({xi:.3f}, {yi:.3f}, {hi:.3f} - probe) is in no geometry",
+                    )
                 # The sample must see every level of the terrain, not only the ground.
                 if hasattr(dut, "levels"):
                     for level in dut.levels():
@@ -105,8 +111,9 @@ class TestStairs(unittest.TestCase):
         dut = Stairs()
         x = np.array([0.5, 0.85, 1.25, 2.1, 3.0, 3.6, 1.0, 1.0])
         y = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.81, -0.81])
-        assert_allclose(dut.height_at(x, y), [0.0, 0.15, 0.30, 0.75, 0.75, 0.0, 0.0, 0.0],
-                        atol=1e-12)
+        assert_allclose(
+            dut.height_at(x, y), [0.0, 0.15, 0.30, 0.75, 0.75, 0.0, 0.0, 0.0], atol=1e-12
+        )
         assert_allclose(dut.height_at(0.85, 0.79), 0.15)
         assert_allclose(dut.levels(), [0.0, 0.15, 0.30, 0.45, 0.60, 0.75], atol=1e-12)
         assert_allclose(dut.edges_u(), [0.0, 0.3, 0.6, 0.9, 1.2], atol=1e-12)
@@ -128,8 +135,9 @@ class TestStairs(unittest.TestCase):
         dut = Stairs(descending=True)
         assert_allclose(dut.levels(), [0.75, 0.60, 0.45, 0.30, 0.15, 0.0], atol=1e-12)
         x = np.array([0.0, -0.65, 0.85, 1.25, 2.1, -0.75])
-        assert_allclose(dut.height_at(x, np.zeros_like(x)),
-                        [0.75, 0.75, 0.60, 0.45, 0.0, 0.0], atol=1e-12)
+        assert_allclose(
+            dut.height_at(x, np.zeros_like(x)), [0.75, 0.75, 0.60, 0.45, 0.0, 0.0], atol=1e-12
+        )
         assert_allclose(dut.height_at(0.0, 0.81), 0.0)
         # The top platform is the landing behind the first riser.
         (_, platform, *_) = dut.blocks()
@@ -143,8 +151,11 @@ class TestStairs(unittest.TestCase):
         assert_allclose(dut.top_level, 0.35)
         x = np.array([0.9, 1.2, 1.5, 2.5])
         assert_allclose(dut.height_at(x, 0 * x), [0.10, 0.30, 0.35, 0.35], atol=1e-12)
-        assert_allclose(Stairs(step_heights=[0.10, 0.20, 0.05], num_steps=3,
-                               descending=True).levels(), [0.35, 0.25, 0.05, 0.0], atol=1e-12)
+        assert_allclose(
+            Stairs(step_heights=[0.10, 0.20, 0.05], num_steps=3, descending=True).levels(),
+            [0.35, 0.25, 0.05, 0.0],
+            atol=1e-12,
+        )
 
     def test_yaw(self):
         """The flight turns by yaw_deg about the vertical through (start_x, 0)."""
@@ -170,8 +181,7 @@ class TestStairs(unittest.TestCase):
             self.assertEqual(dut.risers_passed(x, 0.0), expected, x)
         yaw = math.radians(30.0)
         turned = Stairs(yaw_deg=30.0)
-        self.assertEqual(turned.risers_passed(0.8 + 0.45 * math.cos(yaw),
-                                              0.45 * math.sin(yaw)), 2)
+        self.assertEqual(turned.risers_passed(0.8 + 0.45 * math.cos(yaw), 0.45 * math.sin(yaw)), 2)
 
     def test_past_last_riser(self):
         """past_last_riser: beyond the last riser (x = 2.0) by the margin, within the width."""

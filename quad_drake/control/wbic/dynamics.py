@@ -80,7 +80,7 @@ class RobotDynamics:
         q[3:7] = (qx, qy, qz, qw)
         q[self.q_joints] = joint_positions
         v = np.empty(self.nv)
-        v[0:3] = v_W @ R_WB          # R_WB^T v_W
+        v[0:3] = v_W @ R_WB  # R_WB^T v_W
         v[3:6] = w_W @ R_WB
         v[self.v_joints] = joint_velocities
         return FloatingBaseState(q=q, v=v, R_WB=R_WB, p_WB=p_WB, w_W=w_W, v_W=v_W)
@@ -96,8 +96,9 @@ class RobotDynamics:
             Minv = np.triu(Minv) + np.triu(Minv, 1).T
         h = pinocchio.nonLinearEffects(model, data, q, v).copy()
         J_feet, J_feet_dot_v, p_WF = self._feet(q, v)
-        return DynamicsTerms(M=M, Minv=Minv, h=h, J_feet=J_feet, J_feet_dot_v=J_feet_dot_v,
-                             p_WF=p_WF)
+        return DynamicsTerms(
+            M=M, Minv=Minv, h=h, J_feet=J_feet, J_feet_dot_v=J_feet_dot_v, p_WF=p_WF
+        )
 
     def feet(self, q, v):
         """(p_WF, v_WF), 4x3 each: the feet's positions and velocities (J_F v) in W."""
@@ -113,9 +114,11 @@ class RobotDynamics:
         J_feet_dot_v = np.empty(12)
         p_WF = np.empty((4, 3))
         for leg, frame in enumerate(self._foot_frames):
-            J_feet[3 * leg:3 * leg + 3] = pinocchio.getFrameJacobian(
-                model, data, frame, _LOCAL_WORLD_ALIGNED)[0:3]
-            J_feet_dot_v[3 * leg:3 * leg + 3] = pinocchio.getFrameClassicalAcceleration(
-                model, data, frame, _LOCAL_WORLD_ALIGNED).linear
+            J_feet[3 * leg : 3 * leg + 3] = pinocchio.getFrameJacobian(
+                model, data, frame, _LOCAL_WORLD_ALIGNED
+            )[0:3]
+            J_feet_dot_v[3 * leg : 3 * leg + 3] = pinocchio.getFrameClassicalAcceleration(
+                model, data, frame, _LOCAL_WORLD_ALIGNED
+            ).linear
             p_WF[leg] = data.oMf[frame].translation
         return J_feet, J_feet_dot_v, p_WF

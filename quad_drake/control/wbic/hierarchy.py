@@ -67,7 +67,7 @@ def _inverse_transposes(J_pre, weights):
     JW = J_pre @ weights
     gram = JW @ J_pre.transpose(0, 2, 1)
     k = gram.shape[1]
-    diagonal = gram.reshape(2, k * k)[:, ::k + 1]
+    diagonal = gram.reshape(2, k * k)[:, :: k + 1]
     diagonal += (PSEUDO_INVERSE_DAMPING / k) * diagonal.sum(axis=1, keepdims=True) + 1e-14
     X = np.empty_like(JW)
     for i in range(2):

@@ -62,7 +62,7 @@ class ReactionForceQp:
         b, A = solution[:, 0], solution[:, 1:]
         Q1A = self._q1[:, None] * A
         hessian = A.T @ Q1A
-        hessian.flat[::n + 1] += self._q2_tiled[:n]
+        hessian.flat[:: n + 1] += self._q2_tiled[:n]
         gradient = Q1A.T @ b
         status = "closed_form"
         _, delta_f, info = lapack.dposv(hessian, -gradient)
@@ -77,8 +77,11 @@ class ReactionForceQp:
             projected = self.project(f_mpc + delta_f)
             correction = float(np.max(np.abs(projected - f_mpc - delta_f)))
             if correction > MAX_CONSTRAINT_CORRECTION:
-                return (np.zeros(6), np.zeros(n),
-                        f"fallback: {status}: constraints violated by {correction:.3g} N")
+                return (
+                    np.zeros(6),
+                    np.zeros(n),
+                    f"fallback: {status}: constraints violated by {correction:.3g} N",
+                )
             delta_f = projected - f_mpc
         return b + A @ delta_f, delta_f, status
 
@@ -87,9 +90,11 @@ class ReactionForceQp:
         fz = f[:, 2]
         limits = self._limits
         tangential = friction_violation(f, self._cone_rows)
-        return bool(fz.min() >= limits.fz_min - tolerance
-                    and fz.max() <= limits.fz_max + tolerance
-                    and tangential.max() <= tolerance)
+        return bool(
+            fz.min() >= limits.fz_min - tolerance
+            and fz.max() <= limits.fz_max + tolerance
+            and tangential.max() <= tolerance
+        )
 
     def project(self, forces) -> np.ndarray:
         """Clips fz into its bounds, then fx, fy into the pyramid (removes residuals)."""
@@ -108,7 +113,7 @@ class ReactionForceQp:
             G = scipy.sparse.kron(scipy.sparse.identity(n // 3), foot, format="csc")
             g0 = np.tile(bounds, n // 3)
             columns, rows = np.triu_indices(n)[1], np.triu_indices(n)[0]
-            order = np.lexsort((rows, columns))        # column-major upper triangle
+            order = np.lexsort((rows, columns))  # column-major upper triangle
             rows, columns = rows[order], columns[order]
             column_starts = np.concatenate([[0], np.cumsum(np.arange(1, n + 1))])
             settings = clarabel.DefaultSettings()
@@ -116,16 +121,15 @@ class ReactionForceQp:
             settings.presolve_enable = False
             settings.input_sparse_dropzeros = False
             settings.tol_gap_abs = settings.tol_gap_rel = 1e-10  # ~1e-6 N (default ~1e-4)
-            P = scipy.sparse.csc_matrix((hessian[rows, columns], rows, column_starts),
-                                        shape=(n, n))
-            solver = clarabel.DefaultSolver(P, gradient, G, g0 - G @ f_mpc,
-                                            [clarabel.NonnegativeConeT(G.shape[0])], settings)
+            P = scipy.sparse.csc_matrix((hessian[rows, columns], rows, column_starts), shape=(n, n))
+            solver = clarabel.DefaultSolver(
+                P, gradient, G, g0 - G @ f_mpc, [clarabel.NonnegativeConeT(G.shape[0])], settings
+            )
             self._solvers[n] = (solver, G, g0, rows, columns)
         else:
             solver, G, g0, rows, columns = self._solvers[n]
             solver.update(P=hessian[rows, columns], q=gradient, b=g0 - G @ f_mpc)
         result = solver.solve()
-        if result.status not in (clarabel.SolverStatus.Solved,
-                                 clarabel.SolverStatus.AlmostSolved):
+        if result.status not in (clarabel.SolverStatus.Solved, clarabel.SolverStatus.AlmostSolved):
             return None, str(result.status)
         return np.asarray(result.x), str(result.status)

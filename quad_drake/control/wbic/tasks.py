@@ -39,8 +39,9 @@ def body_orientation_task(*, R_WB, w_W, rpy_ref, w_ref, kp: float, kd: float, nv
     return Task(J, np.zeros(3), kp * error + kd * (w_ref - w_W), _targets(error, w_ref))
 
 
-def body_position_task(*, R_WB, p_WB, w_W, v_W, p_BC, p_ref, v_ref, kp: float, kd: float,
-                       nv: int) -> Task:
+def body_position_task(
+    *, R_WB, p_WB, w_W, v_W, p_BC, p_ref, v_ref, kp: float, kd: float, nv: int
+) -> Task:
     """The point C fixed in B at p_BC (the MPC's "COM"): p_WC = p_WB + R p_BC, so
     J = [R, -R [p_BC]x, 0] and J-dot v = w x v_WC."""
     r_W = R_WB @ p_BC
@@ -53,8 +54,9 @@ def body_position_task(*, R_WB, p_WB, w_W, v_W, p_BC, p_ref, v_ref, kp: float, k
     return Task(J, cross(w_W, v_WC), kp * error + kd * (v_ref - v_WC), _targets(error, v_ref))
 
 
-def foot_task(*, J_feet, J_feet_dot_v, rows, p_WF, v_WF, p_ref, v_ref, a_ref, kp: float,
-              kd: float) -> Task:
+def foot_task(
+    *, J_feet, J_feet_dot_v, rows, p_WF, v_WF, p_ref, v_ref, a_ref, kp: float, kd: float
+) -> Task:
     """The swing feet (rows of the 12 feet coordinates) along their references:
     a = a_ref + Kp (p_ref - p) + Kd (v_ref - v)."""
     error = (p_ref - p_WF).reshape(-1)
