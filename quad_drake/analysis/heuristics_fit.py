@@ -78,7 +78,7 @@ def identify_heuristics(samples) -> dict:
 
 def paper_comparison(heuristics: dict) -> str:
     """One line: each identified coefficient against the paper's printed A1 value."""
-    from quad_drake.planning.walking_plane import PitchRollHeuristics
+    from quad_drake.planning.pitch_roll_heuristics import PitchRollHeuristics
 
     paper = PitchRollHeuristics()  # the defaults are the paper's values
     parts = []

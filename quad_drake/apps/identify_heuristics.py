@@ -156,7 +156,7 @@ def run(
     {"fit": identify_heuristics(...), "runs": [...], "out": Path, "samples": Path}."""
     from quad_drake.cli import fail
     from quad_drake.common.config_loading import ConfigError, dump_typed
-    from quad_drake.planning.walking_plane import PitchRollHeuristics
+    from quad_drake.planning.pitch_roll_heuristics import PitchRollHeuristics
     from quad_drake.scenario import load_scenario
     from quad_drake.terrain.terrains import Flat
 

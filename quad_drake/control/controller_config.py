@@ -19,8 +19,8 @@ from quad_drake.estimation.mass_estimator import MassEstimatorParams
 from quad_drake.gait.gait_scheduler import GaitSchedulerParams
 from quad_drake.planning.body_reference import BodyReferenceParams
 from quad_drake.planning.footstep_planner import FootstepPlannerParams
+from quad_drake.planning.pitch_roll_heuristics import PitchRollHeuristics
 from quad_drake.planning.speed_limit import SpeedLimitParams
-from quad_drake.planning.walking_plane import PitchRollHeuristics
 from quad_drake.terrain.terrain_map import TerrainMapParams
 
 CONTROLLER_MODES = ("locomotion", "stand")

@@ -33,8 +33,8 @@ from quad_drake.common.rotations import (
 )
 from quad_drake.common.timing import timed
 from quad_drake.planning.global_height import GlobalHeightLine
+from quad_drake.planning.pitch_roll_heuristics import PitchRollHeuristics
 from quad_drake.planning.walking_plane import (
-    PitchRollHeuristics,
     fit_walking_plane,
     update_contact_points,
     walking_plane_reference,

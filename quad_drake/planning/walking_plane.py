@@ -1,6 +1,7 @@
 """Local walking plane from the last foot contacts (paper eq. 6), the body height above it
-(section 3.2), the pitch / roll references that keep the body parallel to it (eq. 7-8) and
-the velocity heuristics on those angles (section 3.3).
+(section 3.2) and the pitch / roll references that keep the body parallel to it (eq. 7-8);
+``walking_plane_reference`` adds the velocity heuristics on those angles (section 3.3,
+``pitch_roll_heuristics``).
 
 Pure numpy functions; no LeafSystem (``body_reference`` calls them). The only state they need
 is the 4x3 array of last contact points, which lives in the caller's Context.
@@ -67,12 +68,6 @@ column of Ry(pitch) Rx(roll) is (sin p cos r, -sin r, cos p cos r)). They agree 
 pitch slope and differ at second order (0.04 deg for 10 deg pitch with 5 deg roll);
 ``exact=True`` selects the latter.
 
-The velocity heuristics (section 3.3) add ``k_vx vx_d + k_ox`` to pitch* and
-``k_vy vy_d + k_oy`` to roll*, with the desired velocity in the yaw frame (the operator's
-command [vx, vy]) and angles in radians, in the same (Drake) signs as eq. 7-8. The defaults
-are the paper's A1 values; they were identified on the paper's robot and controller, so
-re-identify them for this one (``apps/identify_heuristics.py``).
-
 Height reference
 ----------------
 ``desired_height_W`` gives the world z of a point P (base origin or COM) at a given world xy
@@ -94,20 +89,15 @@ points, or a plane steeper than ``max_tilt``), the fit falls back to the level p
 the points' mean, so the reference becomes "h* above the mean foot height, level".
 """
 
-import dataclasses
 import math
 from typing import NamedTuple
 
 import numpy as np
 
+from quad_drake.planning.pitch_roll_heuristics import PitchRoll, PitchRollHeuristics
+
 LEG_NAMES = ("FR", "FL", "RR", "RL")
 NUM_LEGS = len(LEG_NAMES)
-
-# Paper section 3.3, A1 values: pitch [rad] = K_VX [rad s/m] * vx_d [m/s] + K_OX [rad], ...
-PAPER_K_VX = 0.072
-PAPER_K_OX = 0.047
-PAPER_K_VY = -0.33
-PAPER_K_OY = 0.00027
 
 DEFAULT_MIN_SPREAD = 0.01
 DEFAULT_MAX_TILT = math.radians(60.0)
@@ -122,14 +112,6 @@ class PlaneFit(NamedTuple):
     normal: np.ndarray
     offset: float
     valid: bool
-
-
-class PitchRoll(NamedTuple):
-    """Angles [rad] in Drake's RollPitchYaw convention (pitch > 0 nose down, roll > 0 left
-    side up). Note the order: (pitch, roll)."""
-
-    pitch: float
-    roll: float
 
 
 class WalkingPlaneReference(NamedTuple):
@@ -302,54 +284,6 @@ def pitch_roll_from_normal(normal_Y, *, exact: bool = False) -> PitchRoll:
     else:
         pitch = math.acos(min(1.0, max(-1.0, n[0]))) - math.pi / 2  # eq. 7
     return PitchRoll(pitch, roll)
-
-
-def velocity_heuristics(
-    v_desired_Y,
-    k_vx: float = PAPER_K_VX,
-    k_ox: float = PAPER_K_OX,
-    k_vy: float = PAPER_K_VY,
-    k_oy: float = PAPER_K_OY,
-) -> PitchRoll:
-    """Section 3.3: (pitch offset, roll offset) [rad] = (k_vx vx_d + k_ox, k_vy vy_d + k_oy)
-    for the desired velocity [m/s] in the yaw frame (v_desired_Y[:2]; the operator's
-    command [vx, vy, wz] may be passed as is). Added to eq. 7-8's angles (Drake signs)."""
-    return PitchRoll(float(k_vx * v_desired_Y[0] + k_ox), float(k_vy * v_desired_Y[1] + k_oy))
-
-
-@dataclasses.dataclass
-class PitchRollHeuristics:
-    """Velocity heuristics on the pitch/roll references (paper section 3.3):
-    pitch += k_vx vx_d + k_ox, roll += k_vy vy_d + k_oy; k_vx, k_vy [rad s/m], k_ox, k_oy
-    [rad], desired velocity in the yaw frame, Drake RollPitchYaw signs. Defaults: the
-    paper's A1 values."""
-
-    k_vx: float = PAPER_K_VX
-    k_ox: float = PAPER_K_OX
-    k_vy: float = PAPER_K_VY
-    k_oy: float = PAPER_K_OY
-
-    def validate(self, prefix: str = "controller.heuristics"):
-        limits = {
-            "k_vx": (1.0, "rad s/m"),
-            "k_vy": (1.0, "rad s/m"),
-            "k_ox": (0.35, "rad"),
-            "k_oy": (0.35, "rad"),
-        }
-        for key, (limit, unit) in limits.items():
-            value = getattr(self, key)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ValueError(f"{prefix}.{key}: must be a number, got {value!r}")
-            if not math.isfinite(value):
-                raise ValueError(f"{prefix}.{key}: must be finite, got {value!r}")
-            if abs(value) > limit:
-                raise ValueError(
-                    f"{prefix}.{key}: |{value}| exceeds {limit} {unit} (radians, not degrees?)"
-                )
-
-    def offsets(self, v_desired_Y) -> PitchRoll:
-        """(pitch offset, roll offset) [rad] for the desired velocity in the yaw frame."""
-        return velocity_heuristics(v_desired_Y, self.k_vx, self.k_ox, self.k_vy, self.k_oy)
 
 
 # --------------------------------------------------------------------------- contact history

@@ -26,8 +26,8 @@ from quad_drake.estimation.linear_kalman_filter import StartOnMap
 from quad_drake.monitoring.fall_monitor import FallMonitor
 from quad_drake.planning.commands import ScriptedCommandSource, Teleop
 from quad_drake.planning.global_height import fit_global_height_line
+from quad_drake.planning.pitch_roll_heuristics import PitchRollHeuristics
 from quad_drake.planning.teleop_command import TeleopCommandSource
-from quad_drake.planning.walking_plane import PitchRollHeuristics
 from quad_drake.robot.drake_plant import add_robot_to_plant
 from quad_drake.robot.index_maps import IndexMaps
 from quad_drake.robot.initial_state import initial_configuration

@@ -5,7 +5,8 @@ import unittest
 import numpy as np
 from numpy.testing import assert_allclose
 
-from quad_drake.planning.footstep_planner import FootstepPlannerParams, raibert_footholds
+from quad_drake.planning.footholds import raibert_footholds
+from quad_drake.planning.footstep_planner import FootstepPlannerParams
 from quad_drake.robot.model import Robot, RobotConfig
 from tests.mirror import MIRROR_VECTOR, MIRRORED_LEGS
 
@@ -102,7 +103,7 @@ class TestFollowTheLeader(unittest.TestCase):
     """Hind feet step where the front foot on their side stood (ours, for blind stairs)."""
 
     def test_snaps_hind_legs_within_radius_only(self):
-        from quad_drake.planning.footstep_planner import follow_the_leader
+        from quad_drake.planning.footholds import follow_the_leader
 
         raibert = np.array(
             [[0.9, -0.13, 0.02], [0.9, 0.13, 0.02], [0.52, -0.13, 0.02], [0.60, 0.13, 0.02]]

@@ -8,12 +8,15 @@ import numpy as np
 from numpy.testing import assert_allclose
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 
-from quad_drake.planning.walking_plane import (
+from quad_drake.planning.pitch_roll_heuristics import (
     PAPER_K_OX,
     PAPER_K_OY,
     PAPER_K_VX,
     PAPER_K_VY,
     PitchRollHeuristics,
+    velocity_heuristics,
+)
+from quad_drake.planning.walking_plane import (
     body_height_above_plane,
     contact_points_in_body,
     desired_height_W,
@@ -28,7 +31,6 @@ from quad_drake.planning.walking_plane import (
     plane_in_world,
     record_touchdown,
     update_contact_points,
-    velocity_heuristics,
     walking_plane_reference,
 )
 

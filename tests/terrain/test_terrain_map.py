@@ -237,7 +237,7 @@ class TestCameraMapOfStairs(unittest.TestCase):
 
 class TestFootholdAdaptation(unittest.TestCase):
     def test_raibert_point_on_a_nose_moves_to_the_tread(self):
-        from quad_drake.planning.footstep_planner import adapt_footholds, path_clearance
+        from quad_drake.planning.footholds import adapt_footholds, path_clearance
 
         terrain = _step_map()
         footholds = np.array(
@@ -262,7 +262,7 @@ class TestFootholdAdaptation(unittest.TestCase):
         """A swing latched to the floor stays on the floor although the Raibert point moved
         to the step; with no steppable cell in reach the foothold takes the highest height
         under the foot (the step, at its nose), not the edge cell's blend."""
-        from quad_drake.planning.footstep_planner import adapt_footholds
+        from quad_drake.planning.footholds import adapt_footholds
 
         terrain = _step_map()
         footholds = np.array([[0.06, 0.0, 0.0]] * 4)
@@ -288,7 +288,7 @@ class TestFootholdAdaptation(unittest.TestCase):
         self.assertAlmostEqual(edge[0, 2], 0.12)
 
     def test_swing_lifts_first_only_for_a_riser_just_ahead(self):
-        from quad_drake.planning.footstep_planner import riser_distance
+        from quad_drake.planning.footholds import riser_distance
 
         terrain = _step_map()  # riser at x = 0, 10 cm
         start = [[-0.05, 0.0, 0.02], [-0.25, 0.0, 0.02], [0.05, 0.0, 0.12]]
