@@ -139,7 +139,7 @@ def record_mpc_inputs(seconds: float) -> tuple:
 def mpc_replay(sim_seconds: float, repeats: int) -> dict:
     """The convex MPC's update + solve times [ms] per solver over at least 1000 solves
     replayed from a recorded trot (trot_flat's MPC inputs, max(sim_seconds, 10) s)."""
-    from quad_drake.control.convex_mpc import ConvexMpcProblem
+    from quad_drake.control.convex_mpc_problem import ConvexMpcProblem
 
     scenario, robot, records = record_mpc_inputs(max(sim_seconds, 10.0))
     params = scenario.controller.mpc

@@ -8,8 +8,8 @@ from pathlib import Path
 from quad_drake.common.parameters import parameter, validate_fields
 from quad_drake.common.rates import CONTROL_PERIOD
 from quad_drake.control.contact_force_limits import ContactForceLimits
-from quad_drake.control.convex_mpc import ConvexMpcParams
 from quad_drake.control.leg_controller import LegControllerParams
+from quad_drake.control.mpc_model import ConvexMpcParams
 from quad_drake.control.stand_controller import StandControllerParams
 from quad_drake.control.swing_controller import SwingParams
 from quad_drake.control.whole_body_controller import WholeBodyControllerParams

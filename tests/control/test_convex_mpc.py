@@ -13,13 +13,9 @@ from numpy.testing import assert_allclose, assert_array_equal
 from pydrake.systems.analysis import Simulator
 
 from quad_drake.control.contact_force_limits import ContactForceLimits
-from quad_drake.control.convex_mpc import (
-    GRAVITY,
-    ConvexMpc,
-    ConvexMpcParams,
-    ConvexMpcProblem,
-    ConvexMpcSolution,
-)
+from quad_drake.control.convex_mpc import ConvexMpc
+from quad_drake.control.convex_mpc_problem import ConvexMpcProblem
+from quad_drake.control.mpc_model import GRAVITY, ConvexMpcParams, ConvexMpcSolution
 from quad_drake.robot.model import Robot, RobotConfig
 from tests.mirror import MIRROR_STATE, MIRROR_VECTOR, MIRRORED_LEGS, mirror_legs
 
