@@ -38,8 +38,6 @@ or try a fit with controller: {heuristics_file: FILE}.
 """
 
 import argparse
-import json
-import math
 import os
 import shlex
 import sys
@@ -52,11 +50,8 @@ from quad_drake.analysis.heuristics_fit import (
     identify_heuristics,
     paper_comparison,
 )
-from quad_drake.analysis.heuristics_runs import (
-    json_clean,
-    level_reference_scenario,
-    measure_attitude,
-)
+from quad_drake.analysis.heuristics_outputs import print_table, write_outputs
+from quad_drake.analysis.heuristics_runs import level_reference_scenario, measure_attitude
 from quad_drake.analysis.process_pool import results_as_completed
 
 DEFAULT_VX = "0.0,0.2,0.4,0.6,0.8"
@@ -101,39 +96,6 @@ def output_paths(
     if write_model:
         return MODELS_DIR / robot / "heuristics.yaml", samples
     return folder / "heuristics.yaml", samples
-
-
-def _format(value, digits=4):
-    return (
-        "n/a"
-        if value is None or (isinstance(value, float) and not math.isfinite(value))
-        else f"{value:+.{digits}f}"
-    )
-
-
-def print_table(runs: dict, vx_speeds, vy_speeds) -> None:
-    """Prints one row per run of each experiment: its mean angle, spread, reference and
-    measured speed, and whether it fell."""
-    print(
-        f"{'experiment':<10} {'speed [m/s]':>11} {'mean angle [rad]':>17} {'std':>7} "
-        f"{'ref':>8} {'measured v':>10} {'n':>5}  status"
-    )
-    for axis, speeds, angle, measured in (
-        ("x", vx_speeds, "pitch", "measured_vx"),
-        ("y", vy_speeds, "roll", "measured_vy"),
-    ):
-        for speed in speeds:
-            run = runs[(speed, 0.0) if axis == "x" else (0.0, speed)]
-            status = (
-                f"FELL at {run['fall_time_s']:.2f} s ({run['fall_reason']}), skipped"
-                if run["fell"]
-                else "ok"
-            )
-            print(
-                f"{axis + ' ' + angle:<10} {speed:>11.3f} {_format(run[angle], 5):>17} "
-                f"{run[angle + '_std']:>7.4f} {_format(run['reference_' + angle], 3):>8} "
-                f"{_format(run[measured], 3):>10} {run['n']:>5}  {status}"
-            )
 
 
 def run(
@@ -277,9 +239,10 @@ def run(
         f"{1e3 * plant.time_step:g} ms step, {plant.contact_model} contact, "
         f"{plant.discrete_contact_approximation} approximation"
     )
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(
-        heuristics_yaml_text(
+    write_outputs(
+        out=out,
+        samples_path=samples_path,
+        yaml_text=heuristics_yaml_text(
             fit=fit,
             scenario_name=scenario_name,
             robot=robot,
@@ -289,30 +252,21 @@ def run(
             command=command_line,
             controller_note=controller_note,
             plant_note=plant_note,
-        )
-    )
-    samples_path.parent.mkdir(parents=True, exist_ok=True)
-    samples_path.write_text(
-        json.dumps(
-            json_clean(
-                {
-                    "command": command_line,
-                    "scenario": scenario_name,
-                    "scenario_text": scenario_text,
-                    "robot": robot,
-                    "wbic": base.controller.wbic,
-                    "plant": plant_note,
-                    "duration_s": duration,
-                    "start_time_s": start_time,
-                    "measure_from_s": start_time + settle,
-                    "wall_time_s": wall_time,
-                    "fit": fit,
-                    "samples": samples,
-                }
-            ),
-            indent=2,
-        )
-        + "\n"
+        ),
+        samples_record={
+            "command": command_line,
+            "scenario": scenario_name,
+            "scenario_text": scenario_text,
+            "robot": robot,
+            "wbic": base.controller.wbic,
+            "plant": plant_note,
+            "duration_s": duration,
+            "start_time_s": start_time,
+            "measure_from_s": start_time + settle,
+            "wall_time_s": wall_time,
+            "fit": fit,
+            "samples": samples,
+        },
     )
     print(f"wrote {out} and {samples_path} ({wall_time:.0f} s wall)")
     if write_model:
