@@ -114,9 +114,7 @@ def _add_stand(builder, *, robot, config):
 def _add_contact_and_gait(builder, parts, robot, config):
     """Which feet touch the ground (foot sensors, paper 3.4), and when each leg should
     (paper 3.5; with early contact, eq. 9, a sensed touchdown starts the stance)."""
-    parts.contact = builder.AddSystem(
-        ContactDetector(robot=robot, params=config.contact, period=config.period)
-    )
+    parts.contact = builder.AddSystem(ContactDetector(params=config.contact, period=config.period))
     parts.gait = builder.AddSystem(
         GaitScheduler(
             params=config.schedule_params(),
