@@ -9,7 +9,8 @@ Diagram"). Reports must name runs that use it as ground-truth estimation.
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from quad_drake.estimation.linear_kalman_filter import BASE_STATE_SIZE, NUM_LEGS, STATE_SIZE
+from quad_drake.estimation.kalman_step import NUM_LEGS, STATE_SIZE
+from quad_drake.estimation.linear_kalman_filter import BASE_STATE_SIZE
 from quad_drake.robot.index_maps import IndexMaps
 
 

@@ -41,9 +41,12 @@ Each leg's "trust" ramps with its stance progress s (as the Cheetah's):
 trust = min(s / w, 1, (1 - s) / w) in stance (w = trust_window), 0 in swing. An untrusted
 leg's velocity and height measurements are replaced by the filter's own prediction, and
 their variances and the foot's process noise are multiplied by
-(1 + (1 - trust) HIGH_SUSPICION_FACTOR), so a swing foot follows the kinematics freely (its
-position measurement, kept at full weight as on the Cheetah, moves the foot, not the base)
-and is pinned again after touchdown.
+(1 + (1 - trust) kalman_step.HIGH_SUSPICION_FACTOR), so a swing foot follows the kinematics
+freely (its position measurement, kept at full weight as on the Cheetah, moves the foot,
+not the base) and is pinned again after touchdown.
+
+The filter step itself (predict, correct, trust, the rolling feet, the model matrices) is
+pure functions of arrays in kalman_step.py; this system keeps the state and reads the inputs.
 
 Everything stays in the Context's discrete state; the outputs are views of it (they do not
 depend on the inputs, so they are not recomputed at every plant step).
@@ -56,22 +59,14 @@ from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from quad_drake.common.parameters import parameter, validate_fields
 from quad_drake.common.rates import CONTROL_PERIOD
-from quad_drake.common.rotations import cross_rows, rotation_from_quaternion
+from quad_drake.common.rotations import rotation_from_quaternion
 from quad_drake.common.timing import timed
+from quad_drake.estimation.kalman_step import NUM_LEGS, STATE_SIZE, filter_step, make_model
 from quad_drake.robot.leg_kinematics import foot_positions_in_base, leg_jacobians_in_base
 
-GRAVITY = 9.81
-NUM_LEGS = 4
-STATE_SIZE = 18
-MEASUREMENT_SIZE = 28
 BASE_STATE_SIZE = 13
 """base_state layout: quaternion wxyz (4), p_WB (3), w_WB in W (3), v_WB in W (3), i.e.
 Drake's floating-base q followed by its v."""
-
-HIGH_SUSPICION_FACTOR = 1000.0
-"""Variance multiplier (1 + (1 - trust) factor) of an untrusted leg's velocity and height
-measurements and of its foot's process noise (in swing the foot is free, its measurements
-effectively ignored; the Cheetah's)."""
 
 INITIAL_POSITION_STD = 0.01
 """[m] Initial standard deviation of the base and feet positions."""
@@ -95,7 +90,7 @@ class LinearKalmanFilterParams:
     process_noise_velocity [m/s/sqrt(s)]: accelerometer noise and bias, and gravity leaking
         through orientation error (Q = sigma^2 dt).
     process_noise_foot [m/sqrt(s)]: slip of a planted foot (Q = sigma^2 dt; multiplied for
-        swing feet, see HIGH_SUSPICION_FACTOR).
+        swing feet, see kalman_step.HIGH_SUSPICION_FACTOR).
     measurement_noise_kinematic_position [m]: per-sample error of R_WB p_BF(q) (joint
         offsets, link lengths, foot rolling).
     measurement_noise_kinematic_velocity [m/s]: per-sample error of the base velocity
@@ -126,17 +121,6 @@ class StartOnMap:
     x: float = 0.0
     y: float = 0.0
     ground_height: float = 0.0
-
-
-def stance_trust(contact, stance_progress, trust_window: float) -> np.ndarray:
-    """Per-leg trust in [0, 1]: 0 in swing, ramping in and out over trust_window of stance."""
-    stance = np.asarray(contact, dtype=float) >= 0.5
-    progress = np.clip(np.asarray(stance_progress, dtype=float), 0.0, 1.0)
-    if trust_window > 0:
-        ramp = np.minimum(np.minimum(progress, 1.0 - progress) / trust_window, 1.0)
-    else:
-        ramp = np.ones(NUM_LEGS)
-    return np.where(stance, ramp, 0.0)
 
 
 class LinearKalmanFilter(LeafSystem):
@@ -191,15 +175,11 @@ class LinearKalmanFilter(LeafSystem):
         """start: where the robot starts (default: the origin on ground at 0 m);
         rolling_feet: planted feet roll (module docstring; false: still, the Cheetah's)."""
         super().__init__()
-        self._period = period
         self._start = StartOnMap() if start is None else start
-        self._rolling_feet = rolling_feet
         params.validate()
         self.set_name("state_estimator")
         self._robot = robot
-        self._foot_radius = robot.foot_radius
-        self._params = params
-        dt = self._period
+        dt = period
 
         self.imu_orientation_input = self.DeclareVectorInputPort("imu_orientation", 4)
         self.imu_angular_velocity_input = self.DeclareVectorInputPort("imu_angular_velocity", 3)
@@ -209,31 +189,10 @@ class LinearKalmanFilter(LeafSystem):
         self.contact_input = self.DeclareVectorInputPort("contact", NUM_LEGS)
         self.stance_progress_input = self.DeclareVectorInputPort("stance_progress", NUM_LEGS)
 
-        # Constant model matrices.
-        self._A = np.eye(STATE_SIZE)
-        self._A[0:3, 3:6] = dt * np.eye(3)
-        self._B = np.zeros((STATE_SIZE, 3))
-        self._B[0:3] = 0.5 * dt * dt * np.eye(3)
-        self._B[3:6] = dt * np.eye(3)
-        self._H = np.zeros((MEASUREMENT_SIZE, STATE_SIZE))
-        for leg in range(NUM_LEGS):
-            rows = slice(3 * leg, 3 * leg + 3)
-            self._H[rows, 0:3] = -np.eye(3)
-            self._H[rows, 6 + 3 * leg : 9 + 3 * leg] = np.eye(3)
-            self._H[12 + 3 * leg : 15 + 3 * leg, 3:6] = np.eye(3)
-            self._H[24 + leg, 6 + 3 * leg + 2] = 1.0
-        self._Q_base = np.concatenate(
-            [
-                np.full(3, params.process_noise_position**2 * dt),
-                np.full(3, params.process_noise_velocity**2 * dt),
-            ]
+        # The constants of the filter step (kalman_step.py).
+        self._model = make_model(
+            params, dt, foot_radius=robot.foot_radius, rolling_feet=rolling_feet
         )
-        self._Q_foot = params.process_noise_foot**2 * dt
-        self._R_position = params.measurement_noise_kinematic_position**2
-        self._R_velocity = params.measurement_noise_kinematic_velocity**2
-        self._R_height = params.measurement_noise_foot_height**2
-        self._gravity_W = np.array([0.0, 0.0, -GRAVITY])
-        self._diagonal = np.diag_indices(STATE_SIZE)
 
         # Discrete state (defaults: nominal stance at the initial position, before the
         # first measurement arrives).
@@ -346,7 +305,9 @@ class LinearKalmanFilter(LeafSystem):
         P = context.get_discrete_state(self._covariance).get_value().reshape(STATE_SIZE, STATE_SIZE)
         heights = context.get_discrete_state(self._touchdown_heights).get_value().copy()
         previous_contact = context.get_discrete_state(self._previous_contact).get_value() >= 0.5
-        result = self._filter_step(x, P, heights, previous_contact, inputs)
+        p_BF = foot_positions_in_base(self._robot, inputs["q"])
+        jacobians = leg_jacobians_in_base(self._robot, inputs["q"])
+        result = filter_step(self._model, x, P, heights, previous_contact, inputs, p_BF, jacobians)
         if result is None:
             return EventStatus.DidNothing()
         x, P, heights, contact = result
@@ -358,81 +319,6 @@ class LinearKalmanFilter(LeafSystem):
         )
         self._write_attitude(discrete_state, inputs)
         return EventStatus.Succeeded()
-
-    def _filter_step(self, x, P, heights, previous_contact, inputs):
-        """One predict + correct; returns (x, P, touchdown heights, contact) or None."""
-        params = self._params
-        R_WB = inputs["R_WB"]
-
-        # Predict (a trusted foot rolls, the others are held still: their own kinematics
-        # moves them).
-        a_W = R_WB @ inputs["accel"] + self._gravity_W
-        x = self._A @ x + self._B @ a_W
-        trust = stance_trust(inputs["contact"], inputs["progress"], params.trust_window)
-        v_roll_W = self._rolling_velocity(R_WB, inputs)
-        x[6:18] += (trust[:, None] * v_roll_W).reshape(-1) * self._period
-        suspicion = 1.0 + (1.0 - trust) * HIGH_SUSPICION_FACTOR
-        Q = np.concatenate([self._Q_base, np.repeat(self._Q_foot * suspicion, 3)])
-        P = self._A @ P @ self._A.T
-        P[self._diagonal] += Q
-
-        # Measurements.
-        p_BF = foot_positions_in_base(self._robot, inputs["q"])
-        jacobians = leg_jacobians_in_base(self._robot, inputs["q"])
-        v_rel_B = np.einsum(
-            "lij,lj->li", jacobians, inputs["dq"].reshape(NUM_LEGS, 3)
-        ) + cross_rows(inputs["gyro"], p_BF)
-        p_rel_W = p_BF @ R_WB.T
-
-        # A foot touching down: latch its height, from the kinematics and the predicted base
-        # height.
-        contact = inputs["contact"] >= 0.5
-        touchdown = contact & ~previous_contact
-        # ... and keep re-latching it while it settles (the trust window): a foot that
-        # sinks or slides into place after the contact flag rose would otherwise leave its
-        # first, too high, reading latched, and every step would add that to the height.
-        settling = contact & (inputs["progress"] < self._params.trust_window)
-        heights = np.where(touchdown | settling, x[2] + p_rel_W[:, 2], heights)
-        v_base_W = v_roll_W - v_rel_B @ R_WB.T
-        weight = trust[:, None]
-        velocity_measured = (1.0 - weight) * x[3:6] + weight * v_base_W
-        height_measured = (1.0 - trust) * x[8::3] + trust * heights
-        y = np.concatenate([p_rel_W.reshape(-1), velocity_measured.reshape(-1), height_measured])
-        R = np.concatenate(
-            [
-                np.full(12, self._R_position),
-                np.repeat(self._R_velocity * suspicion, 3),
-                self._R_height * suspicion,
-            ]
-        )
-
-        # Correct.
-        H = self._H
-        HP = H @ P
-        S = HP @ H.T
-        S[np.diag_indices(MEASUREMENT_SIZE)] += R
-        K = np.linalg.solve(S, HP).T
-        x = x + K @ (y - H @ x)
-        P = P - K @ HP
-        P = 0.5 * (P + P.T)
-        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(P))):
-            return None
-        return x, P, heights, contact
-
-    def _rolling_velocity(self, R_WB, inputs) -> np.ndarray:
-        """v_roll (4x3, W) of each foot's centre if it rolls on a level surface: w_calf x r z_W,
-        w_calf = w_B + qdot_hip x_B + (qdot_thigh + qdot_calf) R_x(q_hip) y_B."""
-        if not self._rolling_feet:
-            return np.zeros((NUM_LEGS, 3))
-        q = inputs["q"].reshape(NUM_LEGS, 3)
-        dq = inputs["dq"].reshape(NUM_LEGS, 3)
-        w_B = np.tile(inputs["gyro"], (NUM_LEGS, 1))
-        pitch_rate = dq[:, 1] + dq[:, 2]
-        w_B[:, 0] += dq[:, 0]
-        w_B[:, 1] += pitch_rate * np.cos(q[:, 0])
-        w_B[:, 2] += pitch_rate * np.sin(q[:, 0])
-        w_W = w_B @ R_WB.T
-        return self._foot_radius * np.stack([w_W[:, 1], -w_W[:, 0], np.zeros(NUM_LEGS)], axis=1)
 
     # ----- outputs --------------------------------------------------------------------------
 
