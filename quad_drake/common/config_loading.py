@@ -10,7 +10,6 @@ variant of the union.
 
 import dataclasses
 import io
-import math
 import types
 import typing
 
@@ -20,15 +19,6 @@ from pydrake.common.yaml import yaml_load_typed
 
 class ConfigError(ValueError):
     """Bad configuration input; the message names the key."""
-
-
-def require_non_negative(params, prefix: str, keys) -> None:
-    """Raises ValueError naming `prefix + key` for the first of params' `keys` that is not
-    a finite number >= 0 (a parameter dataclass's validate)."""
-    for key in keys:
-        value = getattr(params, key)
-        if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-            raise ValueError(f"{prefix}{key}: must be a number >= 0, got {value!r}")
 
 
 def _fields(schema) -> dict:

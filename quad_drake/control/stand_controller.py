@@ -18,6 +18,7 @@ import dataclasses
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
+from quad_drake.common.parameters import parameter, validate_fields
 from quad_drake.common.rates import CONTROL_PERIOD
 from quad_drake.common.timing import timed
 from quad_drake.control import motor_command
@@ -37,16 +38,13 @@ class StandControllerParams:
     height_offset [m]: added to the model's nominal base height.
     kp [N m/rad], kd [N m s/rad]: the joint PD gains sent to the motors."""
 
-    rise_duration: float = 1.0
-    height_offset: float = 0.0
-    kp: float = 60.0
-    kd: float = 2.0
+    rise_duration: float = parameter(1.0, greater_than=0.0, unit="s")
+    height_offset: float = parameter(0.0, unit="m")
+    kp: float = parameter(60.0, minimum=0.0, unit="N m/rad")
+    kd: float = parameter(2.0, minimum=0.0, unit="N m s/rad")
 
-    def validate(self):
-        if self.rise_duration <= 0:
-            raise ValueError("controller.stand.rise_duration: must be > 0")
-        if self.kp < 0 or self.kd < 0:
-            raise ValueError("controller.stand.kp/kd: must be >= 0")
+    def validate(self, prefix: str = "controller.stand."):
+        validate_fields(self, prefix)
 
 
 def _quintic(s):

@@ -23,7 +23,7 @@ import math
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from quad_drake.common.config_loading import require_non_negative
+from quad_drake.common.parameters import parameter, validate_fields
 from quad_drake.common.rates import CONTROL_PERIOD
 from quad_drake.common.rotations import (
     cross,
@@ -75,35 +75,18 @@ class BodyReferenceParams:
     above the highest stance foot's sole (the trunk must stay clear of the tread the front
     feet stand on)."""
 
-    max_acceleration: float = 1.5
-    max_position_error: float = 0.1
-    rise_duration: float = 0.8
-    height_offset: float = 0.0
-    plane_time_constant: float = 0.1
-    plane_max_pitch: float = 0.6
-    plane_max_roll: float = 0.1
-    max_leg_extension: float = 0.0
-    lowest_base_above_feet: float = 0.15
+    max_acceleration: float = parameter(1.5, greater_than=0.0, unit="m/s^2")
+    max_position_error: float = parameter(0.1, minimum=0.0, unit="m")
+    rise_duration: float = parameter(0.8, greater_than=0.0, unit="s")
+    height_offset: float = parameter(0.0, unit="m")
+    plane_time_constant: float = parameter(0.1, minimum=0.0, unit="s")
+    plane_max_pitch: float = parameter(0.6, minimum=0.0, less_than=math.pi / 2, unit="rad")
+    plane_max_roll: float = parameter(0.1, minimum=0.0, less_than=math.pi / 2, unit="rad")
+    max_leg_extension: float = parameter(0.0, minimum=0.0, maximum=1.0)
+    lowest_base_above_feet: float = parameter(0.15, minimum=0.0, unit="m")
 
-    def validate(self):
-        if self.plane_time_constant < 0:
-            raise ValueError("controller.body.plane_time_constant: must be >= 0")
-        if not 0 <= self.plane_max_pitch < math.pi / 2:
-            raise ValueError("controller.body.plane_max_pitch: must be in [0, pi/2) rad")
-        if not 0 <= self.plane_max_roll < math.pi / 2:
-            raise ValueError("controller.body.plane_max_roll: must be in [0, pi/2) rad")
-        require_non_negative(
-            self, "controller.body.", ("max_position_error", "lowest_base_above_feet")
-        )
-        if self.max_acceleration <= 0:
-            raise ValueError("controller.body.max_acceleration: must be > 0")
-        if self.rise_duration <= 0:
-            raise ValueError("controller.body.rise_duration: must be > 0")
-        if not 0 <= self.max_leg_extension <= 1:
-            raise ValueError(
-                "controller.body.max_leg_extension: must be in [0, 1] "
-                "(a fraction of the leg's reach; 0 = off)"
-            )
+    def validate(self, prefix: str = "controller.body."):
+        validate_fields(self, prefix)
 
 
 def mpc_state_from_base_state(base_state, p_BC) -> np.ndarray:

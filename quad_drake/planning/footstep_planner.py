@@ -32,6 +32,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from quad_drake.common.parameters import parameter, validate_fields
 from quad_drake.common.rates import CONTROL_PERIOD
 from quad_drake.common.rotations import roll_pitch_yaw
 from quad_drake.common.timing import timed
@@ -103,28 +104,21 @@ class FootstepPlannerParams:
     and each hind one this far ahead, along the body (a shorter stance spans fewer treads).
     """
 
-    velocity_gain: float = 0.03
-    max_step_fraction: float = 0.35
+    velocity_gain: float = parameter(0.03, minimum=0.0, unit="s")
+    max_step_fraction: float = parameter(0.35, greater_than=0.0, maximum=1.0)
     foothold_height: str = "stance_mean"
     follow_the_leader: bool = False
-    step_lift_fraction_at_riser: float = 0.2
-    blocked_distance: float = 0.0
-    longitudinal_inset: float = 0.0
+    step_lift_fraction_at_riser: float = parameter(0.2, minimum=0.0, less_than=0.5)
+    blocked_distance: float = parameter(0.0, minimum=0.0, unit="m")
+    longitudinal_inset: float = parameter(0.0, minimum=0.0, less_than=0.15, unit="m")
 
-    def validate(self):
-        if not 0 < self.max_step_fraction <= 1:
-            raise ValueError("controller.footstep.max_step_fraction: must be in (0, 1]")
+    def validate(self, prefix: str = "controller.footstep."):
+        validate_fields(self, prefix)
         if self.foothold_height not in FOOTHOLD_HEIGHTS:
             raise ValueError(
-                f"controller.footstep.foothold_height: unknown {self.foothold_height!r} "
+                f"{prefix}foothold_height: unknown {self.foothold_height!r} "
                 f"(choose one of {', '.join(FOOTHOLD_HEIGHTS)})"
             )
-        if not 0 <= self.step_lift_fraction_at_riser < 0.5:
-            raise ValueError("controller.footstep.step_lift_fraction_at_riser: must be in [0, 0.5)")
-        if not self.blocked_distance >= 0:
-            raise ValueError("controller.footstep.blocked_distance: must be >= 0 m")
-        if not 0 <= self.longitudinal_inset < 0.15:
-            raise ValueError("controller.footstep.longitudinal_inset: must be in [0, 0.15) m")
 
 
 class FootstepPlanner(LeafSystem):

@@ -11,8 +11,9 @@ they were identified on the paper's robot and controller, so re-identify them fo
 """
 
 import dataclasses
-import math
 from typing import NamedTuple
+
+from quad_drake.common.parameters import parameter, validate_fields
 
 # Paper section 3.3, A1 values: pitch [rad] = K_VX [rad s/m] * vx_d [m/s] + K_OX [rad], ...
 PAPER_K_VX = 0.072
@@ -49,28 +50,14 @@ class PitchRollHeuristics:
     [rad], desired velocity in the yaw frame, Drake RollPitchYaw signs. Defaults: the
     paper's A1 values."""
 
-    k_vx: float = PAPER_K_VX
-    k_ox: float = PAPER_K_OX
-    k_vy: float = PAPER_K_VY
-    k_oy: float = PAPER_K_OY
+    # (Bounds well past any identified value: a larger one is degrees, not radians.)
+    k_vx: float = parameter(PAPER_K_VX, minimum=-1.0, maximum=1.0, unit="rad s/m")
+    k_ox: float = parameter(PAPER_K_OX, minimum=-0.35, maximum=0.35, unit="rad")
+    k_vy: float = parameter(PAPER_K_VY, minimum=-1.0, maximum=1.0, unit="rad s/m")
+    k_oy: float = parameter(PAPER_K_OY, minimum=-0.35, maximum=0.35, unit="rad")
 
     def validate(self, prefix: str = "controller.heuristics"):
-        limits = {
-            "k_vx": (1.0, "rad s/m"),
-            "k_vy": (1.0, "rad s/m"),
-            "k_ox": (0.35, "rad"),
-            "k_oy": (0.35, "rad"),
-        }
-        for key, (limit, unit) in limits.items():
-            value = getattr(self, key)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ValueError(f"{prefix}.{key}: must be a number, got {value!r}")
-            if not math.isfinite(value):
-                raise ValueError(f"{prefix}.{key}: must be finite, got {value!r}")
-            if abs(value) > limit:
-                raise ValueError(
-                    f"{prefix}.{key}: |{value}| exceeds {limit} {unit} (radians, not degrees?)"
-                )
+        validate_fields(self, prefix + ".")
 
     def offsets(self, v_desired_Y) -> PitchRoll:
         """(pitch offset, roll offset) [rad] for the desired velocity in the yaw frame."""

@@ -30,18 +30,20 @@ import math
 
 import numpy as np
 
+from quad_drake.common.parameters import parameter, validate_fields
+
 
 @dataclasses.dataclass
 class TerrainMapParams:
     """size [m]: the map window's side; resolution [m]: a cell's side (YAML key
     controller.terrain_map)."""
 
-    size: float = 2.0
-    resolution: float = 0.02
+    size: float = parameter(2.0, greater_than=0.0, unit="m")
+    resolution: float = parameter(0.02, greater_than=0.0, unit="m")
 
-    def validate(self):
-        prefix = "controller.terrain_map."
-        if not 0 < self.resolution < self.size:
+    def validate(self, prefix: str = "controller.terrain_map."):
+        validate_fields(self, prefix)
+        if not self.resolution < self.size:
             raise ValueError(f"{prefix}resolution: must be in (0, size), got {self.resolution}")
         if self.size / self.resolution > 400:
             raise ValueError(
