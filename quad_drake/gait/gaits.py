@@ -9,8 +9,8 @@ through its own cycle: in stance while u_i < stance_fraction_i, then in swing un
 to 0, the touchdown of its next stance. Stance comes first, as in MIT's OffsetDurationGait.
 Every per-leg array in this package is ordered FR, FL, RR, RL.
 
-`leg_schedule` is that rule, vectorised over phases; the gait scheduler (gait_scheduler.py)
-and its horizon prediction both use it, so they cannot disagree. `early_contact_segment` is
+`leg_schedule` is that rule, vectorised over phases; the gait schedule (schedule.py)
+and its horizon prediction (horizon.py) both use it, so they cannot disagree. `early_contact_segment` is
 the paper's eq. 9: the stance segment of a leg that touches down before its scheduled
 touchdown.
 """
