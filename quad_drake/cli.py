@@ -13,14 +13,20 @@ from pathlib import Path
 from quad_drake.common.config_loading import ConfigError
 
 
-def add_scenario_arguments(
-    parser: argparse.ArgumentParser, *, default_scenario=None, meshcat_default=False
+def add_scenario_selection(
+    parser: argparse.ArgumentParser,
+    *,
+    default_scenario: str | None = None,
+    scenario_help: str = "name of a scenario in the scenario file",
+    text_example: str = "robot: {name: go1}",
 ):
+    """--scenario, --scenario-file and --scenario-text: which scenario, from which file,
+    with which YAML merged over it."""
     parser.add_argument(
         "--scenario",
         default=default_scenario,
         required=default_scenario is None,
-        help="name of a scenario in the scenario file",
+        help=scenario_help,
     )
     parser.add_argument(
         "--scenario-file",
@@ -31,8 +37,15 @@ def add_scenario_arguments(
     parser.add_argument(
         "--scenario-text",
         default="",
-        help="YAML merged over the named scenario, e.g. 'robot: {name: go1}'",
+        help=f"YAML merged over the named scenario, e.g. '{text_example}'",
     )
+
+
+def add_scenario_arguments(
+    parser: argparse.ArgumentParser, *, default_scenario=None, meshcat_default=False
+):
+    """The run flags of the module docstring."""
+    add_scenario_selection(parser, default_scenario=default_scenario)
     parser.add_argument(
         "--duration",
         type=float,

@@ -305,26 +305,18 @@ def join_negative_lists(argv: list[str]) -> list[str]:
 
 def main(argv: list[str] | None = None) -> int:
     """python apps/identify_heuristics.py (quad-identify-heuristics): 0, or 2 on bad input."""
+    from quad_drake.cli import add_scenario_selection
+
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    parser.add_argument(
-        "--scenario",
-        default="trot_flat",
-        help="scenario whose robot and controller are identified (its "
-        "command is replaced; default trot_flat)",
-    )
-    parser.add_argument(
-        "--scenario-file",
-        type=Path,
-        default=None,
-        help="YAML file of named scenarios (default: apps/scenarios.yaml)",
-    )
-    parser.add_argument(
-        "--scenario-text",
-        default="",
-        help="YAML merged over the scenario, e.g. 'controller: {wbic: false}'",
+    add_scenario_selection(
+        parser,
+        default_scenario="trot_flat",
+        scenario_help="scenario whose robot and controller are identified (its command is "
+        "replaced; default trot_flat)",
+        text_example="controller: {wbic: false}",
     )
     parser.add_argument(
         "--vx",

@@ -262,25 +262,16 @@ def run(
 def main(argv: list[str] | None = None) -> int:
     """python apps/sweep.py (quad-sweep): 0 when every trial ran, 1 when one raised, 2 on
     bad input."""
+    from quad_drake.cli import add_scenario_selection
+
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    parser.add_argument(
-        "--scenario",
-        default="stairs_blind_15cm",
-        help="a !Stairs scenario (default stairs_blind_15cm)",
-    )
-    parser.add_argument(
-        "--scenario-file",
-        type=Path,
-        default=None,
-        help="YAML file of named scenarios (default: apps/scenarios.yaml)",
-    )
-    parser.add_argument(
-        "--scenario-text",
-        default="",
-        help="YAML merged over the scenario, e.g. 'robot: {name: go1}'",
+    add_scenario_selection(
+        parser,
+        default_scenario="stairs_blind_15cm",
+        scenario_help="a !Stairs scenario (default stairs_blind_15cm)",
     )
     parser.add_argument(
         "--step-heights",
