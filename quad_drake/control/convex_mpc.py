@@ -12,6 +12,7 @@ from quad_drake.common.timing import timed
 from quad_drake.control.contact_force_limits import ContactForceLimits
 from quad_drake.control.convex_mpc_problem import ConvexMpcProblem
 from quad_drake.control.mpc_model import FORCE_SIZE, GRAVITY, NUM_LEGS, STATE_SIZE, ConvexMpcParams
+from quad_drake.robot.model import Robot
 
 
 class ConvexMpc(LeafSystem):
@@ -58,7 +59,12 @@ class ConvexMpc(LeafSystem):
     """
 
     def __init__(
-        self, *, robot, params: ConvexMpcParams, force_limits: ContactForceLimits, period: float
+        self,
+        *,
+        robot: Robot,
+        params: ConvexMpcParams,
+        force_limits: ContactForceLimits,
+        period: float,
     ):
         """period [s]: the controller's rate, at which a change of the gait's contact is
         checked for (to re-plan at once)."""

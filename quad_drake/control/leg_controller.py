@@ -28,6 +28,7 @@ from quad_drake.robot.leg_kinematics import (
     inverse_kinematics,
     leg_jacobians_in_base,
 )
+from quad_drake.robot.model import Robot
 
 
 @dataclasses.dataclass
@@ -69,7 +70,9 @@ class LegController(LeafSystem):
     finite holds the previous one.
     """
 
-    def __init__(self, *, robot, params: LegControllerParams, period: float = CONTROL_PERIOD):
+    def __init__(
+        self, *, robot: Robot, params: LegControllerParams, period: float = CONTROL_PERIOD
+    ):
         super().__init__()
         params.validate()
         self.set_name("leg_controller")

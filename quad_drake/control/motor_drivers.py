@@ -7,6 +7,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from quad_drake.common.timing import timed
 from quad_drake.control import motor_command
+from quad_drake.robot.model import Robot
 
 
 @dataclasses.dataclass
@@ -39,7 +40,7 @@ class MotorDrivers(LeafSystem):
     order. The saturation count is in the `saturated` output (per joint, 0/1).
     """
 
-    def __init__(self, *, robot, index_maps, config: MotorDriverConfig):
+    def __init__(self, *, robot: Robot, index_maps, config: MotorDriverConfig):
         super().__init__()
         self.set_name("motor_drivers")
         self._index_maps = index_maps

@@ -28,6 +28,7 @@ from quad_drake.robot.leg_kinematics import (
     inverse_kinematics,
     leg_jacobians_in_base,
 )
+from quad_drake.robot.model import Robot
 
 GRAVITY = 9.81
 
@@ -69,7 +70,9 @@ class StandController(LeafSystem):
     `period`.
     """
 
-    def __init__(self, *, robot, params: StandControllerParams, period: float = CONTROL_PERIOD):
+    def __init__(
+        self, *, robot: Robot, params: StandControllerParams, period: float = CONTROL_PERIOD
+    ):
         super().__init__()
         self._period = period
         self.set_name("stand_controller")

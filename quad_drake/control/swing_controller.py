@@ -32,6 +32,7 @@ from quad_drake.common.rates import CONTROL_PERIOD
 from quad_drake.common.timing import timed
 from quad_drake.control.swing_trajectory import latch_liftoff, reach_down, swing_reference
 from quad_drake.control.wbic.dynamics import RobotDynamics
+from quad_drake.robot.model import Robot
 
 REACHING = 2.0
 """Swing start progress that marks a leg reaching down for a late contact."""
@@ -226,7 +227,7 @@ class SwingController(LeafSystem):
     updated every period and at initialization (a tick with a non-finite input keeps them).
     """
 
-    def __init__(self, *, robot, params: SwingParams, period: float = CONTROL_PERIOD):
+    def __init__(self, *, robot: Robot, params: SwingParams, period: float = CONTROL_PERIOD):
         super().__init__()
         params.validate()
         self.set_name("swing_controller")

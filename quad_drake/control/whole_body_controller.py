@@ -32,6 +32,7 @@ from quad_drake.control.wbic.dynamics import RobotDynamics
 from quad_drake.control.wbic.hierarchy import prioritized_commands
 from quad_drake.control.wbic.qp import ReactionForceQp
 from quad_drake.control.wbic.tasks import body_orientation_task, body_position_task, foot_task
+from quad_drake.robot.model import Robot
 
 BODY_REFERENCE_SIZE = 12
 """[roll, pitch, yaw, p_WC (3), w_WB in W (3), v_WC in W (3)] (planning/body_reference.py)."""
@@ -178,7 +179,7 @@ class WholeBodyController(LeafSystem):
     def __init__(
         self,
         *,
-        robot,
+        robot: Robot,
         params: WholeBodyControllerParams,
         force_limits: ContactForceLimits,
         period: float = CONTROL_PERIOD,

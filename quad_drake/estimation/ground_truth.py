@@ -12,6 +12,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from quad_drake.estimation.kalman_step import NUM_LEGS, STATE_SIZE
 from quad_drake.estimation.linear_kalman_filter import BASE_STATE_SIZE
 from quad_drake.robot.index_maps import IndexMaps
+from quad_drake.robot.model import Robot
 
 
 class GroundTruthEstimator(LeafSystem):
@@ -35,7 +36,7 @@ class GroundTruthEstimator(LeafSystem):
     The outputs follow the input directly (no sampling, no delay); for ablations only.
     """
 
-    def __init__(self, *, plant, model_instance, robot):
+    def __init__(self, *, plant, model_instance, robot: Robot):
         super().__init__()
         self.set_name("state_estimator_ground_truth")
         self._plant = plant

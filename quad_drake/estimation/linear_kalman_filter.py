@@ -63,6 +63,7 @@ from quad_drake.common.rotations import rotation_from_quaternion
 from quad_drake.common.timing import timed
 from quad_drake.estimation.kalman_step import NUM_LEGS, STATE_SIZE, filter_step, make_model
 from quad_drake.robot.leg_kinematics import foot_positions_in_base, leg_jacobians_in_base
+from quad_drake.robot.model import Robot
 
 BASE_STATE_SIZE = 13
 """base_state layout: quaternion wxyz (4), p_WB (3), w_WB in W (3), v_WB in W (3), i.e.
@@ -166,7 +167,7 @@ class LinearKalmanFilter(LeafSystem):
     def __init__(
         self,
         *,
-        robot,
+        robot: Robot,
         params: LinearKalmanFilterParams,
         start: StartOnMap | None = None,
         rolling_feet: bool = True,

@@ -28,6 +28,7 @@ from pydrake.systems.framework import LeafSystem
 
 from quad_drake.common.rates import CONTROL_PERIOD
 from quad_drake.common.timing import timed
+from quad_drake.robot.model import Robot
 
 NUM_LEGS = 4
 
@@ -70,7 +71,7 @@ class MassEstimator(LeafSystem):
     def __init__(
         self,
         *,
-        robot,
+        robot: Robot,
         params: MassEstimatorParams,
         start_time: float,
         period: float = CONTROL_PERIOD,

@@ -39,6 +39,7 @@ from quad_drake.planning.walking_plane import (
     update_contact_points,
     walking_plane_reference,
 )
+from quad_drake.robot.model import Robot
 
 MAX_YAW_ACCELERATION = 4.0
 """[rad/s^2] The limit on the commanded yaw rate's change."""
@@ -148,7 +149,7 @@ class BodyReference(LeafSystem):
     def __init__(
         self,
         *,
-        robot,
+        robot: Robot,
         params: BodyReferenceParams,
         horizon_steps: int,
         mpc_dt: float,

@@ -44,6 +44,7 @@ from quad_drake.planning.footholds import (
     raibert_footholds,
     riser_distance,
 )
+from quad_drake.robot.model import Robot
 from quad_drake.terrain.terrain_map import ElevationMap, TerrainMapParams
 
 # Blind foothold heights: the mean height of the stance feet (MIT's flat-ground
@@ -156,7 +157,7 @@ class FootstepPlanner(LeafSystem):
     def __init__(
         self,
         *,
-        robot,
+        robot: Robot,
         params: FootstepPlannerParams,
         terrain_map: bool = False,
         period: float = CONTROL_PERIOD,

@@ -11,6 +11,8 @@ import numpy as np
 from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RotationMatrix
 
+from quad_drake.robot.model import Robot
+
 
 class IndexMaps:
     """Index arrays for one robot instance in one plant.
@@ -22,7 +24,7 @@ class IndexMaps:
         (the plant's actuation and desired-state ports use actuator order).
     """
 
-    def __init__(self, *, robot, plant, model_instance):
+    def __init__(self, *, robot: Robot, plant, model_instance):
         model = robot.pinocchio_model
         joints = [plant.GetJointByName(name, model_instance) for name in robot.joint_names]
         self.drake_q_joints = np.array([joint.position_start() for joint in joints])

@@ -13,6 +13,7 @@ from pydrake.multibody.plant import ContactResults
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from quad_drake.common.timing import timed
+from quad_drake.robot.model import Robot
 
 
 @dataclasses.dataclass
@@ -39,7 +40,7 @@ class FootForceSensors(LeafSystem):
         - foot_forces
     """
 
-    def __init__(self, *, plant, model_instance, robot, params: FootForceParams):
+    def __init__(self, *, plant, model_instance, robot: Robot, params: FootForceParams):
         super().__init__()
         self.set_name("foot_force_sensors")
         self._params = params

@@ -13,6 +13,7 @@ import numpy as np
 import pinocchio
 
 from quad_drake.common.rotations import rotation_from_quaternion
+from quad_drake.robot.model import Robot
 
 _LOCAL_WORLD_ALIGNED = pinocchio.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -48,7 +49,7 @@ class RobotDynamics:
     """Pinocchio's model of the robot (read from the URDF) and its scratch data (not state:
     every call recomputes from its arguments)."""
 
-    def __init__(self, robot):
+    def __init__(self, robot: Robot):
         model = robot.pinocchio_model
         self.model = model
         self._data = model.createData()
