@@ -12,16 +12,12 @@ import unittest
 import numpy as np
 from numpy.testing import assert_allclose, assert_array_equal
 from pydrake.math import RollPitchYaw, RotationMatrix
-from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.multibody.tree import JacobianWrtVariable
-from pydrake.systems.framework import DiagramBuilder
 
 from quad_drake.control import motor_command
 from quad_drake.control.leg_controller import LegController, LegControllerParams
-from quad_drake.robot.drake_plant import add_robot_to_plant
-from quad_drake.robot.index_maps import IndexMaps
 from quad_drake.robot.leg_kinematics import foot_positions_in_base
-from quad_drake.robot.model import Robot, RobotConfig
+from tests.a1_plant import a1_plant
 
 INPUT_SIZES = {
     "base_state": 13,
@@ -37,17 +33,9 @@ STANCE = np.array([1.0, 0.0, 0.0, 1.0])  # FR and RR in stance, FL and RL in swi
 class TestLegController(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        cls.robot = Robot(RobotConfig("a1"))
-        cls.plant, scene_graph = AddMultibodyPlant(
-            MultibodyPlantConfig(time_step=0.0), DiagramBuilder()
-        )
-        cls.instance = add_robot_to_plant(cls.plant, scene_graph, cls.robot, friction=0.8)
-        cls.plant.Finalize()
-        cls.maps = IndexMaps(robot=cls.robot, plant=cls.plant, model_instance=cls.instance)
-        cls.plant_context = cls.plant.CreateDefaultContext()
-        cls.feet = [
-            cls.plant.GetFrameByName(name, cls.instance) for name in cls.robot.foot_frame_names
-        ]
+        fixture = a1_plant()
+        cls.robot, cls.plant, cls.instance = fixture.robot, fixture.plant, fixture.instance
+        cls.maps, cls.plant_context, cls.feet = fixture.maps, fixture.plant_context, fixture.feet
 
     def inputs(self):
         """A moving, tilted robot with its joints off nominal (no input at rest or

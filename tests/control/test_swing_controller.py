@@ -11,11 +11,8 @@ import unittest
 
 import numpy as np
 from numpy.testing import assert_allclose, assert_array_equal, assert_array_less
-from pydrake.math import RollPitchYaw
-from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
 
 from quad_drake.common.config_loading import load_typed
 from quad_drake.control.swing_controller import (
@@ -27,9 +24,7 @@ from quad_drake.control.swing_controller import (
     plan_swing,
 )
 from quad_drake.control.swing_trajectory import reach_down, swing_reference
-from quad_drake.robot.drake_plant import add_robot_to_plant
-from quad_drake.robot.index_maps import IndexMaps
-from quad_drake.robot.model import Robot, RobotConfig
+from tests.a1_plant import a1_plant, random_base_state
 
 INPUT_SIZES = {
     "base_state": 13,
@@ -60,17 +55,9 @@ class Inputs:
 class TestSwingController(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        cls.robot = Robot(RobotConfig("a1"))
-        cls.plant, scene_graph = AddMultibodyPlant(
-            MultibodyPlantConfig(time_step=0.0), DiagramBuilder()
-        )
-        cls.instance = add_robot_to_plant(cls.plant, scene_graph, cls.robot, friction=0.8)
-        cls.plant.Finalize()
-        cls.maps = IndexMaps(robot=cls.robot, plant=cls.plant, model_instance=cls.instance)
-        cls.plant_context = cls.plant.CreateDefaultContext()
-        cls.feet = [
-            cls.plant.GetFrameByName(name, cls.instance) for name in cls.robot.foot_frame_names
-        ]
+        fixture = a1_plant()
+        cls.robot, cls.plant, cls.instance = fixture.robot, fixture.plant, fixture.instance
+        cls.maps, cls.plant_context, cls.feet = fixture.maps, fixture.plant_context, fixture.feet
 
     # ----- helpers -------------------------------------------------------------------------
 
@@ -162,18 +149,7 @@ class TestSwingController(unittest.TestCase):
         """Random attitude (within 0.3 rad), position, velocities, joints near nominal, a
         random contact pattern, swing phases and footholds near the feet."""
         robot = self.robot
-        base = np.concatenate(
-            [
-                RollPitchYaw(rng.uniform(-0.3, 0.3, size=3)).ToQuaternion().wxyz(),
-                [
-                    rng.uniform(-0.5, 0.5),
-                    rng.uniform(-0.5, 0.5),
-                    robot.nominal_base_height + rng.uniform(-0.03, 0.03),
-                ],
-                rng.normal(scale=0.5, size=3),
-                rng.normal(scale=0.3, size=3),
-            ]
-        )
+        base = random_base_state(rng, robot)
         inputs = Inputs(
             base_state=base,
             joint_positions=robot.nominal_joint_positions + rng.uniform(-0.25, 0.25, 12),

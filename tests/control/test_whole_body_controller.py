@@ -18,10 +18,8 @@ import numpy as np
 from numpy.testing import assert_allclose, assert_array_equal
 from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RollPitchYaw, RotationMatrix
-from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
 
 from quad_drake.common.config_loading import load_typed
 from quad_drake.control import motor_command
@@ -30,10 +28,9 @@ from quad_drake.control.controller_config import ControllerConfig
 from quad_drake.control.swing_controller import SwingController, SwingParams
 from quad_drake.control.swing_trajectory import swing_reference
 from quad_drake.control.whole_body_controller import WholeBodyController, WholeBodyControllerParams
-from quad_drake.robot.drake_plant import add_robot_to_plant
-from quad_drake.robot.index_maps import IndexMaps
 from quad_drake.robot.leg_kinematics import foot_positions_in_base
 from quad_drake.robot.model import Robot, RobotConfig
+from tests.a1_plant import a1_plant, random_base_state
 from tests.mirror import MIRROR_STATE, MIRROR_VECTOR, MIRRORED_LEGS, mirror_joints, mirror_legs
 
 GRAVITY = 9.81
@@ -80,17 +77,10 @@ class Inputs:
 class TestWholeBodyController(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        cls.robot = Robot(RobotConfig("a1"))
+        fixture = a1_plant()
+        cls.robot, cls.plant, cls.instance = fixture.robot, fixture.plant, fixture.instance
+        cls.maps, cls.plant_context, cls.feet = fixture.maps, fixture.plant_context, fixture.feet
         cls.weight = cls.robot.mass * GRAVITY
-        config = MultibodyPlantConfig(time_step=0.0)
-        cls.plant, scene_graph = AddMultibodyPlant(config, DiagramBuilder())
-        cls.instance = add_robot_to_plant(cls.plant, scene_graph, cls.robot, friction=0.8)
-        cls.plant.Finalize()
-        cls.maps = IndexMaps(robot=cls.robot, plant=cls.plant, model_instance=cls.instance)
-        cls.plant_context = cls.plant.CreateDefaultContext()
-        cls.feet = [
-            cls.plant.GetFrameByName(name, cls.instance) for name in cls.robot.foot_frame_names
-        ]
         cls.swing = SwingController(robot=cls.robot, params=SwingParams())
 
     # ----- helpers -------------------------------------------------------------------------
@@ -255,19 +245,7 @@ class TestWholeBodyController(unittest.TestCase):
             contact = (rng.uniform(size=4) < 0.6).astype(float)
             if contact.sum() >= min_stance:
                 break
-        rpy = RollPitchYaw(rng.uniform(-0.3, 0.3, size=3))
-        base = np.concatenate(
-            [
-                rpy.ToQuaternion().wxyz(),
-                [
-                    rng.uniform(-0.5, 0.5),
-                    rng.uniform(-0.5, 0.5),
-                    robot.nominal_base_height + rng.uniform(-0.03, 0.03),
-                ],
-                rng.normal(scale=0.5, size=3),
-                rng.normal(scale=0.3, size=3),
-            ]
-        )
+        base = random_base_state(rng, robot)
         inputs = Inputs(
             base_state=base,
             joint_positions=robot.nominal_joint_positions + rng.uniform(-0.25, 0.25, 12),
