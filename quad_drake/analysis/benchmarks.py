@@ -221,6 +221,57 @@ def wbic_compare(sim_seconds: float, repeats: int, scenario_name: str) -> dict:
     return results
 
 
+PARTS = {
+    "wbic_dynamics": "whole_body_controller",
+    "wbic_tasks": "whole_body_controller",
+    "wbic_qp": "whole_body_controller",
+}
+"""Timed names that are parts of another's callback (their time is inside their parent's)."""
+
+
+def cpu_profile(sim_seconds: float, scenario_name: str) -> dict:
+    """The CPU time of a closed-loop run of the scenario's Diagram over sim_seconds [s], by
+    system (each timed callback's CPU time) and the rest (Drake's plant, events and
+    bindings, and the Python around them): {cpu_s, wall_s, cpu_s_per_sim_s, systems: {name:
+    {cpu_s, share, count, median_ms, part_of}}, rest_share}."""
+    import time
+
+    from quad_drake.common.timing import reset_timing, timing_summary
+    from quad_drake.scenario import load_scenario
+    from quad_drake.simulation.diagram_builder import make_diagram
+    from quad_drake.simulation.runner import prepare_simulator
+
+    scenario = load_scenario(scenario_name=scenario_name)
+    sim = make_diagram(scenario)
+    simulator = prepare_simulator(scenario, sim)
+    simulator.Initialize()
+    reset_timing()
+    cpu_start, wall_start = time.process_time(), time.perf_counter()
+    simulator.AdvanceTo(sim_seconds)
+    cpu = time.process_time() - cpu_start
+    wall = time.perf_counter() - wall_start
+    systems = {}
+    for name, row in timing_summary().items():
+        systems[name] = {
+            "cpu_s": row["cpu_s"],
+            "share": row["cpu_s"] / cpu,
+            "count": row["count"],
+            "median_ms": row["median_ms"],
+            "part_of": PARTS.get(name),
+        }
+    python = sum(row["cpu_s"] for row in systems.values() if row["part_of"] is None)
+    return {
+        "scenario": scenario_name,
+        "sim_seconds": sim_seconds,
+        "cpu_s": cpu,
+        "wall_s": wall,
+        "cpu_s_per_sim_s": cpu / sim_seconds,
+        "systems": systems,
+        "rest_share": (cpu - python) / cpu,
+        "peak_rss_mb": peak_rss_mb(),
+    }
+
+
 def _worker(queue, kind, kwargs):
     try:
         result = {
@@ -228,6 +279,7 @@ def _worker(queue, kind, kwargs):
             "loop": closed_loop,
             "mpc": mpc_replay,
             "wbic": wbic_compare,
+            "profile": cpu_profile,
         }[kind](**kwargs)
         queue.put((kind, result, None))
     except Exception as error:  # noqa: BLE001 (reported in the table)
@@ -235,7 +287,7 @@ def _worker(queue, kind, kwargs):
 
 
 def run_isolated(kind: str, **kwargs) -> dict:
-    """The benchmark `kind` (plant, loop, mpc or wbic) with kwargs, run in its own 'spawn'
+    """The benchmark `kind` (plant, loop, mpc, wbic or profile) with kwargs, run in its own 'spawn'
     process so that its peak memory is its own; raises RuntimeError when it failed."""
     context = multiprocessing.get_context("spawn")
     queue = context.Queue()

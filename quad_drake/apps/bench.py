@@ -1,7 +1,7 @@
 """Benchmarks: medians over repeats, and ratios to a baseline measured in the same run.
 
-    python apps/bench.py [plant|mpc|wbic|loop|map|all] [--repeats N] [--sim-seconds S]
-                         [--json PATH]
+    python apps/bench.py [plant|mpc|wbic|loop|map|all|profile] [--repeats N]
+                         [--sim-seconds S] [--loop-scenario NAME] [--json PATH]
 
 plant: the plant-only real-time factor -- the A1 standing on the stairs terrain, 1 ms, point
     contact, held by Drake's implicit actuator PD towards a constant posture, no Python
@@ -17,6 +17,9 @@ wbic: the loop scenario with WBIC and with the J^T f leg controller: body orient
     terms + QP, and the whole tick), and each one's real-time factor over plant-only.
 loop: the closed-loop real-time factor of a scenario's whole Diagram (default trot_flat),
     reported as a ratio to `plant` from the same run.
+profile: where the closed loop's CPU time goes (--loop-scenario, --sim-seconds): each
+    system's share of the run's CPU time, and the rest (Drake's plant and events, the
+    bindings and the Python around them); not part of `all`.
 
 Each benchmark runs in its own process (so peak memory is its own); the table and the JSON
 give {name: {median_ms, p99_ms, count, ...}} and loop: {realtime_factor,
@@ -37,7 +40,10 @@ def main(argv: list[str] | None = None) -> int:
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument(
-        "which", nargs="?", default="all", choices=["plant", "mpc", "wbic", "loop", "map", "all"]
+        "which",
+        nargs="?",
+        default="all",
+        choices=["plant", "mpc", "wbic", "loop", "map", "all", "profile"],
     )
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--sim-seconds", type=float, default=3.0)
@@ -47,6 +53,11 @@ def main(argv: list[str] | None = None) -> int:
     if args.repeats < 1 or args.sim_seconds <= 0:
         print("error: --repeats must be >= 1 and --sim-seconds > 0", file=sys.stderr)
         return 2
+    if args.which == "profile":
+        return _print_profile(
+            run_isolated("profile", sim_seconds=args.sim_seconds, scenario_name=args.loop_scenario),
+            args.json,
+        )
     results = {}
     # The baseline is always measured, so every ratio divides by this run's number.
     results["plant"] = run_isolated("plant", sim_seconds=args.sim_seconds, repeats=args.repeats)
@@ -119,4 +130,28 @@ def main(argv: list[str] | None = None) -> int:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(results, indent=2) + "\n")
         print(f"wrote {args.json}")
+    return 0
+
+
+def _print_profile(profile: dict, json_path: Path | None) -> int:
+    """Prints the CPU profile as a table, largest share first; writes it as JSON if asked."""
+    print(
+        f"closed loop '{profile['scenario']}', {profile['sim_seconds']:g} s simulated: "
+        f"{profile['cpu_s']:.2f} s CPU ({profile['cpu_s_per_sim_s']:.3f} s per simulated "
+        f"second), {profile['wall_s']:.2f} s wall"
+    )
+    print(f"{'part':<28} {'CPU s':>7} {'share':>6} {'calls':>7} {'median ms':>9}")
+    rows = sorted(profile["systems"].items(), key=lambda item: -item[1]["cpu_s"])
+    for name, row in rows:
+        label = name if row["part_of"] is None else f"  ({row['part_of']}) {name}"
+        print(
+            f"{label:<28} {row['cpu_s']:>7.3f} {100 * row['share']:>5.1f}% "
+            f"{row['count']:>7d} {row['median_ms']:>9.4f}"
+        )
+    rest = profile["rest_share"]
+    print(f"{'Drake and the rest':<28} {rest * profile['cpu_s']:>7.3f} {100 * rest:>5.1f}%")
+    if json_path:
+        json_path.parent.mkdir(parents=True, exist_ok=True)
+        json_path.write_text(json.dumps(profile, indent=2) + "\n")
+        print(f"wrote {json_path}")
     return 0

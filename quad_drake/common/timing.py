@@ -1,4 +1,4 @@
-"""Wall-clock timing of LeafSystem callbacks, reported per system name.
+"""Wall-clock and CPU timing of LeafSystem callbacks, reported per system name.
 
 Every project LeafSystem wraps its callbacks with `timed(name)`; the report's `timing`
 section and apps/bench.py read `timing_summary()`. This is instrumentation of the process
@@ -12,21 +12,24 @@ import time
 import numpy as np
 
 _SAMPLES = collections.defaultdict(list)
+_CPU_SECONDS = collections.defaultdict(float)
 
 
 def timed(name: str):
-    """Decorator recording each call's duration under `name`."""
+    """Decorator recording each call's wall duration, and adding its CPU time (this
+    thread's), under `name`."""
 
     def decorate(callback):
         samples = _SAMPLES[name]
 
         @functools.wraps(callback)
         def wrapper(*args, **kwargs):
-            start = time.perf_counter()
+            start, cpu_start = time.perf_counter(), time.thread_time()
             try:
                 return callback(*args, **kwargs)
             finally:
                 samples.append(time.perf_counter() - start)
+                _CPU_SECONDS[name] += time.thread_time() - cpu_start
 
         return wrapper
 
@@ -36,10 +39,12 @@ def timed(name: str):
 def reset_timing():
     for samples in _SAMPLES.values():
         samples.clear()
+    _CPU_SECONDS.clear()
 
 
 def timing_summary() -> dict:
-    """{name: {count, median_ms, p99_ms, total_s}} for every name with samples."""
+    """{name: {count, median_ms, p99_ms, total_s, cpu_s}} for every name with samples
+    (total_s wall, cpu_s this thread's CPU time)."""
     summary = {}
     for name, samples in sorted(_SAMPLES.items()):
         if not samples:
@@ -50,5 +55,6 @@ def timing_summary() -> dict:
             "median_ms": float(np.median(values) * 1e3),
             "p99_ms": float(np.percentile(values, 99) * 1e3),
             "total_s": float(values.sum()),
+            "cpu_s": float(_CPU_SECONDS[name]),
         }
     return summary

@@ -30,7 +30,8 @@ Keys and what they measure:
   cells where the terrain is locally flat (the same height MAP_EDGE_CLEARANCE_M to either
   side: a cell at a riser holds its face too). The map lives in the estimate's frame, so
   this includes the estimator's drift, as the footholds see it.
-- timing: {system: {count, median_ms, p99_ms, total_s}} for every timed callback, plus
+- timing: {system: {count, median_ms, p99_ms, total_s, cpu_s}} for every timed callback (wall
+  times; cpu_s its CPU time), plus
   `simulator` (wall time of the whole step loop).
 """
 
