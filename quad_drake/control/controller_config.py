@@ -5,6 +5,7 @@ import copy
 import dataclasses
 from pathlib import Path
 
+from quad_drake.common.config_loading import load_typed
 from quad_drake.common.parameters import parameter, validate_fields
 from quad_drake.common.rates import CONTROL_PERIOD
 from quad_drake.control.contact_force_limits import ContactForceLimits
@@ -154,8 +155,6 @@ class ControllerConfig:
         control/baseline.yaml laid over it (whatever the other keys say)."""
         if not self.baseline:
             return self
-        from quad_drake.common.config_loading import load_typed
-
         return load_typed(
             schema=ControllerConfig,
             data=BASELINE_FILE.read_text(),

@@ -95,10 +95,6 @@ class ContactDetector(LeafSystem):
         self.contact_output = self.DeclareStateOutputPort("contact", self._contact_index)
         self.contact_force_output = self.DeclareStateOutputPort("contact_force", self._force_index)
 
-    @property
-    def params(self) -> ContactDetectorParams:
-        return self._params
-
     def _calc_initialize(self, context, discrete_state):
         force = np.asarray(self.foot_forces_input.Eval(context), dtype=float)
         discrete_state.get_mutable_vector(self._force_index).SetFromVector(force)

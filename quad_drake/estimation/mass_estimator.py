@@ -26,6 +26,7 @@ import dataclasses
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
+from quad_drake.common.parameters import validate_fields
 from quad_drake.common.rates import CONTROL_PERIOD
 from quad_drake.common.timing import timed
 from quad_drake.robot.model import Robot
@@ -46,8 +47,8 @@ class MassEstimatorParams:
 
     enabled: bool = False
 
-    def validate(self):
-        pass
+    def validate(self, prefix: str = "controller.mass."):
+        validate_fields(self, prefix)
 
 
 class MassEstimator(LeafSystem):
