@@ -11,7 +11,8 @@ import dataclasses
 
 import numpy as np
 
-from quad_drake.common.rotations import cross_rows
+from quad_drake.common.compiled import kernel
+from quad_drake.robot.leg_kinematics import leg_kinematics
 
 GRAVITY = 9.81
 NUM_LEGS = 4
@@ -23,8 +24,9 @@ HIGH_SUSPICION_FACTOR = 1000.0
 measurements and of its foot's process noise (in swing the foot is free, its measurements
 effectively ignored; the Cheetah's)."""
 
-_GRAVITY_W = np.array([0.0, 0.0, -GRAVITY])
-_DIAGONAL = np.diag_indices(STATE_SIZE)
+INPUT_SIZE = 47
+"""filter_step's inputs: R_WB (9, row-major), accel (3), gyro (3), q, dq (12), contact,
+progress (4)."""
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -50,6 +52,23 @@ class KalmanModel:
     trust_window: float
     foot_radius: float
     rolling_feet: bool
+
+    @property
+    def constants(self) -> np.ndarray:
+        """The scalars as filter_step takes them: [period, Q_foot, R_position, R_velocity,
+        R_height, trust_window, foot_radius, rolling_feet (0/1)]."""
+        return np.array(
+            [
+                self.period,
+                self.Q_foot,
+                self.R_position,
+                self.R_velocity,
+                self.R_height,
+                self.trust_window,
+                self.foot_radius,
+                float(self.rolling_feet),
+            ]
+        )
 
 
 def make_model(params, period: float, *, foot_radius: float, rolling_feet: bool) -> KalmanModel:
@@ -89,97 +108,176 @@ def make_model(params, period: float, *, foot_radius: float, rolling_feet: bool)
     )
 
 
-def stance_trust(contact, stance_progress, trust_window: float) -> np.ndarray:
-    """Per-leg trust in [0, 1]: 0 in swing, ramping in and out over trust_window of stance."""
-    stance = np.asarray(contact, dtype=float) >= 0.5
-    progress = np.clip(np.asarray(stance_progress, dtype=float), 0.0, 1.0)
-    if trust_window > 0:
-        ramp = np.minimum(np.minimum(progress, 1.0 - progress) / trust_window, 1.0)
-    else:
-        ramp = np.ones(NUM_LEGS)
-    return np.where(stance, ramp, 0.0)
+@kernel
+def filter_step(A, B, H, Q_base, constants, x, P, heights, previous_contact, inputs, p_BF, J):
+    """One predict + correct: (ok, x, P, touchdown heights, contact as 0/1), ok false when
+    the result is not finite.
 
-
-def rolling_velocity(R_WB, q, dq, gyro, foot_radius: float) -> np.ndarray:
-    """v_roll (4x3, W) of each foot's centre if it rolls on a level surface: w_calf x r z_W,
-    w_calf = w_B + qdot_hip x_B + (qdot_thigh + qdot_calf) R_x(q_hip) y_B (q, dq: the 12
-    joint positions and velocities, gyro: w_WB in B)."""
-    q = q.reshape(NUM_LEGS, 3)
-    dq = dq.reshape(NUM_LEGS, 3)
-    w_B = np.tile(gyro, (NUM_LEGS, 1))
-    pitch_rate = dq[:, 1] + dq[:, 2]
-    w_B[:, 0] += dq[:, 0]
-    w_B[:, 1] += pitch_rate * np.cos(q[:, 0])
-    w_B[:, 2] += pitch_rate * np.sin(q[:, 0])
-    w_W = w_B @ R_WB.T
-    return foot_radius * np.stack([w_W[:, 1], -w_W[:, 0], np.zeros(NUM_LEGS)], axis=1)
-
-
-def filter_step(model: KalmanModel, x, P, heights, previous_contact, inputs, p_BF, jacobians):
-    """One predict + correct; returns (x, P, touchdown heights, contact) or None when the
-    result is not finite.
-
-    x (18), P (18 x 18): the estimate and its covariance after the last step. heights (4):
-    each foot's touchdown height; previous_contact (bool, 4): the last step's contact.
-    inputs: the filter's inputs, a dict of R_WB (3 x 3), accel (3), gyro (3), q, dq (12),
-    contact, progress (4) (LinearKalmanFilter._read_inputs). p_BF (4 x 3), jacobians
-    (4 x 3 x 3): each foot's position in B and its leg's Jacobian at q."""
-    R_WB = inputs["R_WB"]
+    A, B, H, Q_base: KalmanModel's; constants: KalmanModel.constants. x (18), P (18 x 18):
+    the estimate and its covariance after the last step. heights (4): each foot's
+    touchdown height; previous_contact (4, 0/1): the last step's contact. inputs
+    (INPUT_SIZE): the filter's inputs at this step, R_WB (3 x 3 row-major), accel (3),
+    gyro (3), q, dq (12), contact, progress (4). p_BF (4 x 3), J (4 x 3 x 3): each foot's
+    position in B and its leg's Jacobian at q."""
+    period, Q_foot, R_position, R_velocity, R_height = constants[0:5]
+    trust_window, foot_radius, rolling_feet = constants[5], constants[6], constants[7]
+    R_WB = inputs[0:9].copy().reshape(3, 3)
+    accel, gyro = inputs[9:12], inputs[12:15]
+    q, dq = inputs[15:27], inputs[27:39]
+    contact, progress = inputs[39:43], inputs[43:47]
+    heights = heights.copy()
 
     # Predict (a trusted foot rolls, the others are held still: their own kinematics
     # moves them).
-    a_W = R_WB @ inputs["accel"] + _GRAVITY_W
-    x = model.A @ x + model.B @ a_W
-    trust = stance_trust(inputs["contact"], inputs["progress"], model.trust_window)
-    if model.rolling_feet:
-        v_roll_W = rolling_velocity(
-            R_WB, inputs["q"], inputs["dq"], inputs["gyro"], model.foot_radius
-        )
-    else:
-        v_roll_W = np.zeros((NUM_LEGS, 3))
-    x[6:18] += (trust[:, None] * v_roll_W).reshape(-1) * model.period
+    a_W = R_WB @ accel
+    a_W[2] -= GRAVITY
+    x = A @ x + B @ a_W
+    trust = np.zeros(NUM_LEGS)
+    for leg in range(NUM_LEGS):
+        if contact[leg] >= 0.5:
+            s = min(max(progress[leg], 0.0), 1.0)
+            trust[leg] = min(min(s, 1.0 - s) / trust_window, 1.0) if trust_window > 0 else 1.0
+    # v_roll (W) of each foot's centre if it rolls on a level surface: w_calf x r z_W,
+    # w_calf = w_B + qdot_hip x_B + (qdot_thigh + qdot_calf) R_x(q_hip) y_B.
+    v_roll_W = np.zeros((NUM_LEGS, 3))
+    if rolling_feet > 0.5:
+        for leg in range(NUM_LEGS):
+            pitch_rate = dq[3 * leg + 1] + dq[3 * leg + 2]
+            w_B = gyro.copy()
+            w_B[0] += dq[3 * leg]
+            w_B[1] += pitch_rate * np.cos(q[3 * leg])
+            w_B[2] += pitch_rate * np.sin(q[3 * leg])
+            w_W = R_WB @ w_B
+            v_roll_W[leg, 0] = foot_radius * w_W[1]
+            v_roll_W[leg, 1] = -foot_radius * w_W[0]
     suspicion = 1.0 + (1.0 - trust) * HIGH_SUSPICION_FACTOR
-    Q = np.concatenate([model.Q_base, np.repeat(model.Q_foot * suspicion, 3)])
-    P = model.A @ P @ model.A.T
-    P[_DIAGONAL] += Q
+    for leg in range(NUM_LEGS):
+        for k in range(3):
+            x[6 + 3 * leg + k] += trust[leg] * v_roll_W[leg, k] * period
+    P = (A @ P) @ A.T
+    for i in range(6):
+        P[i, i] += Q_base[i]
+    for i in range(6, STATE_SIZE):
+        P[i, i] += Q_foot * suspicion[(i - 6) // 3]
 
-    # Measurements.
-    v_rel_B = np.einsum("lij,lj->li", jacobians, inputs["dq"].reshape(NUM_LEGS, 3)) + cross_rows(
-        inputs["gyro"], p_BF
-    )
-    p_rel_W = p_BF @ R_WB.T
-
-    # A foot touching down: latch its height, from the kinematics and the predicted base
-    # height.
-    contact = inputs["contact"] >= 0.5
-    touchdown = contact & ~previous_contact
-    # ... and keep re-latching it while it settles (the trust window): a foot that
-    # sinks or slides into place after the contact flag rose would otherwise leave its
-    # first, too high, reading latched, and every step would add that to the height.
-    settling = contact & (inputs["progress"] < model.trust_window)
-    heights = np.where(touchdown | settling, x[2] + p_rel_W[:, 2], heights)
-    v_base_W = v_roll_W - v_rel_B @ R_WB.T
-    weight = trust[:, None]
-    velocity_measured = (1.0 - weight) * x[3:6] + weight * v_base_W
-    height_measured = (1.0 - trust) * x[8::3] + trust * heights
-    y = np.concatenate([p_rel_W.reshape(-1), velocity_measured.reshape(-1), height_measured])
-    R = np.concatenate(
-        [
-            np.full(12, model.R_position),
-            np.repeat(model.R_velocity * suspicion, 3),
-            model.R_height * suspicion,
-        ]
-    )
+    # Measurements: each foot relative to the base (W), the base velocity a planted foot
+    # implies, and each foot's height.
+    y = np.empty(MEASUREMENT_SIZE)
+    R = np.empty(MEASUREMENT_SIZE)
+    contact_now = np.zeros(NUM_LEGS)
+    for leg in range(NUM_LEGS):
+        p = p_BF[leg]
+        v_rel_B = J[leg] @ dq[3 * leg : 3 * leg + 3]
+        v_rel_B[0] += gyro[1] * p[2] - gyro[2] * p[1]
+        v_rel_B[1] += gyro[2] * p[0] - gyro[0] * p[2]
+        v_rel_B[2] += gyro[0] * p[1] - gyro[1] * p[0]
+        p_rel_W = R_WB @ p
+        v_base_W = v_roll_W[leg] - R_WB @ v_rel_B
+        # A foot touching down latches its height, from the kinematics and the predicted
+        # base height, and keeps re-latching it while it settles (the trust window): a
+        # foot that sinks or slides into place after the contact flag rose would otherwise
+        # leave its first, too high, reading latched, and every step would add that to
+        # the height.
+        if contact[leg] >= 0.5:
+            contact_now[leg] = 1.0
+            if previous_contact[leg] < 0.5 or progress[leg] < trust_window:
+                heights[leg] = x[2] + p_rel_W[2]
+        weight = trust[leg]
+        for k in range(3):
+            y[3 * leg + k] = p_rel_W[k]
+            y[12 + 3 * leg + k] = (1.0 - weight) * x[3 + k] + weight * v_base_W[k]
+            R[3 * leg + k] = R_position
+            R[12 + 3 * leg + k] = R_velocity * suspicion[leg]
+        y[24 + leg] = (1.0 - weight) * x[8 + 3 * leg] + weight * heights[leg]
+        R[24 + leg] = R_height * suspicion[leg]
 
     # Correct.
-    H = model.H
     HP = H @ P
     S = HP @ H.T
-    S[np.diag_indices(MEASUREMENT_SIZE)] += R
+    for i in range(MEASUREMENT_SIZE):
+        S[i, i] += R[i]
     K = np.linalg.solve(S, HP).T
     x = x + K @ (y - H @ x)
     P = P - K @ HP
     P = 0.5 * (P + P.T)
-    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(P))):
-        return None
-    return x, P, heights, contact
+    ok = np.all(np.isfinite(x)) and np.all(np.isfinite(P))
+    return ok, x, P, heights, contact_now
+
+
+FILTER_STATE_SIZE = 358
+"""The filter's state as one vector (estimator_update): x (18), P (324, row-major), the
+touchdown heights (4), the last step's contact (4, 0/1), the IMU's attitude quaternion wxyz
+and w_WB in W at the last step (7), and initialised (1, 0/1); each part ends at the index
+below."""
+
+X_END, COVARIANCE_END, HEIGHTS_END, CONTACT_END, QUATERNION_END = 18, 342, 346, 350, 354
+ATTITUDE_END = INITIALIZED = 357
+
+
+@kernel
+def estimator_update(
+    A,
+    B,
+    H,
+    Q_base,
+    constants,
+    leg_geometry,
+    state,
+    quaternion,
+    gyro,
+    accel,
+    q,
+    dq,
+    contact,
+    progress,
+):
+    """(updated, next state): one filter step from the filter's state (FILTER_STATE_SIZE) and
+    its inputs (LinearKalmanFilter's ports); updated false, and the state returned as it
+    was, when an input is not finite, the quaternion is zero or the result is not finite.
+    leg_geometry: Robot.leg_geometry."""
+    finite = (
+        np.all(np.isfinite(quaternion))
+        and np.all(np.isfinite(gyro))
+        and np.all(np.isfinite(accel))
+        and np.all(np.isfinite(q))
+        and np.all(np.isfinite(dq))
+        and np.all(np.isfinite(contact))
+        and np.all(np.isfinite(progress))
+    )
+    norm = np.sqrt(np.sum(quaternion**2)) if finite else 0.0
+    if norm < 1e-3:
+        return False, state
+    unit = quaternion / norm
+    w, qx, qy, qz = unit[0], unit[1], unit[2], unit[3]
+    inputs = np.empty(INPUT_SIZE)
+    inputs[0] = 1 - 2 * (qy * qy + qz * qz)
+    inputs[1] = 2 * (qx * qy - w * qz)
+    inputs[2] = 2 * (qx * qz + w * qy)
+    inputs[3] = 2 * (qx * qy + w * qz)
+    inputs[4] = 1 - 2 * (qx * qx + qz * qz)
+    inputs[5] = 2 * (qy * qz - w * qx)
+    inputs[6] = 2 * (qx * qz - w * qy)
+    inputs[7] = 2 * (qy * qz + w * qx)
+    inputs[8] = 1 - 2 * (qx * qx + qy * qy)
+    inputs[9:12] = accel
+    inputs[12:15] = gyro
+    inputs[15:27] = q
+    inputs[27:39] = dq
+    inputs[39:43] = contact
+    inputs[43:47] = progress
+    p_BF, J = leg_kinematics(q, leg_geometry[0], leg_geometry[1], leg_geometry[2], leg_geometry[3])
+    P = state[X_END:COVARIANCE_END].copy().reshape(STATE_SIZE, STATE_SIZE)
+    heights, previous_contact = state[COVARIANCE_END:HEIGHTS_END], state[HEIGHTS_END:CONTACT_END]
+    ok, x, P, heights, contact_now = filter_step(
+        A, B, H, Q_base, constants, state[0:X_END], P, heights, previous_contact, inputs, p_BF, J
+    )
+    if not ok:
+        return False, state
+    next_state = state.copy()
+    next_state[0:X_END] = x
+    next_state[X_END:COVARIANCE_END] = P.reshape(-1)
+    next_state[COVARIANCE_END:HEIGHTS_END] = heights
+    next_state[HEIGHTS_END:CONTACT_END] = contact_now
+    next_state[CONTACT_END:QUATERNION_END] = unit
+    next_state[QUATERNION_END:ATTITUDE_END] = inputs[0:9].reshape(3, 3) @ gyro
+    return True, next_state

@@ -61,8 +61,9 @@ from quad_drake.common.parameters import parameter, validate_fields
 from quad_drake.common.rates import CONTROL_PERIOD
 from quad_drake.common.rotations import rotation_from_quaternion
 from quad_drake.common.timing import timed
-from quad_drake.estimation.kalman_step import NUM_LEGS, STATE_SIZE, filter_step, make_model
-from quad_drake.robot.leg_kinematics import foot_positions_in_base, leg_jacobians_in_base
+from quad_drake.estimation import kalman_step
+from quad_drake.estimation.kalman_step import NUM_LEGS, STATE_SIZE, estimator_update, make_model
+from quad_drake.robot.leg_kinematics import foot_positions_in_base
 from quad_drake.robot.model import Robot
 
 BASE_STATE_SIZE = 13
@@ -195,81 +196,75 @@ class LinearKalmanFilter(LeafSystem):
             params, dt, foot_radius=robot.foot_radius, rolling_feet=rolling_feet
         )
 
-        # Discrete state (defaults: nominal stance at the initial position, before the
-        # first measurement arrives).
+        self._kernel_constants = (
+            self._model.A,
+            self._model.B,
+            self._model.H,
+            self._model.Q_base,
+            self._model.constants,
+            robot.leg_geometry,
+        )
+
+        # Discrete state, one vector (kalman_step.FILTER_STATE_SIZE; default: nominal
+        # stance at the initial position, before the first measurement arrives).
         default_x, default_P = self._initial_estimate(np.eye(3), robot.nominal_joint_positions)
-        self._filter_state = self.DeclareDiscreteState(default_x)
-        self._covariance = self.DeclareDiscreteState(default_P.reshape(-1))
-        # The IMU's attitude and w_WB in W at the last update (for base_state).
-        self._attitude = self.DeclareDiscreteState(np.array([1.0, 0, 0, 0, 0, 0, 0]))
-        # Each foot's height latched at touchdown (and while it settles), and the contact
-        # flags of the last update.
-        self._touchdown_heights = self.DeclareDiscreteState(default_x[8::3].copy())
-        self._previous_contact = self.DeclareDiscreteState(np.zeros(NUM_LEGS))
-        self._initialized = self.DeclareDiscreteState(np.zeros(1))
+        self._state = self.DeclareDiscreteState(
+            self._state_vector(default_x, default_P, np.zeros(NUM_LEGS), [1.0, 0, 0, 0], [0, 0, 0])
+        )
 
         self.DeclareInitializationDiscreteUpdateEvent(self._calc_initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(dt, dt, timed("state_estimator")(self._calc_update))
 
-        filter_ticket = self.discrete_state_ticket(self._filter_state)
         self.base_state_output = self.DeclareVectorOutputPort(
             "base_state",
             BASE_STATE_SIZE,
             self._calc_base_state,
-            prerequisites_of_calc={filter_ticket, self.discrete_state_ticket(self._attitude)},
+            prerequisites_of_calc={self.xd_ticket()},
         )
         self.foot_positions_output = self.DeclareVectorOutputPort(
             "foot_positions",
             3 * NUM_LEGS,
             self._calc_foot_positions,
-            prerequisites_of_calc={filter_ticket},
+            prerequisites_of_calc={self.xd_ticket()},
         )
         self.covariance_diagonal_output = self.DeclareVectorOutputPort(
             "covariance_diagonal",
             STATE_SIZE,
             self._calc_covariance_diagonal,
-            prerequisites_of_calc={self.discrete_state_ticket(self._covariance)},
+            prerequisites_of_calc={self.xd_ticket()},
         )
 
     # ----- events ---------------------------------------------------------------------------
 
-    def _read_inputs(self, context):
-        """The inputs as a dict, or None when any is not finite (the update is skipped)."""
-        inputs = {
-            "quaternion": self.imu_orientation_input.Eval(context),
-            "gyro": self.imu_angular_velocity_input.Eval(context),
-            "accel": self.imu_acceleration_input.Eval(context),
-            "q": self.joint_positions_input.Eval(context),
-            "dq": self.joint_velocities_input.Eval(context),
-            "contact": self.contact_input.Eval(context),
-            "progress": self.stance_progress_input.Eval(context),
-        }
-        if not np.isfinite(np.concatenate(list(inputs.values()))).all():
-            return None
-        norm = np.linalg.norm(inputs["quaternion"])
-        if norm < 1e-3:
-            return None
-        inputs["quaternion"] = inputs["quaternion"] / norm
-        inputs["R_WB"] = rotation_from_quaternion(inputs["quaternion"])
-        return inputs
+    def _inputs(self, context):
+        """The seven inputs (quaternion, gyro, accel, q, dq, contact, progress)."""
+        return (
+            self.imu_orientation_input.Eval(context),
+            self.imu_angular_velocity_input.Eval(context),
+            self.imu_acceleration_input.Eval(context),
+            self.joint_positions_input.Eval(context),
+            self.joint_velocities_input.Eval(context),
+            self.contact_input.Eval(context),
+            self.stance_progress_input.Eval(context),
+        )
 
     def _calc_initialize(self, context, discrete_state):
-        inputs = self._read_inputs(context)
-        if inputs is None:
+        quaternion, gyro, _, q, _, contact, _ = inputs = self._inputs(context)
+        norm = np.linalg.norm(quaternion)
+        if not (np.isfinite(np.concatenate(inputs)).all() and norm >= 1e-3):
             return EventStatus.DidNothing()
-        self._initialize(inputs, discrete_state)
+        R_WB = rotation_from_quaternion(quaternion)
+        x, P = self._initial_estimate(R_WB, q)
+        discrete_state.get_mutable_vector(self._state).SetFromVector(
+            self._state_vector(x, P, contact >= 0.5, quaternion / norm, R_WB @ gyro, 1.0)
+        )
         return EventStatus.Succeeded()
 
-    def _initialize(self, inputs, discrete_state):
-        x, P = self._initial_estimate(inputs["R_WB"], inputs["q"])
-        discrete_state.get_mutable_vector(self._filter_state).SetFromVector(x)
-        discrete_state.get_mutable_vector(self._covariance).SetFromVector(P.reshape(-1))
-        discrete_state.get_mutable_vector(self._touchdown_heights).SetFromVector(x[8::3])
-        discrete_state.get_mutable_vector(self._previous_contact).SetFromVector(
-            (inputs["contact"] >= 0.5).astype(float)
-        )
-        self._write_attitude(discrete_state, inputs)
-        discrete_state.get_mutable_vector(self._initialized).SetFromVector([1.0])
+    @staticmethod
+    def _state_vector(x, P, contact, quaternion, w_WB_W, initialized=0.0) -> np.ndarray:
+        return np.concatenate(
+            [x, P.reshape(-1), x[8::3], contact, quaternion, w_WB_W, [initialized]]
+        ).astype(float)
 
     def _initial_estimate(self, R_WB, joint_positions):
         """(x, P): the base at the start's x, y with the lowest foot on the ground, at rest."""
@@ -289,48 +284,38 @@ class LinearKalmanFilter(LeafSystem):
         )
         return x, P
 
-    def _write_attitude(self, discrete_state, inputs):
-        w_WB_W = inputs["R_WB"] @ inputs["gyro"]
-        discrete_state.get_mutable_vector(self._attitude).SetFromVector(
-            np.concatenate([inputs["quaternion"], w_WB_W])
-        )
-
     def _calc_update(self, context, discrete_state):
-        inputs = self._read_inputs(context)
-        if inputs is None:
-            return EventStatus.DidNothing()
-        if context.get_discrete_state(self._initialized).GetAtIndex(0) < 0.5:
-            self._initialize(inputs, discrete_state)
-            return EventStatus.Succeeded()
-        x = context.get_discrete_state(self._filter_state).get_value().copy()
-        P = context.get_discrete_state(self._covariance).get_value().reshape(STATE_SIZE, STATE_SIZE)
-        heights = context.get_discrete_state(self._touchdown_heights).get_value().copy()
-        previous_contact = context.get_discrete_state(self._previous_contact).get_value() >= 0.5
-        p_BF = foot_positions_in_base(self._robot, inputs["q"])
-        jacobians = leg_jacobians_in_base(self._robot, inputs["q"])
-        result = filter_step(self._model, x, P, heights, previous_contact, inputs, p_BF, jacobians)
-        if result is None:
-            return EventStatus.DidNothing()
-        x, P, heights, contact = result
-        discrete_state.get_mutable_vector(self._filter_state).SetFromVector(x)
-        discrete_state.get_mutable_vector(self._covariance).SetFromVector(P.reshape(-1))
-        discrete_state.get_mutable_vector(self._touchdown_heights).SetFromVector(heights)
-        discrete_state.get_mutable_vector(self._previous_contact).SetFromVector(
-            contact.astype(float)
+        state = context.get_discrete_state(self._state).get_value()
+        if state[kalman_step.INITIALIZED] < 0.5:
+            return self._calc_initialize(context, discrete_state)
+        updated, next_state = estimator_update(
+            *self._kernel_constants, state, *self._inputs(context)
         )
-        self._write_attitude(discrete_state, inputs)
+        if not updated:
+            return EventStatus.DidNothing()
+        discrete_state.get_mutable_vector(self._state).SetFromVector(next_state)
         return EventStatus.Succeeded()
 
     # ----- outputs --------------------------------------------------------------------------
 
     def _calc_base_state(self, context, output: BasicVector):
-        x = context.get_discrete_state(self._filter_state).get_value()
-        attitude = context.get_discrete_state(self._attitude).get_value()
-        output.SetFromVector(np.concatenate([attitude[0:4], x[0:3], attitude[4:7], x[3:6]]))
+        state = context.get_discrete_state(self._state).get_value()
+        output.SetFromVector(
+            np.concatenate(
+                [
+                    state[kalman_step.CONTACT_END : kalman_step.QUATERNION_END],
+                    state[0:3],
+                    state[kalman_step.QUATERNION_END : kalman_step.ATTITUDE_END],
+                    state[3:6],
+                ]
+            )
+        )
 
     def _calc_foot_positions(self, context, output: BasicVector):
-        output.SetFromVector(context.get_discrete_state(self._filter_state).get_value()[6:18])
+        output.SetFromVector(context.get_discrete_state(self._state).get_value()[6:18])
 
     def _calc_covariance_diagonal(self, context, output: BasicVector):
-        P = context.get_discrete_state(self._covariance).get_value()
-        output.SetFromVector(P[:: STATE_SIZE + 1])
+        covariance = context.get_discrete_state(self._state).get_value()[
+            kalman_step.X_END : kalman_step.COVARIANCE_END
+        ]
+        output.SetFromVector(covariance[:: STATE_SIZE + 1])

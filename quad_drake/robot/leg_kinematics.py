@@ -8,51 +8,50 @@ because they run in 500 Hz callbacks. Tests check them against Pinocchio.
 
 import numpy as np
 
+from quad_drake.common.compiled import kernel
 
-def _leg_constants(robot):
-    legs = robot.legs
-    p_BH = np.array([leg.p_BH for leg in legs])
-    offset = np.array([leg.thigh_offset_y for leg in legs])
-    l1 = np.array([leg.thigh_length for leg in legs])
-    l2 = np.array([leg.calf_length for leg in legs])
-    return p_BH, offset, l1, l2
+
+@kernel
+def leg_kinematics(joint_positions, p_BH, offset, l1, l2):
+    """(p_BF 4x3, d p_BF / d q_leg 4x3x3) of each leg from the 12 joint angles; p_BH (4x3),
+    offset, l1, l2 (4) [m]: Robot.leg_geometry."""
+    p_BF = np.empty((4, 3))
+    jacobians = np.zeros((4, 3, 3))
+    for leg in range(4):
+        q0 = joint_positions[3 * leg]
+        q1 = joint_positions[3 * leg + 1]
+        q12 = q1 + joint_positions[3 * leg + 2]
+        s0, c0 = np.sin(q0), np.cos(q0)
+        s1, c1 = np.sin(q1), np.cos(q1)
+        s12, c12 = np.sin(q12), np.cos(q12)
+        x = -l1[leg] * s1 - l2[leg] * s12
+        z_leg = -l1[leg] * c1 - l2[leg] * c12
+        p_BF[leg, 0] = p_BH[leg, 0] + x
+        p_BF[leg, 1] = p_BH[leg, 1] + offset[leg] * c0 - z_leg * s0
+        p_BF[leg, 2] = p_BH[leg, 2] + offset[leg] * s0 + z_leg * c0
+        dzleg_dq1 = l1[leg] * s1 + l2[leg] * s12
+        dzleg_dq2 = l2[leg] * s12
+        jacobians[leg, 0, 1] = z_leg  # dx/dq1 = -l1 c1 - l2 c12
+        jacobians[leg, 0, 2] = -l2[leg] * c12
+        jacobians[leg, 1, 0] = -offset[leg] * s0 - z_leg * c0
+        jacobians[leg, 1, 1] = -dzleg_dq1 * s0
+        jacobians[leg, 1, 2] = -dzleg_dq2 * s0
+        jacobians[leg, 2, 0] = offset[leg] * c0 - z_leg * s0
+        jacobians[leg, 2, 1] = dzleg_dq1 * c0
+        jacobians[leg, 2, 2] = dzleg_dq2 * c0
+    return p_BF, jacobians
 
 
 def foot_positions_in_base(robot, joint_positions) -> np.ndarray:
     """p_BF for each leg (4x3) from the 12 joint angles."""
-    q = np.asarray(joint_positions, dtype=float).reshape(4, 3)
-    p_BH, offset, l1, l2 = _leg_constants(robot)
-    q0, q1, q2 = q[:, 0], q[:, 1], q[:, 2]
-    x = -l1 * np.sin(q1) - l2 * np.sin(q1 + q2)
-    z_leg = -l1 * np.cos(q1) - l2 * np.cos(q1 + q2)
-    y = offset * np.cos(q0) - z_leg * np.sin(q0)
-    z = offset * np.sin(q0) + z_leg * np.cos(q0)
-    return p_BH + np.stack([x, y, z], axis=1)
+    q = np.ascontiguousarray(joint_positions, dtype=float).reshape(12)
+    return leg_kinematics(q, *robot.leg_geometry)[0]
 
 
 def leg_jacobians_in_base(robot, joint_positions) -> np.ndarray:
     """d p_BF / d q_leg for each leg, 4x3x3 (rows x, y, z; columns hip, thigh, calf)."""
-    q = np.asarray(joint_positions, dtype=float).reshape(4, 3)
-    _, offset, l1, l2 = _leg_constants(robot)
-    q0, q1, q2 = q[:, 0], q[:, 1], q[:, 2]
-    s0, c0 = np.sin(q0), np.cos(q0)
-    s1, c1 = np.sin(q1), np.cos(q1)
-    s12, c12 = np.sin(q1 + q2), np.cos(q1 + q2)
-    z_leg = -l1 * c1 - l2 * c12
-    dx_dq1 = -l1 * c1 - l2 * c12
-    dx_dq2 = -l2 * c12
-    dzleg_dq1 = l1 * s1 + l2 * s12
-    dzleg_dq2 = l2 * s12
-    jacobians = np.zeros((4, 3, 3))
-    jacobians[:, 0, 1] = dx_dq1
-    jacobians[:, 0, 2] = dx_dq2
-    jacobians[:, 1, 0] = -offset * s0 - z_leg * c0
-    jacobians[:, 1, 1] = -dzleg_dq1 * s0
-    jacobians[:, 1, 2] = -dzleg_dq2 * s0
-    jacobians[:, 2, 0] = offset * c0 - z_leg * s0
-    jacobians[:, 2, 1] = dzleg_dq1 * c0
-    jacobians[:, 2, 2] = dzleg_dq2 * c0
-    return jacobians
+    q = np.ascontiguousarray(joint_positions, dtype=float).reshape(12)
+    return leg_kinematics(q, *robot.leg_geometry)[1]
 
 
 def inverse_kinematics(robot, p_BF) -> np.ndarray:
@@ -64,7 +63,7 @@ def inverse_kinematics(robot, p_BF) -> np.ndarray:
     pulled onto the reachable workspace (the leg straightens towards them).
     """
     p_BF = np.asarray(p_BF, dtype=float).reshape(4, 3)
-    p_BH, offset, l1, l2 = _leg_constants(robot)
+    p_BH, offset, l1, l2 = robot.leg_geometry
     x, y, z = (p_BF - p_BH).T
     lateral_sq = np.maximum(y * y + z * z - offset * offset, 1e-12)
     leg_length = np.sqrt(lateral_sq)  # length of the leg in its sagittal plane, >0

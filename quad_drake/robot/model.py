@@ -144,6 +144,18 @@ class Robot:
         )
 
     @functools.cached_property
+    def leg_geometry(self) -> tuple:
+        """(p_BH 4x3, thigh_offset_y 4, thigh_length 4, calf_length 4) [m], legs FR, FL, RR,
+        RL: the arrays of robot.leg_kinematics."""
+        legs = self.legs
+        return (
+            np.array([leg.p_BH for leg in legs]),
+            np.array([leg.thigh_offset_y for leg in legs]),
+            np.array([leg.thigh_length for leg in legs]),
+            np.array([leg.calf_length for leg in legs]),
+        )
+
+    @functools.cached_property
     def pinocchio_q_joints(self) -> np.ndarray:
         """Indices into Pinocchio's q of the 12 joints, in project order."""
         model = self.pinocchio_model
