@@ -206,6 +206,7 @@ def _add_mpc(builder, parts, robot, config):
     # their forces after touchdown).
     connect(parts.footsteps.footholds_output, mpc.foot_positions_input)
     connect(parts.gait.contact_table_output, mpc.contact_table_input)
+    connect(parts.gait.contact_output, mpc.contact_input)
     if config.mass.enabled:
         parts.weighing = builder.AddSystem(
             MassEstimator(

@@ -26,6 +26,7 @@ class ConvexMpc(LeafSystem):
         - reference_trajectory
         - foot_positions
         - contact_table
+        - contact
         - mass_scale (optional)
         output_ports:
         - foot_forces
@@ -41,6 +42,8 @@ class ConvexMpc(LeafSystem):
           the horizon).
       contact_table (N*4): row-major, step-major: step k (over [t + k dt, t + (k+1) dt),
           k = 0..N-1) legs FR, FL, RR, RL; 1 = stance, 0 = swing.
+      contact (4): the gait's contact now (its table's row 0): checked every period, the
+          table read only when a solve is due.
       mass_scale (1, optional): the weighed mass relative to the model's
           (estimation/mass_estimator.py); the model's mass and inertia are scaled by it.
           Unconnected: 1.
@@ -86,6 +89,7 @@ class ConvexMpc(LeafSystem):
         )
         self.foot_positions_input = self.DeclareVectorInputPort("foot_positions", FORCE_SIZE)
         self.contact_table_input = self.DeclareVectorInputPort("contact_table", n * NUM_LEGS)
+        self.contact_input = self.DeclareVectorInputPort("contact", NUM_LEGS)
         self.mass_scale_input = self.DeclareVectorInputPort("mass_scale", 1)
 
         standing = np.tile([0.0, 0.0, robot.mass * GRAVITY / NUM_LEGS], NUM_LEGS * n)
@@ -127,7 +131,7 @@ class ConvexMpc(LeafSystem):
             .get_value()
             .reshape(self._n, NUM_LEGS)[self._steps_since_plan(context)]
         )
-        now = self.contact_table_input.Eval(context)[:NUM_LEGS]
+        now = self.contact_input.Eval(context)
         if due or np.any(planned != now):
             self._solve(context, state)
 

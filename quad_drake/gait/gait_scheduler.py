@@ -17,7 +17,8 @@ import dataclasses
 import math
 
 import numpy as np
-from pydrake.systems.framework import LeafSystem
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from quad_drake.common.timing import timed
 from quad_drake.gait import horizon, schedule
@@ -201,6 +202,16 @@ class GaitScheduler(LeafSystem):
         )
 
         state_only = {self.discrete_state_ticket(self._state_index)}
+        # The legs' (contact, swing progress, stance progress), once per tick for the three
+        # outputs that read them.
+        self._legs = self.DeclareCacheEntry(
+            "legs",
+            ValueProducer(
+                allocate=lambda: AbstractValue.Make(()),
+                calc=lambda context, value: value.set_value(schedule.legs(self._state(context))),
+            ),
+            prerequisites_of_calc=state_only,
+        )
         self.contact_output = self.DeclareVectorOutputPort(
             "contact", NUM_LEGS, self._calc_contact, prerequisites_of_calc=state_only
         )
@@ -311,13 +322,13 @@ class GaitScheduler(LeafSystem):
     # Outputs.
 
     def _calc_contact(self, context, output):
-        output.SetFromVector(schedule.legs(self._state(context))[0].astype(float))
+        output.SetFromVector(self._legs.Eval(context)[0].astype(float))
 
     def _calc_swing_progress(self, context, output):
-        output.SetFromVector(schedule.legs(self._state(context))[1])
+        output.SetFromVector(self._legs.Eval(context)[1])
 
     def _calc_stance_progress(self, context, output):
-        output.SetFromVector(schedule.legs(self._state(context))[2])
+        output.SetFromVector(self._legs.Eval(context)[2])
 
     def _calc_swing_duration(self, context, output):
         output.SetFromVector(schedule.swing_durations(self._spec, self._state(context)))

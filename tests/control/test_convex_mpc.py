@@ -445,6 +445,7 @@ class TestConvexMpcSystem(_StandingSetup, unittest.TestCase):
         dut.reference_trajectory_input.FixValue(context, np.tile(self.x_standing, n))
         dut.foot_positions_input.FixValue(context, self.p_WF.reshape(12))
         dut.contact_table_input.FixValue(context, np.ones(4 * n))
+        dut.contact_input.FixValue(context, np.ones(4))
         return dut, context
 
     def test_ports(self):
@@ -461,6 +462,7 @@ class TestConvexMpcSystem(_StandingSetup, unittest.TestCase):
                 "reference_trajectory": 120,
                 "foot_positions": 12,
                 "contact_table": 40,
+                "contact": 4,
                 "mass_scale": 1,
             },
         )
@@ -510,6 +512,7 @@ class TestConvexMpcSystem(_StandingSetup, unittest.TestCase):
     def test_failure_keeps_the_previous_plans_next_step(self):
         dut, context = self.make_system()
         dut.contact_table_input.FixValue(context, TROT_TABLE.reshape(-1))
+        dut.contact_input.FixValue(context, TROT_TABLE[0])
         simulator = Simulator(dut, context)
         simulator.Initialize()
         simulator.AdvanceTo(0.015)  # the solve at initialization (t = 0) has run
@@ -594,11 +597,14 @@ class TestReplanOnContactChange(unittest.TestCase):
         dut.foot_positions_input.FixValue(context, p_WF.reshape(-1))
         swing_FR = np.tile([0.0, 1.0, 1.0, 1.0], 10)
         dut.contact_table_input.FixValue(context, swing_FR)
+        dut.contact_input.FixValue(context, swing_FR[:4])
         simulator = Simulator(dut, context)
         simulator.Initialize()
         simulator.AdvanceTo(0.011)
         self.assertEqual(dut.foot_forces_output.Eval(context)[2], 0.0)
-        dut.contact_table_input.FixValue(context, np.ones(40))  # FR touches down at 0.011
+        # FR touches down at 0.011.
+        dut.contact_table_input.FixValue(context, np.ones(40))
+        dut.contact_input.FixValue(context, np.ones(4))
         simulator.AdvanceTo(0.015)
         self.assertGreater(dut.foot_forces_output.Eval(context)[2], 10.0)
         assert_allclose(dut.statistics_output.Eval(context), [2, 0])
