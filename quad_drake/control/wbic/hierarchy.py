@@ -11,7 +11,8 @@ inverses are damped (singularity-robust) near singular tasks, e.g. a straight kn
 """
 
 import numpy as np
-from scipy.linalg import lapack
+
+from quad_drake.common.compiled import kernel
 
 PIVOT_RATIO = 1e-2
 """Cholesky pivots of a task's Gram matrix spread more than this trigger the eigenvalue
@@ -32,61 +33,99 @@ def prioritized_commands(Minv, J_c, J_c_dot_v, tasks):
     order) below the contact constraint of the stance feet's rows J_c, J_c-dot v.
 
     The dynamically consistent recursion (weight M^-1) and the kinematic one (weight I) run
-    side by side as the two layers of stacked arrays: projectors N (2 x 18 x 18) and
-    solutions S (2 x 18 x 2), S[0] = [qddot, 0], S[1] = [delta_q, qdot]."""
+    side by side (projectors N_i and solutions S_i for the two weights, compiled:
+    _recursion)."""
+    J = np.concatenate([task.J for task in tasks])
+    goals = np.empty((J.shape[0], 3))
+    goals[:, 0] = np.concatenate([task.xddot - task.J_dot_v for task in tasks])
+    goals[:, 1:3] = np.concatenate([task.targets for task in tasks])
+    task_ends = np.cumsum([task.J.shape[0] for task in tasks])
+    return _recursion(Minv, np.ascontiguousarray(J_c), J_c_dot_v, J, goals, task_ends)
+
+
+@kernel
+def _recursion(Minv, J_c, J_c_dot_v, J_tasks, goals, task_ends):
+    """The recursion of the module docstring. J_tasks (K x 18): the tasks' Jacobians stacked,
+    task i's rows ending at task_ends[i]; goals (K x 3): per row [xddot - J-dot v, position
+    error, reference velocity]. Layer 0 (weight M^-1) carries [qddot, 0], layer 1 (weight I)
+    [delta_q, qdot]."""
     nv = Minv.shape[0]
     eye = np.eye(nv)
-    weights = np.empty((2, nv, nv))
-    weights[0] = Minv
-    weights[1] = eye
+    weights = (Minv, eye)
+    N = np.empty((2, nv, nv))
     S = np.zeros((2, nv, 2))
-    if J_c.shape[0]:
-        X = _inverse_transposes(np.broadcast_to(J_c, (2,) + J_c.shape), weights)
-        S[0, :, 0] = X[0].T @ -J_c_dot_v
-        N = eye - X.transpose(0, 2, 1) @ J_c
-    else:
-        N = np.broadcast_to(eye, (2, nv, nv))
-    last = len(tasks) - 1
-    for index, task in enumerate(tasks):
-        J = task.J
-        J_pre = J @ N
-        X = _inverse_transposes(J_pre, weights)
-        goal = np.zeros((2, J.shape[0], 2))
-        goal[0, :, 0] = task.xddot - task.J_dot_v
-        goal[1] = task.targets
-        S = S + X.transpose(0, 2, 1) @ (goal - J @ S)
-        if index < last:
-            N = N - (N @ X.transpose(0, 2, 1)) @ J_pre
-    return S[0, :, 0], S[1, :, 0], S[1, :, 1]
+    for layer in range(2):
+        if J_c.shape[0] > 0:
+            X = _inverse_transpose(J_c, weights[layer])
+            if layer == 0:
+                S[0, :, 0] = X.T @ -J_c_dot_v
+            N[layer] = eye - X.T @ J_c
+        else:
+            N[layer] = eye
+    start = 0
+    for index in range(task_ends.size):
+        end = task_ends[index]
+        J = np.ascontiguousarray(J_tasks[start:end])
+        for layer in range(2):
+            J_pre = J @ N[layer]
+            X = _inverse_transpose(J_pre, weights[layer])
+            goal = np.zeros((end - start, 2))
+            if layer == 0:
+                goal[:, 0] = goals[start:end, 0]
+            else:
+                goal[:, :] = goals[start:end, 1:3]
+            S[layer] = S[layer] + X.T @ (goal - J @ S[layer])
+            if index < task_ends.size - 1:
+                N[layer] = N[layer] - (N[layer] @ X.T) @ J_pre
+        start = end
+    return S[0, :, 0].copy(), S[1, :, 0].copy(), S[1, :, 1].copy()
 
 
-def _inverse_transposes(J_pre, weights):
-    """X (2 x k x 18) with X[i]^T = W_i J_i^T (J_i W_i J_i^T + lambda_i I)^-1, for the pair
-    J_pre (2 x k x 18) and weights (2 x 18 x 18: M^-1, I): the dynamically consistent and
-    the kinematic damped pseudo-inverses, transposed."""
-    JW = J_pre @ weights
-    gram = JW @ J_pre.transpose(0, 2, 1)
-    k = gram.shape[1]
-    diagonal = gram.reshape(2, k * k)[:, :: k + 1]
-    diagonal += (PSEUDO_INVERSE_DAMPING / k) * diagonal.sum(axis=1, keepdims=True) + 1e-14
-    X = np.empty_like(JW)
-    for i in range(2):
-        factor, X[i], info = lapack.dposv(gram[i], JW[i])
-        # Cholesky pivots (diag^2) spread by more than PIVOT_RATIO: maybe near-singular.
-        pivots = factor.diagonal()
-        if info != 0 or pivots.min() ** 2 < PIVOT_RATIO * pivots.max() ** 2:
-            X[i] = _filtered_inverse_transpose(gram[i], JW[i])
+@kernel
+def _inverse_transpose(J_pre, W):
+    """X (k x 18) with X^T = W J^T (J W J^T + lambda I)^-1 for J = J_pre (k x 18) and the
+    weight W (18 x 18: M^-1 or I): the damped pseudo-inverse, transposed."""
+    JW = J_pre @ W
+    gram = JW @ J_pre.T
+    k = gram.shape[0]
+    damping = (PSEUDO_INVERSE_DAMPING / k) * np.trace(gram) + 1e-14
+    for i in range(k):
+        gram[i, i] += damping
+    # Cholesky (gram = L L^T); pivots (diag^2) spread by more than PIVOT_RATIO, or a
+    # failure: maybe near-singular, filtered instead.
+    L = np.zeros((k, k))
+    for j in range(k):
+        pivot = gram[j, j] - np.sum(L[j, :j] ** 2)
+        if not pivot > 0.0:
+            return _filtered_inverse_transpose(gram, JW)
+        L[j, j] = np.sqrt(pivot)
+        for i in range(j + 1, k):
+            L[i, j] = (gram[i, j] - np.sum(L[i, :j] * L[j, :j])) / L[j, j]
+    pivots = np.diag(L)
+    if pivots.min() ** 2 < PIVOT_RATIO * pivots.max() ** 2:
+        return _filtered_inverse_transpose(gram, JW)
+    # Forward and back substitution: L Y = JW, L^T X = Y.
+    X = JW.copy()
+    for i in range(k):
+        for j in range(i):
+            X[i] -= L[i, j] * X[j]
+        X[i] /= L[i, i]
+    for i in range(k - 1, -1, -1):
+        for j in range(i + 1, k):
+            X[i] -= L[j, i] * X[j]
+        X[i] /= L[i, i]
     return X
 
 
+@kernel
 def _filtered_inverse_transpose(gram, JW):
     """The same in the eigenbasis of gram, with singularity-robust damping: eigenvalues below
     SINGULARITY_THRESHOLD times the largest get damped, up to lambda = threshold * s_max as
     the smallest tends to zero (continuous with the undamped inverse at the threshold)."""
     eigenvalues, vectors = np.linalg.eigh(gram)
     eigenvalues = np.maximum(eigenvalues, 0.0)
-    largest = max(float(eigenvalues[-1]), 1e-300)
+    largest = max(eigenvalues[-1], 1e-300)
     threshold = SINGULARITY_THRESHOLD
-    damping = threshold * largest * max(0.0, 1.0 - float(eigenvalues[0]) / (threshold * largest))
+    damping = threshold * largest * max(0.0, 1.0 - eigenvalues[0] / (threshold * largest))
     inverse = 1.0 / (eigenvalues + damping + 1e-300)
     return (vectors * inverse) @ (vectors.T @ JW)
