@@ -19,6 +19,8 @@ import dataclasses
 
 import numpy as np
 
+from quad_drake.common.compiled import kernel
+
 LEG_NAMES = ("FR", "FL", "RR", "RL")
 NUM_LEGS = 4
 
@@ -80,18 +82,43 @@ def leg_schedule(phases, stance_offsets, stance_fractions):
       stance_progress: in [0, 1) through the current stance, 0 in swing; 0 exactly at
         touchdown, and always 0 for a leg whose stance fraction is 1 (it never lifts off).
     """
-    phases = np.asarray(phases, dtype=float)[..., None]
-    offsets = np.asarray(stance_offsets, dtype=float)
-    fractions = np.asarray(stance_fractions, dtype=float)
-    u = np.mod(phases - offsets, 1.0)
-    u = np.where(u > 1.0 - PHASE_TOLERANCE, 0.0, u)
-    always = fractions >= 1.0 - PHASE_TOLERANCE
-    contact = always | (u < fractions - PHASE_TOLERANCE)
-    # A leg that never lifts off is mid-stance for good (0.5): consumers that trust a
-    # stance leg less near touchdown and lift-off (the estimator) trust it fully.
-    stance_progress = np.where(always, 0.5, np.where(contact, u / fractions, 0.0))
-    swing_fraction = np.maximum(1.0 - fractions, PHASE_TOLERANCE)
-    swing_progress = np.where(contact, 0.0, np.clip((u - fractions) / swing_fraction, 0.0, 1.0))
+    phases = np.asarray(phases, dtype=float)
+    contact, swing_progress, stance_progress = _leg_schedule_rows(
+        np.ascontiguousarray(phases.reshape(-1)),
+        np.ascontiguousarray(stance_offsets, dtype=float),
+        np.ascontiguousarray(stance_fractions, dtype=float),
+    )
+    shape = phases.shape + (NUM_LEGS,)
+    return contact.reshape(shape), swing_progress.reshape(shape), stance_progress.reshape(shape)
+
+
+@kernel
+def _leg_schedule_rows(phases, offsets, fractions):
+    """leg_schedule at each of the phases (K): (contact, swing_progress, stance_progress),
+    K x 4 each."""
+    count = phases.size
+    contact = np.empty((count, NUM_LEGS), dtype=np.bool_)
+    swing_progress = np.zeros((count, NUM_LEGS))
+    stance_progress = np.zeros((count, NUM_LEGS))
+    for row in range(count):
+        for leg in range(NUM_LEGS):
+            fraction = fractions[leg]
+            u = np.mod(phases[row] - offsets[leg], 1.0)
+            if u > 1.0 - PHASE_TOLERANCE:
+                u = 0.0
+            always = fraction >= 1.0 - PHASE_TOLERANCE
+            stance = always or u < fraction - PHASE_TOLERANCE
+            contact[row, leg] = stance
+            if always:
+                # A leg that never lifts off is mid-stance for good (0.5): consumers that
+                # trust a stance leg less near touchdown and lift-off (the estimator)
+                # trust it fully.
+                stance_progress[row, leg] = 0.5
+            elif stance:
+                stance_progress[row, leg] = u / fraction
+            else:
+                swing_fraction = max(1.0 - fraction, PHASE_TOLERANCE)
+                swing_progress[row, leg] = min(max((u - fraction) / swing_fraction, 0.0), 1.0)
     return contact, swing_progress, stance_progress
 
 
