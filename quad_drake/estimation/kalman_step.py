@@ -12,6 +12,15 @@ import dataclasses
 import numpy as np
 
 from quad_drake.common.compiled import kernel
+from quad_drake.common.small_linalg import (
+    cholesky,
+    cholesky_solve,
+    matmul,
+    matmul_at,
+    matmul_bt,
+    matvec,
+    matvec_t,
+)
 from quad_drake.robot.leg_kinematics import leg_kinematics
 
 GRAVITY = 9.81
@@ -129,9 +138,9 @@ def filter_step(A, B, H, Q_base, constants, x, P, heights, previous_contact, inp
 
     # Predict (a trusted foot rolls, the others are held still: their own kinematics
     # moves them).
-    a_W = R_WB @ accel
+    a_W = matvec(R_WB, accel)
     a_W[2] -= GRAVITY
-    x = A @ x + B @ a_W
+    x = matvec(A, x) + matvec(B, a_W)
     trust = np.zeros(NUM_LEGS)
     for leg in range(NUM_LEGS):
         if contact[leg] >= 0.5:
@@ -147,14 +156,14 @@ def filter_step(A, B, H, Q_base, constants, x, P, heights, previous_contact, inp
             w_B[0] += dq[3 * leg]
             w_B[1] += pitch_rate * np.cos(q[3 * leg])
             w_B[2] += pitch_rate * np.sin(q[3 * leg])
-            w_W = R_WB @ w_B
+            w_W = matvec(R_WB, w_B)
             v_roll_W[leg, 0] = foot_radius * w_W[1]
             v_roll_W[leg, 1] = -foot_radius * w_W[0]
     suspicion = 1.0 + (1.0 - trust) * HIGH_SUSPICION_FACTOR
     for leg in range(NUM_LEGS):
         for k in range(3):
             x[6 + 3 * leg + k] += trust[leg] * v_roll_W[leg, k] * period
-    P = (A @ P) @ A.T
+    P = matmul_bt(matmul(A, P), A)
     for i in range(6):
         P[i, i] += Q_base[i]
     for i in range(6, STATE_SIZE):
@@ -167,12 +176,12 @@ def filter_step(A, B, H, Q_base, constants, x, P, heights, previous_contact, inp
     contact_now = np.zeros(NUM_LEGS)
     for leg in range(NUM_LEGS):
         p = p_BF[leg]
-        v_rel_B = J[leg] @ dq[3 * leg : 3 * leg + 3]
+        v_rel_B = matvec(J[leg], dq[3 * leg : 3 * leg + 3])
         v_rel_B[0] += gyro[1] * p[2] - gyro[2] * p[1]
         v_rel_B[1] += gyro[2] * p[0] - gyro[0] * p[2]
         v_rel_B[2] += gyro[0] * p[1] - gyro[1] * p[0]
-        p_rel_W = R_WB @ p
-        v_base_W = v_roll_W[leg] - R_WB @ v_rel_B
+        p_rel_W = matvec(R_WB, p)
+        v_base_W = v_roll_W[leg] - matvec(R_WB, v_rel_B)
         # A foot touching down latches its height, from the kinematics and the predicted
         # base height, and keeps re-latching it while it settles (the trust window): a
         # foot that sinks or slides into place after the contact flag rose would otherwise
@@ -191,14 +200,17 @@ def filter_step(A, B, H, Q_base, constants, x, P, heights, previous_contact, inp
         y[24 + leg] = (1.0 - weight) * x[8 + 3 * leg] + weight * heights[leg]
         R[24 + leg] = R_height * suspicion[leg]
 
-    # Correct.
-    HP = H @ P
-    S = HP @ H.T
+    # Correct: K = (S^-1 H P)^T, S = H P H^T + R symmetric positive definite.
+    HP = matmul(H, P)
+    S = matmul_bt(HP, H)
     for i in range(MEASUREMENT_SIZE):
         S[i, i] += R[i]
-    K = np.linalg.solve(S, HP).T
-    x = x + K @ (y - H @ x)
-    P = P - K @ HP
+    factored, L = cholesky(S)
+    if not factored:
+        return False, x, P, heights, np.zeros(NUM_LEGS)
+    K_T = cholesky_solve(L, HP)
+    x = x + matvec_t(K_T, y - matvec(H, x))
+    P = P - matmul_at(K_T, HP)
     P = 0.5 * (P + P.T)
     ok = np.all(np.isfinite(x)) and np.all(np.isfinite(P))
     return ok, x, P, heights, contact_now
@@ -279,5 +291,5 @@ def estimator_update(
     next_state[COVARIANCE_END:HEIGHTS_END] = heights
     next_state[HEIGHTS_END:CONTACT_END] = contact_now
     next_state[CONTACT_END:QUATERNION_END] = unit
-    next_state[QUATERNION_END:ATTITUDE_END] = inputs[0:9].reshape(3, 3) @ gyro
+    next_state[QUATERNION_END:ATTITUDE_END] = matvec(inputs[0:9].copy().reshape(3, 3), gyro)
     return True, next_state

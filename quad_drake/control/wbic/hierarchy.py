@@ -13,6 +13,15 @@ inverses are damped (singularity-robust) near singular tasks, e.g. a straight kn
 import numpy as np
 
 from quad_drake.common.compiled import kernel
+from quad_drake.common.small_linalg import (
+    cholesky,
+    cholesky_solve,
+    matmul,
+    matmul_at,
+    matmul_bt,
+    matvec_t,
+    symmetric_eigen,
+)
 
 PIVOT_RATIO = 1e-2
 """Cholesky pivots of a task's Gram matrix spread more than this trigger the eigenvalue
@@ -58,8 +67,8 @@ def _recursion(Minv, J_c, J_c_dot_v, J_tasks, goals, task_ends):
         if J_c.shape[0] > 0:
             X = _inverse_transpose(J_c, weights[layer])
             if layer == 0:
-                S[0, :, 0] = X.T @ -J_c_dot_v
-            N[layer] = eye - X.T @ J_c
+                S[0, :, 0] = -matvec_t(X, J_c_dot_v)
+            N[layer] = eye - matmul_at(X, J_c)
         else:
             N[layer] = eye
     start = 0
@@ -67,16 +76,16 @@ def _recursion(Minv, J_c, J_c_dot_v, J_tasks, goals, task_ends):
         end = task_ends[index]
         J = np.ascontiguousarray(J_tasks[start:end])
         for layer in range(2):
-            J_pre = J @ N[layer]
+            J_pre = matmul(J, N[layer])
             X = _inverse_transpose(J_pre, weights[layer])
             goal = np.zeros((end - start, 2))
             if layer == 0:
                 goal[:, 0] = goals[start:end, 0]
             else:
                 goal[:, :] = goals[start:end, 1:3]
-            S[layer] = S[layer] + X.T @ (goal - J @ S[layer])
+            S[layer] = S[layer] + matmul_at(X, goal - matmul(J, S[layer]))
             if index < task_ends.size - 1:
-                N[layer] = N[layer] - (N[layer] @ X.T) @ J_pre
+                N[layer] = N[layer] - matmul(matmul_bt(N[layer], X), J_pre)
         start = end
     return S[0, :, 0].copy(), S[1, :, 0].copy(), S[1, :, 1].copy()
 
@@ -85,36 +94,21 @@ def _recursion(Minv, J_c, J_c_dot_v, J_tasks, goals, task_ends):
 def _inverse_transpose(J_pre, W):
     """X (k x 18) with X^T = W J^T (J W J^T + lambda I)^-1 for J = J_pre (k x 18) and the
     weight W (18 x 18: M^-1 or I): the damped pseudo-inverse, transposed."""
-    JW = J_pre @ W
-    gram = JW @ J_pre.T
+    JW = matmul(J_pre, W)
+    gram = matmul_bt(JW, J_pre)
     k = gram.shape[0]
     damping = (PSEUDO_INVERSE_DAMPING / k) * np.trace(gram) + 1e-14
     for i in range(k):
         gram[i, i] += damping
     # Cholesky (gram = L L^T); pivots (diag^2) spread by more than PIVOT_RATIO, or a
     # failure: maybe near-singular, filtered instead.
-    L = np.zeros((k, k))
-    for j in range(k):
-        pivot = gram[j, j] - np.sum(L[j, :j] ** 2)
-        if not pivot > 0.0:
-            return _filtered_inverse_transpose(gram, JW)
-        L[j, j] = np.sqrt(pivot)
-        for i in range(j + 1, k):
-            L[i, j] = (gram[i, j] - np.sum(L[i, :j] * L[j, :j])) / L[j, j]
+    factored, L = cholesky(gram)
+    if not factored:
+        return _filtered_inverse_transpose(gram, JW)
     pivots = np.diag(L)
     if pivots.min() ** 2 < PIVOT_RATIO * pivots.max() ** 2:
         return _filtered_inverse_transpose(gram, JW)
-    # Forward and back substitution: L Y = JW, L^T X = Y.
-    X = JW.copy()
-    for i in range(k):
-        for j in range(i):
-            X[i] -= L[i, j] * X[j]
-        X[i] /= L[i, i]
-    for i in range(k - 1, -1, -1):
-        for j in range(i + 1, k):
-            X[i] -= L[j, i] * X[j]
-        X[i] /= L[i, i]
-    return X
+    return cholesky_solve(L, JW)
 
 
 @kernel
@@ -122,10 +116,10 @@ def _filtered_inverse_transpose(gram, JW):
     """The same in the eigenbasis of gram, with singularity-robust damping: eigenvalues below
     SINGULARITY_THRESHOLD times the largest get damped, up to lambda = threshold * s_max as
     the smallest tends to zero (continuous with the undamped inverse at the threshold)."""
-    eigenvalues, vectors = np.linalg.eigh(gram)
+    eigenvalues, vectors = symmetric_eigen(gram)
     eigenvalues = np.maximum(eigenvalues, 0.0)
     largest = max(eigenvalues[-1], 1e-300)
     threshold = SINGULARITY_THRESHOLD
     damping = threshold * largest * max(0.0, 1.0 - eigenvalues[0] / (threshold * largest))
     inverse = 1.0 / (eigenvalues + damping + 1e-300)
-    return (vectors * inverse) @ (vectors.T @ JW)
+    return matmul(vectors * inverse, matmul_at(vectors, JW))
