@@ -1,29 +1,41 @@
 """Benchmarks: medians over repeats, and ratios to a baseline measured in the same run.
 
-    python apps/bench.py [plant|mpc|wbic|loop|map|all|profile] [--repeats N]
+    python apps/bench.py [plant|mpc|wbic|loop|map|sweep|all|profile] [--repeats N]
                          [--sim-seconds S] [--loop-scenario NAME] [--json PATH]
 
 plant: the plant-only real-time factor -- the A1 standing on the stairs terrain, 1 ms, point
     contact, held by Drake's implicit actuator PD towards a constant posture, no Python
     systems.
     This is the baseline every later performance ratio divides by.
-mpc: convex MPC solve times (program update + solve) over >= 1000 solves replayed from a
-    recorded trot (trot_flat's MPC inputs every 30 ms), per solver: Drake's Clarabel, Drake's
-    OSQP, and the clarabel package directly.
+mpc: convex MPC solve times (program update + solve) over >= 1000 solves, per solver:
+    Drake's Clarabel (production), Drake's OSQP, and the clarabel package directly;
+    mpc_<solver> replayed from a recorded trot (trot_flat's MPC inputs every 30 ms),
+    mpc_stairs_<solver> from a recorded blind climb (stairs_blind_15cm's first 8 s).
 map: perception (F5): the terrain mapper's time per depth frame and the closed-loop
-    real-time factor of stairs_perceptive_15cm (camera rendered by VTK), with its ratio.
+    real-time factor of stairs_perceptive_15cm (camera rendered by VTK), with its ratio
+    (row loop_perception).
 wbic: the loop scenario with WBIC and with the J^T f leg controller: body orientation,
     height and velocity errors of both (WBIC must not be worse), the WBIC tick (Pinocchio
-    terms + QP, and the whole tick), and each one's real-time factor over plant-only.
+    terms + QP, and the whole tick: tasks, terms and QP), and each one's real-time factor
+    over plant-only.
 loop: the closed-loop real-time factor of a scenario's whole Diagram (default trot_flat),
-    reported as a ratio to `plant` from the same run.
+    reported as a ratio to `plant` from the same run; loop_stairs: the same for
+    stairs_blind_15cm; estimator: the state estimator's tick in loop_stairs (the
+    LinearKalmanFilter's discrete update, its port reads included).
+sweep: sweep_scaling, the wall time of the same small sweep (4 stairs_blind_15cm trials of
+    3 s, whatever --sim-seconds) on 1 and on 2 worker processes, and the speedup.
 profile: where the closed loop's CPU time goes (--loop-scenario, --sim-seconds): each
     system's share of the run's CPU time, and the rest (Drake's plant and events, the
     bindings and the Python around them); not part of `all`.
 
 Each benchmark runs in its own process (so peak memory is its own); the table and the JSON
-give {name: {median_ms, p99_ms, count, ...}} and loop: {realtime_factor,
-ratio_to_plant_only, peak_rss_mb}.
+give {name: {median_ms, p99_ms, count, realtime_factor, peak_rss_mb, what, ...}}. The
+closed-loop rows (loop, loop_stairs, loop_perception) add ratio_to_plant_only,
+cpu_s_per_sim_s (the process's CPU seconds per simulated second) and
+controller_cpu_s_per_sim_s (the timed Python systems' CPU seconds per simulated second,
+sensors and fall monitor included); sweep_scaling adds wall_s_1_worker, wall_s_2_workers
+and speedup [s, s, -], and each run's CPU time (cpu_s_1_worker, ...: with the workers') and
+mean trial wall time [s].
 """
 
 import argparse
@@ -32,6 +44,9 @@ import sys
 from pathlib import Path
 
 from quad_drake.analysis.benchmarks import run_isolated
+
+STAIRS = "stairs_blind_15cm"
+"""The blind stairs climb of loop_stairs and estimator (the main job)."""
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -43,7 +58,7 @@ def main(argv: list[str] | None = None) -> int:
         "which",
         nargs="?",
         default="all",
-        choices=["plant", "mpc", "wbic", "loop", "map", "all", "profile"],
+        choices=["plant", "mpc", "wbic", "loop", "map", "sweep", "all", "profile"],
     )
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--sim-seconds", type=float, default=3.0)
@@ -97,16 +112,31 @@ def main(argv: list[str] | None = None) -> int:
         loop["what"] += " (perception on)"
         results["loop_perception"] = loop
     if args.which in ("loop", "all"):
-        loop = run_isolated(
-            "loop",
-            sim_seconds=args.sim_seconds,
-            repeats=args.repeats,
-            scenario_name=args.loop_scenario,
-        )
-        loop["ratio_to_plant_only"] = loop["realtime_factor"] / results["plant"]["realtime_factor"]
-        results["loop"] = loop
+        for name, scenario_name in (("loop", args.loop_scenario), ("loop_stairs", STAIRS)):
+            loop = run_isolated(
+                "loop",
+                sim_seconds=args.sim_seconds,
+                repeats=args.repeats,
+                scenario_name=scenario_name,
+            )
+            loop["ratio_to_plant_only"] = (
+                loop["realtime_factor"] / results["plant"]["realtime_factor"]
+            )
+            results[name] = loop
+        estimator = results["loop_stairs"]["timing"]["state_estimator"]
+        results["estimator"] = {
+            "median_ms": estimator["median_ms"],
+            "p99_ms": estimator["p99_ms"],
+            "count": estimator["count"],
+            "realtime_factor": float("nan"),
+            "peak_rss_mb": results["loop_stairs"]["peak_rss_mb"],
+            "what": f"state_estimator tick in '{STAIRS}': the LinearKalmanFilter's discrete "
+            "update, its port reads (IMU, encoders) included",
+        }
+    if args.which in ("sweep", "all"):
+        results["sweep_scaling"] = run_isolated("sweep")
     print(
-        f"{'benchmark':<20} {'median_ms':>10} {'p99_ms':>8} {'count':>6} {'RTF':>6} "
+        f"{'benchmark':<26} {'median_ms':>10} {'p99_ms':>8} {'count':>6} {'RTF':>6} "
         f"{'ratio':>6} {'peak MB':>8}  what"
     )
     for name, row in results.items():
@@ -122,15 +152,32 @@ def main(argv: list[str] | None = None) -> int:
                 extra += f", Pinocchio+QP {row['dynamics_plus_qp_median_ms']:.3f} ms"
             row["what"] += extra
         print(
-            f"{name:<20} {row['median_ms']:>10.4f} {row['p99_ms']:>8.4f} {row['count']:>6d} "
+            f"{name:<26} {row['median_ms']:>10.4f} {row['p99_ms']:>8.4f} {row['count']:>6d} "
             f"{row['realtime_factor']:>6.2f} {ratio:>6.2f} {row['peak_rss_mb']:>8.0f}  "
-            f"{row['what']}"
+            f"{row['what']}{_details(row)}"
         )
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(results, indent=2) + "\n")
         print(f"wrote {args.json}")
     return 0
+
+
+def _details(row: dict) -> str:
+    """The table's extra text for a closed-loop or sweep row: CPU seconds per simulated
+    second, or the sweep's wall times [s] and speedup (empty for other rows)."""
+    if "controller_cpu_s_per_sim_s" in row:
+        return (
+            f" | CPU {row['cpu_s_per_sim_s']:.3f} s/s, timed systems "
+            f"{row['controller_cpu_s_per_sim_s']:.3f} s/s"
+        )
+    if "speedup" in row:
+        return (
+            f" | 1 worker {row['wall_s_1_worker']:.1f} s ({row['cpu_s_1_worker']:.1f} s CPU), "
+            f"2 workers {row['wall_s_2_workers']:.1f} s ({row['cpu_s_2_workers']:.1f} s CPU), "
+            f"speedup {row['speedup']:.2f}"
+        )
+    return ""
 
 
 def _print_profile(profile: dict, json_path: Path | None) -> int:

@@ -13,11 +13,15 @@ import numpy as np
 
 _SAMPLES = collections.defaultdict(list)
 _CPU_SECONDS = collections.defaultdict(float)
+_NESTED_CPU = []
+"""Per timed call in progress (innermost last): the CPU seconds of the timed calls inside it
+so far (a sensor output computed while the estimator reads it)."""
 
 
 def timed(name: str):
-    """Decorator recording each call's wall duration, and adding its CPU time (this
-    thread's), under `name`."""
+    """Decorator recording each call's wall duration (the whole call) and adding its own CPU
+    time (this thread's, less that of the timed calls made inside it) under `name`, so the
+    names' CPU times add up without counting anything twice."""
 
     def decorate(callback):
         samples = _SAMPLES[name]
@@ -25,11 +29,15 @@ def timed(name: str):
         @functools.wraps(callback)
         def wrapper(*args, **kwargs):
             start, cpu_start = time.perf_counter(), time.thread_time()
+            _NESTED_CPU.append(0.0)
             try:
                 return callback(*args, **kwargs)
             finally:
+                cpu = time.thread_time() - cpu_start
                 samples.append(time.perf_counter() - start)
-                _CPU_SECONDS[name] += time.thread_time() - cpu_start
+                _CPU_SECONDS[name] += cpu - _NESTED_CPU.pop()
+                if _NESTED_CPU:
+                    _NESTED_CPU[-1] += cpu
 
         return wrapper
 
@@ -44,7 +52,8 @@ def reset_timing():
 
 def timing_summary() -> dict:
     """{name: {count, median_ms, p99_ms, total_s, cpu_s}} for every name with samples
-    (total_s wall, cpu_s this thread's CPU time)."""
+    (median_ms, p99_ms and total_s wall time of the whole calls; cpu_s this thread's CPU
+    time in the calls less the timed calls inside them)."""
     summary = {}
     for name, samples in sorted(_SAMPLES.items()):
         if not samples:

@@ -1,5 +1,6 @@
-"""apps/bench.py profile's accounting: every timed system of the loop appears, parts sit
-inside their parent, and the systems' CPU shares and the rest's add up to the run's."""
+"""apps/bench.py profile's accounting: every timed system of the loop appears, parts are
+labelled with their parent, and the systems' own CPU shares and the rest's add up to the
+run's."""
 
 import unittest
 
@@ -22,14 +23,13 @@ class TestCpuProfile(unittest.TestCase):
             "motor_drivers",
         ):
             self.assertIn(name, systems)
-        top = [row for row in systems.values() if row["part_of"] is None]
         self.assertAlmostEqual(
-            sum(row["share"] for row in top) + profile["rest_share"], 1.0, places=9
+            sum(row["share"] for row in systems.values()) + profile["rest_share"], 1.0, places=9
         )
+        self.assertGreater(profile["rest_share"], 0.0)
         for name, parent in PARTS.items():
             if name in systems:
                 self.assertEqual(systems[name]["part_of"], parent)
-                self.assertLessEqual(systems[name]["cpu_s"], systems[parent]["cpu_s"] + 1e-9)
         # 500 Hz systems ran once per 2 ms tick over 0.2 s (ticks at 0, 2, ..., 198 ms).
         self.assertEqual(systems["whole_body_controller"]["count"], 100)
 
