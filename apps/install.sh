@@ -32,3 +32,4 @@ echo "install: using $python ($("$python" --version))"
 "$python" -m venv .venv
 .venv/bin/pip install --quiet --upgrade pip
 .venv/bin/pip install --quiet -e ".[test]"
+.venv/bin/python -m quad_drake.simulation.compile_kernels
