@@ -1,4 +1,5 @@
-"""Small rotation helpers for 500 Hz callbacks (numpy on 3-vectors and 4x3 arrays).
+"""Small rotation helpers for 500 Hz callbacks (numpy on 3-vectors and 4x3 arrays; the
+quaternion's rotation compiled).
 
 Drake's RotationMatrix(Quaternion(...)) and np.cross cost microseconds each on tiny arrays;
 these closed forms cost a fraction of that and are shared by every controller component.
@@ -8,17 +9,26 @@ import math
 
 import numpy as np
 
+from quad_drake.common.compiled import kernel
 
-def rotation_from_quaternion(quaternion_wxyz) -> np.ndarray:
-    """R_WB (3x3) from a quaternion wxyz (normalised here)."""
-    w, x, y, z = np.asarray(quaternion_wxyz, dtype=float) / np.linalg.norm(quaternion_wxyz)
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
+
+@kernel
+def rotation_from_quaternion(quaternion_wxyz):
+    """R_WB (3x3) from a quaternion wxyz (a float array, normalised here; compiled, so the
+    estimator's kernel calls it too)."""
+    unit = quaternion_wxyz / np.sqrt(np.sum(quaternion_wxyz**2))
+    w, x, y, z = unit[0], unit[1], unit[2], unit[3]
+    R = np.empty((3, 3))
+    R[0, 0] = 1 - 2 * (y * y + z * z)
+    R[0, 1] = 2 * (x * y - w * z)
+    R[0, 2] = 2 * (x * z + w * y)
+    R[1, 0] = 2 * (x * y + w * z)
+    R[1, 1] = 1 - 2 * (x * x + z * z)
+    R[1, 2] = 2 * (y * z - w * x)
+    R[2, 0] = 2 * (x * z - w * y)
+    R[2, 1] = 2 * (y * z + w * x)
+    R[2, 2] = 1 - 2 * (x * x + y * y)
+    return R
 
 
 def roll_pitch_yaw(quaternion_wxyz) -> np.ndarray:

@@ -1,10 +1,12 @@
-"""One step of the linear Kalman filter (paper section 3.2) as pure functions of arrays.
+"""One step of the linear Kalman filter (paper section 3.2) as compiled pure functions of
+arrays.
 
 LinearKalmanFilter (linear_kalman_filter.py, whose docstring gives the model) keeps the
-filter's state in its Context, evaluates its inputs and the leg kinematics, and hands them
-to `filter_step`: the prediction with the IMU's acceleration and the rolling feet, then the
-correction with the 28 kinematic measurements. `make_model` builds the constant matrices
-of that step from the parameters and the period; nothing here modifies its arguments.
+filter's state in its Context as one vector (FILTER_STATE_SIZE), evaluates its inputs and
+hands them to `estimator_update`: the input checks, the attitude and the leg kinematics,
+then `filter_step`: the prediction with the IMU's acceleration and the rolling feet, and the
+correction with the 28 kinematic measurements. `make_model` builds the constant matrices of
+that step from the parameters and the period; nothing here modifies its arguments.
 """
 
 import dataclasses
@@ -12,6 +14,7 @@ import dataclasses
 import numpy as np
 
 from quad_drake.common.compiled import kernel
+from quad_drake.common.rotations import rotation_from_quaternion
 from quad_drake.common.small_linalg import (
     cholesky,
     cholesky_solve,
@@ -260,17 +263,8 @@ def estimator_update(
     if norm < 1e-3:
         return False, state
     unit = quaternion / norm
-    w, qx, qy, qz = unit[0], unit[1], unit[2], unit[3]
     inputs = np.empty(INPUT_SIZE)
-    inputs[0] = 1 - 2 * (qy * qy + qz * qz)
-    inputs[1] = 2 * (qx * qy - w * qz)
-    inputs[2] = 2 * (qx * qz + w * qy)
-    inputs[3] = 2 * (qx * qy + w * qz)
-    inputs[4] = 1 - 2 * (qx * qx + qz * qz)
-    inputs[5] = 2 * (qy * qz - w * qx)
-    inputs[6] = 2 * (qx * qz - w * qy)
-    inputs[7] = 2 * (qy * qz + w * qx)
-    inputs[8] = 1 - 2 * (qx * qx + qy * qy)
+    inputs[0:9] = rotation_from_quaternion(unit).reshape(9)
     inputs[9:12] = accel
     inputs[12:15] = gyro
     inputs[15:27] = q
