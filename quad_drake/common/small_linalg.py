@@ -1,6 +1,6 @@
 """Dense linear algebra for the compiled kernels' small matrices (at most 28 x 28), as plain
-loops: they compile in a fraction of the time numba takes for its BLAS/LAPACK bindings, and
-at these sizes they run as fast."""
+loops: at these sizes they run as fast as numba's BLAS/LAPACK bindings or faster (the Kalman
+step 25-32 us against 31-58 us), with no LAPACK call inside a kernel."""
 
 import numpy as np
 
@@ -161,8 +161,17 @@ def symmetric_eigen(a):
                     vrp, vrq = vectors[r, p], vectors[r, q]
                     vectors[r, p] = c * vrp - s * vrq
                     vectors[r, q] = s * vrp + c * vrq
+    # Ascending, by selection (k is small; np.argsort's quicksort costs seconds to compile).
     eigenvalues = np.empty(k)
     for i in range(k):
         eigenvalues[i] = a[i, i]
-    order = np.argsort(eigenvalues)
-    return eigenvalues[order], vectors[:, order].copy()
+    for i in range(k):
+        smallest = i
+        for j in range(i + 1, k):
+            if eigenvalues[j] < eigenvalues[smallest]:
+                smallest = j
+        if smallest != i:
+            eigenvalues[i], eigenvalues[smallest] = eigenvalues[smallest], eigenvalues[i]
+            for r in range(k):
+                vectors[r, i], vectors[r, smallest] = vectors[r, smallest], vectors[r, i]
+    return eigenvalues, vectors
