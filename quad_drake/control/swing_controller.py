@@ -16,22 +16,25 @@ Per swing leg, each tick:
    that senses no contact (swing_progress 1) moves its foot straight down at reach_speed
    over the point where the reach began.
 
-Feet positions and velocities come from Pinocchio (control/wbic/dynamics.py) on the
-estimated state, exactly as the WBIC sees them.
+Feet positions and velocities come from the leg kinematics (robot/leg_kinematics.py, tested
+against Pinocchio) on the estimated state: the WBIC's, to rounding. The math is compiled
+(`swing_tick`, `plan_rows`); `plan_swing` is its pure form for tests.
 """
 
 import dataclasses
-import math
 
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
+from quad_drake.common.compiled import kernel
 from quad_drake.common.parameters import parameter, validate_fields
 from quad_drake.common.rates import CONTROL_PERIOD
+from quad_drake.common.rotations import rotation_from_quaternion
+from quad_drake.common.small_linalg import matvec
 from quad_drake.common.timing import timed
-from quad_drake.control.swing_trajectory import latch_liftoff, reach_down, swing_reference
-from quad_drake.control.wbic.dynamics import RobotDynamics
+from quad_drake.control.swing_trajectory import reach_rows, swing_rows
+from quad_drake.robot.leg_kinematics import leg_kinematics
 from quad_drake.robot.model import Robot
 
 REACHING = 2.0
@@ -119,79 +122,198 @@ def plan_swing(
     """The swing references and the new latch (module docstring, steps 1-4). p_WF, v_WF,
     footholds: 4x3 [m, m/s]; stance, was_stance: 4 bools; progress in [0, 1] (1: reaching),
     duration [s], swing_heights [m], lift_fractions: 4 each."""
-    swing_legs = np.flatnonzero(~stance)
-    # A swing also starts afresh after a reach: a foot that unloads a tick before its
-    # scheduled lift-off reaches down for that tick, and its next swing must not keep the
-    # reach's start (the reference would sit at the swing's end from its first tick).
-    was_reaching = (latch_previous[12:16] >= REACHING) & (progress < 1.0)
-    restart = stance | was_stance | was_reaching
-    liftoff = latch_liftoff(
-        latch_previous[:12].reshape(4, 3), p_WF, stance, was_stance | was_reaching
+    p_ref, v_ref, a_ref, latch = plan_rows(
+        _kernel_params(params),
+        np.ascontiguousarray(p_WF, dtype=float).reshape(4, 3),
+        np.ascontiguousarray(v_WF, dtype=float).reshape(4, 3),
+        np.asarray(stance, dtype=float),
+        np.asarray(was_stance, dtype=float),
+        np.ascontiguousarray(latch_previous, dtype=float),
+        np.ascontiguousarray(progress, dtype=float),
+        np.ascontiguousarray(duration, dtype=float),
+        np.ascontiguousarray(footholds, dtype=float).reshape(4, 3),
+        np.ascontiguousarray(swing_heights, dtype=float),
+        np.ascontiguousarray(lift_fractions, dtype=float),
     )
-    swing_start = np.where(restart, 0.0, latch_previous[12:16])
-    # The lift-off height survives a stub restart: the apex stays above it.
-    liftoff_z = np.where(restart, p_WF[:, 2], latch_previous[16:20])
+    return SwingPlan(p_WF=p_WF, v_WF=v_WF, p_ref=p_ref, v_ref=v_ref, a_ref=a_ref, latch=latch)
+
+
+def _kernel_params(params: SwingParams) -> np.ndarray:
+    """[height, touchdown_depth, lift_fraction, reach_speed, stub_distance] (plan_rows')."""
+    return np.array(
+        [
+            params.height,
+            params.touchdown_depth,
+            params.lift_fraction,
+            params.reach_speed,
+            params.stub_distance,
+        ]
+    )
+
+
+@kernel
+def plan_rows(
+    params,
+    p_WF,
+    v_WF,
+    stance,
+    was_stance,
+    latch_previous,
+    progress,
+    duration,
+    footholds,
+    swing_heights,
+    lift_fractions,
+):
+    """plan_swing's math, leg by leg (params: _kernel_params; stance, was_stance 0/1):
+    (p_ref, v_ref, a_ref, latch)."""
+    touchdown_depth, reach_speed, stub_distance = params[1], params[3], params[4]
+    liftoff = np.empty((4, 3))
+    swing_start = np.empty(4)
+    liftoff_z = np.empty(4)
     p_ref = p_WF.copy()
     v_ref = np.zeros((4, 3))
     a_ref = np.zeros((4, 3))
-    if swing_legs.size:
-        targets_W = footholds.reshape(4, 3)[swing_legs]
-        targets_W[:, 2] -= params.touchdown_depth
-        start = swing_start[swing_legs]
-        s_swing = progress[swing_legs]
-        restarted = start > 0.0
-        apex = np.maximum(liftoff_z[swing_legs], targets_W[:, 2]) + swing_heights[swing_legs]
-        height = np.maximum(apex - np.maximum(liftoff[swing_legs, 2], targets_W[:, 2]), 0.0)
-        p_swing, v_swing, a_swing = swing_reference(
-            liftoff[swing_legs],
-            targets_W,
-            height,
-            np.clip((s_swing - start) / (1.0 - start), 0.0, 1.0),
-            np.maximum(duration[swing_legs] * (1.0 - start), 1e-3),
-            lift_fraction=np.where(restarted, STUB_LIFT_FRACTION, lift_fractions[swing_legs]),
-            rise_fraction=RISE_FRACTION,
+    for leg in range(4):
+        # A swing also starts afresh after a reach: a foot that unloads a tick before its
+        # scheduled lift-off reaches down for that tick, and its next swing must not keep
+        # the reach's start (the reference would sit at the swing's end from its first
+        # tick).
+        was_reaching = latch_previous[12 + leg] >= REACHING and progress[leg] < 1.0
+        restart = stance[leg] > 0.5 or was_stance[leg] > 0.5 or was_reaching
+        # Lift-off latch: a leg in stance, or lifting off now, starts from its foot.
+        for k in range(3):
+            liftoff[leg, k] = p_WF[leg, k] if restart else latch_previous[3 * leg + k]
+        swing_start[leg] = 0.0 if restart else latch_previous[12 + leg]
+        # The lift-off height survives a stub restart: the apex stays above it.
+        liftoff_z[leg] = p_WF[leg, 2] if restart else latch_previous[16 + leg]
+        if stance[leg] > 0.5:
+            continue
+        target = footholds[leg : leg + 1].copy()
+        target[0, 2] -= touchdown_depth
+        start = swing_start[leg]
+        s_swing = progress[leg]
+        apex = max(liftoff_z[leg], target[0, 2]) + swing_heights[leg]
+        height = max(apex - max(liftoff[leg, 2], target[0, 2]), 0.0)
+        p, v, a = swing_rows(
+            liftoff[leg : leg + 1].copy(),
+            target,
+            np.full(1, height),
+            np.full(1, min(max((s_swing - start) / (1.0 - start), 0.0), 1.0)),
+            np.full(1, max(duration[leg] * (1.0 - start), 1e-3)),
+            np.full(1, STUB_LIFT_FRACTION if start > 0.0 else lift_fractions[leg]),
+            RISE_FRACTION,
         )
-        if params.stub_distance > 0:
-            lag = p_swing[:, :2] - p_WF[swing_legs, :2]
-            distance = np.sqrt(np.sum(lag**2, axis=1))
-            direction = lag / np.maximum(distance, 1e-9)[:, None]
-            speed = np.sum(v_WF[swing_legs, :2] * direction, axis=1)
+        if stub_distance > 0:
+            lag_x, lag_y = p[0, 0] - p_WF[leg, 0], p[0, 1] - p_WF[leg, 1]
+            distance = np.sqrt(lag_x**2 + lag_y**2)
+            scale = 1.0 / max(distance, 1e-9)
+            speed = v_WF[leg, 0] * lag_x * scale + v_WF[leg, 1] * lag_y * scale
             # Blocked: far behind its reference, not moving towards it, below the apex.
-            stubbed = (
-                (distance > params.stub_distance)
-                & (speed < 0.1)
-                & (p_WF[swing_legs, 2] < apex - 0.02)
-                & (s_swing < 1.0 - RISE_FRACTION)
-            )
-            if stubbed.any():
-                legs = swing_legs[stubbed]
-                back = lag[stubbed] / distance[stubbed, None] * STUB_BACKOFF
-                liftoff[legs] = p_WF[legs]
-                liftoff[legs, :2] -= back
-                swing_start[legs] = s_swing[stubbed]
-        reaching = progress[swing_legs] >= 1.0
-        if reaching.any():
+            if (
+                distance > stub_distance
+                and speed < 0.1
+                and p_WF[leg, 2] < apex - 0.02
+                and s_swing < 1.0 - RISE_FRACTION
+            ):
+                liftoff[leg] = p_WF[leg]
+                liftoff[leg, 0] -= lag_x / distance * STUB_BACKOFF
+                liftoff[leg, 1] -= lag_y / distance * STUB_BACKOFF
+                swing_start[leg] = s_swing
+        if progress[leg] >= 1.0:
             # The reach holds the xy where it began (latched as the leg's swing start,
             # marked by a start progress of REACHING).
-            legs = swing_legs[reaching]
-            began = legs[swing_start[legs] < REACHING]
-            liftoff[began] = p_WF[began]
-            swing_start[began] = REACHING
-            p_reach, v_reach, a_reach = reach_down(
-                p_WF[legs], params.reach_speed, hold_xy=liftoff[legs, :2]
+            if swing_start[leg] < REACHING:
+                liftoff[leg] = p_WF[leg]
+                swing_start[leg] = REACHING
+            p, v, a = reach_rows(
+                p_WF[leg : leg + 1].copy(), reach_speed, liftoff[leg : leg + 1, 0:2].copy()
             )
-            p_swing[reaching], v_swing[reaching], a_swing[reaching] = (p_reach, v_reach, a_reach)
-        p_ref[swing_legs] = p_swing
-        v_ref[swing_legs] = v_swing
-        a_ref[swing_legs] = a_swing
-    return SwingPlan(
-        p_WF=p_WF,
-        v_WF=v_WF,
-        p_ref=p_ref,
-        v_ref=v_ref,
-        a_ref=a_ref,
-        latch=np.concatenate([liftoff.reshape(12), swing_start, liftoff_z]),
+        p_ref[leg] = p[0]
+        v_ref[leg] = v[0]
+        a_ref[leg] = a[0]
+    latch = np.empty(LATCH_SIZE)
+    latch[0:12] = liftoff.reshape(12)
+    latch[12:16] = swing_start
+    latch[16:20] = liftoff_z
+    return p_ref, v_ref, a_ref, latch
+
+
+@kernel
+def swing_tick(
+    params,
+    leg_geometry,
+    base,
+    joint_positions,
+    joint_velocities,
+    contact,
+    was_stance,
+    latch_previous,
+    progress,
+    duration,
+    footholds,
+    heights,
+    fractions,
+):
+    """One tick of SwingController from its inputs and state: (ok, p_WF, v_WF, p_ref,
+    v_ref, a_ref, latch); ok false (the rest unset) when an input or the result is not
+    finite or the quaternion is zero. The feet come from the leg kinematics on the base
+    state; heights <= 0 and fractions < 0 are params' (module docstring)."""
+    p_WF = np.zeros((4, 3))
+    v_WF = np.zeros((4, 3))
+    total = (
+        np.sum(base)
+        + np.sum(joint_positions)
+        + np.sum(joint_velocities)
+        + np.sum(progress)
+        + np.sum(duration)
+        + np.sum(footholds)
+        + np.sum(heights)
+        + np.sum(fractions)
+        + np.sum(contact)
     )
+    norm = np.sqrt(np.sum(base[0:4] ** 2))
+    if not (np.isfinite(total) and norm > 1e-9):
+        return False, p_WF, v_WF, p_WF, v_WF, v_WF, latch_previous
+    R_WB = rotation_from_quaternion(base[0:4].copy())
+    w_W = base[7:10]
+    p_BF, J = leg_kinematics(
+        joint_positions, leg_geometry[0], leg_geometry[1], leg_geometry[2], leg_geometry[3]
+    )
+    for leg in range(4):
+        # p_WF = p_WB + R p_BF; v_WF = v_WB + w x (R p_BF) + R J qdot_leg.
+        r_W = matvec(R_WB, p_BF[leg].copy())
+        v_B = matvec(J[leg], joint_velocities[3 * leg : 3 * leg + 3].copy())
+        v_rel_W = matvec(R_WB, v_B)
+        for k in range(3):
+            p_WF[leg, k] = base[4 + k] + r_W[k]
+        v_WF[leg, 0] = base[10] + w_W[1] * r_W[2] - w_W[2] * r_W[1] + v_rel_W[0]
+        v_WF[leg, 1] = base[11] + w_W[2] * r_W[0] - w_W[0] * r_W[2] + v_rel_W[1]
+        v_WF[leg, 2] = base[12] + w_W[0] * r_W[1] - w_W[1] * r_W[0] + v_rel_W[2]
+    swing_heights = np.empty(4)
+    lift_fractions = np.empty(4)
+    stance = np.empty(4)
+    for leg in range(4):
+        swing_heights[leg] = heights[leg] if heights[leg] > 0 else params[0]
+        lift_fractions[leg] = (
+            min(fractions[leg], MAX_LIFT_FRACTION) if fractions[leg] >= 0 else params[2]
+        )
+        stance[leg] = 1.0 if contact[leg] > 0.5 else 0.0
+    p_ref, v_ref, a_ref, latch = plan_rows(
+        params,
+        p_WF,
+        v_WF,
+        stance,
+        was_stance,
+        latch_previous,
+        progress,
+        duration,
+        footholds.copy().reshape(4, 3),
+        swing_heights,
+        lift_fractions,
+    )
+    finite = np.isfinite(np.sum(p_ref) + np.sum(v_ref) + np.sum(a_ref))
+    return finite, p_WF, v_WF, p_ref, v_ref, a_ref, latch
 
 
 class SwingController(LeafSystem):
@@ -232,7 +354,9 @@ class SwingController(LeafSystem):
         params.validate()
         self.set_name("swing_controller")
         self._params = params
-        self._dynamics = RobotDynamics(robot)
+        self._kernel_params = _kernel_params(params)
+        self._leg_geometry = robot.leg_geometry
+        self._unset = np.full(4, -1.0)  # an unconnected swing_heights or lift fractions
 
         self.base_state_input = self.DeclareVectorInputPort("base_state", 13)
         self.joint_positions_input = self.DeclareVectorInputPort("joint_positions", 12)
@@ -267,69 +391,31 @@ class SwingController(LeafSystem):
 
     def calc_plan(self, context) -> SwingPlan:
         """This tick's plan from the inputs and the latch in `context` (not changed)."""
-        base = self.base_state_input.Eval(context)
-        joint_positions = self.joint_positions_input.Eval(context)
-        joint_velocities = self.joint_velocities_input.Eval(context)
-        progress = self.swing_progress_input.Eval(context)
-        duration = self.swing_duration_input.Eval(context)
-        footholds = self.footholds_input.Eval(context)
         latch = context.get_discrete_state(self._latch).get_value()
-        heights = (
+        ok, p_WF, v_WF, p_ref, v_ref, a_ref, latch_next = swing_tick(
+            self._kernel_params,
+            self._leg_geometry,
+            self.base_state_input.Eval(context),
+            self.joint_positions_input.Eval(context),
+            self.joint_velocities_input.Eval(context),
+            self.contact_input.Eval(context),
+            context.get_discrete_state(self._previous_contact).get_value(),
+            latch,
+            self.swing_progress_input.Eval(context),
+            self.swing_duration_input.Eval(context),
+            self.footholds_input.Eval(context),
             self.swing_heights_input.Eval(context)
             if self.swing_heights_input.HasValue(context)
-            else np.full(4, -1.0)
-        )
-        fractions = (
+            else self._unset,
             self.swing_lift_fractions_input.Eval(context)
             if self.swing_lift_fractions_input.HasValue(context)
-            else np.full(4, -1.0)
+            else self._unset,
         )
-        finite = math.isfinite(
-            float(
-                np.concatenate(
-                    [
-                        base,
-                        joint_positions,
-                        joint_velocities,
-                        progress,
-                        duration,
-                        footholds,
-                        heights,
-                        fractions,
-                    ]
-                ).sum()
-            )
-        )
-        try:
-            state = self._dynamics.state(base, joint_positions, joint_velocities)
-        except ValueError:
-            finite = False
-        if not finite:
+        if not ok:
             return self._no_plan(context, latch)
-        p_WF, v_WF = self._dynamics.feet(state.q, state.v)
-        params = self._params
-        plan = plan_swing(
-            params=params,
-            p_WF=p_WF,
-            v_WF=v_WF,
-            stance=self.contact_input.Eval(context) > 0.5,
-            was_stance=context.get_discrete_state(self._previous_contact).get_value() > 0.5,
-            latch_previous=latch,
-            progress=progress,
-            duration=duration,
-            footholds=footholds,
-            swing_heights=np.where(np.asarray(heights) > 0, heights, params.height),
-            lift_fractions=np.where(
-                np.asarray(fractions) >= 0,
-                np.minimum(fractions, MAX_LIFT_FRACTION),
-                params.lift_fraction,
-            ),
+        return SwingPlan(
+            p_WF=p_WF, v_WF=v_WF, p_ref=p_ref, v_ref=v_ref, a_ref=a_ref, latch=latch_next
         )
-        if not math.isfinite(
-            float(np.concatenate([plan.p_ref, plan.v_ref, plan.a_ref], axis=None).sum())
-        ):
-            return self._no_plan(context, latch)
-        return plan
 
     def _no_plan(self, context, latch) -> SwingPlan:
         """The feet at rest where the last reference put them, the latch kept."""

@@ -17,19 +17,7 @@ do exactly that.
 
 import numpy as np
 
-
-def _cubic_rest_to_rest(s):
-    """b(s) = 3s^2 - 2s^3 (Bezier 0, 0, 1, 1) and its first two s-derivatives."""
-    return 3 * s**2 - 2 * s**3, 6 * s - 6 * s**2, 6 - 12 * s
-
-
-def _segment(s, start, span):
-    """(b, db/ds, d2b/ds2) of the rest-to-rest cubic over s in [start, start + span],
-    constant outside it."""
-    local = np.clip((s - start) / span, 0.0, 1.0)
-    b, db, ddb = _cubic_rest_to_rest(local)
-    inside = (s > start) & (s < start + span)
-    return b, np.where(inside, db / span, 0.0), np.where(inside, ddb / span**2, 0.0)
+from quad_drake.common.compiled import kernel
 
 
 def swing_reference(
@@ -44,22 +32,60 @@ def swing_reference(
     rise_fraction: in (0, 0.5], the fraction of the swing the foot takes to rise to the
     apex (and to come down from it); 0.5 = no plateau.
     """
-    p0 = np.asarray(p0, dtype=float)
-    pf = np.asarray(pf, dtype=float)
-    s = np.clip(np.asarray(s, dtype=float), 0.0, 1.0)
-    duration = np.asarray(duration, dtype=float)
-    b, db, ddb = _segment(s, lift_fraction, 1.0 - 2.0 * np.asarray(lift_fraction))
-    position = p0 + b[..., None] * (pf - p0)
-    velocity = (db / duration)[..., None] * (pf - p0)
-    acceleration = (ddb / duration**2)[..., None] * (pf - p0)
-    apex = np.maximum(p0[..., 2], pf[..., 2]) + height
-    rising = s < 0.5
-    bz, dbz, ddbz = _segment(s, np.where(rising, 0.0, 1.0 - rise_fraction), rise_fraction)
-    start = np.where(rising, p0[..., 2], apex)
-    end = np.where(rising, apex, pf[..., 2])
-    position[..., 2] = start + bz * (end - start)
-    velocity[..., 2] = dbz / duration * (end - start)
-    acceleration[..., 2] = ddbz / duration**2 * (end - start)
+    p0, pf = np.broadcast_arrays(np.asarray(p0, dtype=float), np.asarray(pf, dtype=float))
+    shape = p0.shape[:-1]
+    rows = [
+        np.ascontiguousarray(np.broadcast_to(np.asarray(value, dtype=float), shape).reshape(-1))
+        for value in (height, s, duration, lift_fraction)
+    ]
+    p, v, a = swing_rows(
+        np.ascontiguousarray(p0.reshape(-1, 3)),
+        np.ascontiguousarray(pf.reshape(-1, 3)),
+        *rows,
+        float(rise_fraction),
+    )
+    return p.reshape(p0.shape), v.reshape(p0.shape), a.reshape(p0.shape)
+
+
+@kernel
+def _rest_to_rest(s, start, span):
+    """(b, db/ds, d2b/ds2) of the cubic b = 3u^2 - 2u^3 (Bezier 0, 0, 1, 1) over s in
+    [start, start + span] (u = (s - start) / span), constant outside it."""
+    u = min(max((s - start) / span, 0.0), 1.0)
+    b = 3 * u**2 - 2 * u**3
+    if s > start and s < start + span:
+        return b, (6 * u - 6 * u**2) / span, (6 - 12 * u) / span**2
+    return b, 0.0, 0.0
+
+
+@kernel
+def swing_rows(p0, pf, height, s, duration, lift_fraction, rise_fraction):
+    """swing_reference for rows of feet: p0, pf (L x 3), height, s, duration, lift_fraction
+    (L), rise_fraction (scalar); returns (p, v, a), L x 3 each."""
+    count = p0.shape[0]
+    position = np.empty((count, 3))
+    velocity = np.empty((count, 3))
+    acceleration = np.empty((count, 3))
+    for row in range(count):
+        progress = min(max(s[row], 0.0), 1.0)
+        T = duration[row]
+        lift = lift_fraction[row]
+        b, db, ddb = _rest_to_rest(progress, lift, 1.0 - 2.0 * lift)
+        for k in range(2):
+            delta = pf[row, k] - p0[row, k]
+            position[row, k] = p0[row, k] + b * delta
+            velocity[row, k] = (db / T) * delta
+            acceleration[row, k] = (ddb / T**2) * delta
+        apex = max(p0[row, 2], pf[row, 2]) + height[row]
+        if progress < 0.5:
+            bz, dbz, ddbz = _rest_to_rest(progress, 0.0, rise_fraction)
+            start, end = p0[row, 2], apex
+        else:
+            bz, dbz, ddbz = _rest_to_rest(progress, 1.0 - rise_fraction, rise_fraction)
+            start, end = apex, pf[row, 2]
+        position[row, 2] = start + bz * (end - start)
+        velocity[row, 2] = dbz / T * (end - start)
+        acceleration[row, 2] = ddbz / T**2 * (end - start)
     return position, velocity, acceleration
 
 
@@ -69,16 +95,22 @@ def reach_down(p_WF, speed: float, hold_xy=None):
     second below the foot, so the impedance pushes with ~speed), over hold_xy (..., 2:
     where the reach began; else where the feet are, which lets them drift)."""
     p_WF = np.asarray(p_WF, dtype=float)
+    hold = p_WF[..., :2] if hold_xy is None else np.broadcast_to(hold_xy, p_WF[..., :2].shape)
+    p, v, a = reach_rows(
+        np.ascontiguousarray(p_WF.reshape(-1, 3)),
+        float(speed),
+        np.ascontiguousarray(hold, dtype=float).reshape(-1, 2),
+    )
+    return p.reshape(p_WF.shape), v.reshape(p_WF.shape), a.reshape(p_WF.shape)
+
+
+@kernel
+def reach_rows(p_WF, speed, hold_xy):
+    """reach_down for rows of feet: p_WF (L x 3), hold_xy (L x 2)."""
     position = p_WF.copy()
-    if hold_xy is not None:
-        position[..., :2] = hold_xy
-    position[..., 2] -= 0.1 * speed
+    position[:, 0:2] = hold_xy
     velocity = np.zeros_like(p_WF)
-    velocity[..., 2] = -speed
+    for row in range(p_WF.shape[0]):
+        position[row, 2] -= 0.1 * speed
+        velocity[row, 2] = -speed
     return position, velocity, np.zeros_like(p_WF)
-
-
-def latch_liftoff(liftoff_previous, p_WF, stance, was_stance) -> np.ndarray:
-    """The swing start points (4x3): a leg in stance, or in stance at the previous tick (it
-    is lifting off now), starts from where its foot is; a leg in swing keeps its point."""
-    return np.where((np.asarray(stance) | np.asarray(was_stance))[:, None], p_WF, liftoff_previous)

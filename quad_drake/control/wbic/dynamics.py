@@ -101,11 +101,6 @@ class RobotDynamics:
             M=M, Minv=Minv, h=h, J_feet=J_feet, J_feet_dot_v=J_feet_dot_v, p_WF=p_WF
         )
 
-    def feet(self, q, v):
-        """(p_WF, v_WF), 4x3 each: the feet's positions and velocities (J_F v) in W."""
-        J_feet, _, p_WF = self._feet(q, v)
-        return p_WF, (J_feet @ v).reshape(4, 3)
-
     def _feet(self, q, v):
         model, data = self.model, self._data
         pinocchio.forwardKinematics(model, data, q, v, self._zero_v)
