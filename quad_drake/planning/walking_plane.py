@@ -94,6 +94,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from quad_drake.common.compiled import kernel
+from quad_drake.common.small_linalg import matmul_at, symmetric_eigen
 from quad_drake.planning.pitch_roll_heuristics import PitchRoll, PitchRollHeuristics
 
 LEG_NAMES = ("FR", "FL", "RR", "RL")
@@ -162,22 +164,38 @@ def fit_walking_plane(
     [rad] from up (a wall-like fit; the default 60 deg is the fall criterion)."""
     points = _as_points(points)
     up = _unit(up, "up")
-    finite = points[np.all(np.isfinite(points), axis=1)]
+    finite = np.ascontiguousarray(points[np.all(np.isfinite(points), axis=1)])
     if len(finite) == 0:
         return PlaneFit(up.copy(), 0.0, False)
-    centroid = finite.mean(axis=0)
-    fallback = PlaneFit(up.copy(), float(up @ centroid), False)
-    if len(finite) < 3:
-        return fallback
-    _, singular_values, vt = np.linalg.svd(finite - centroid, full_matrices=False)
-    if singular_values[1] / math.sqrt(len(finite)) < min_spread:
-        return fallback
-    normal = vt[2]
-    if normal @ up < 0:
+    normal, offset, valid = _plane_through(finite, up, float(min_spread), float(max_tilt))
+    return PlaneFit(normal, offset, valid)
+
+
+@kernel
+def _plane_through(points, up, min_spread, max_tilt):
+    """fit_walking_plane's (normal, offset, valid) for finite points (n >= 1 rows): the
+    normal is the scatter matrix's eigenvector of the smallest eigenvalue (the SVD's last
+    right singular vector), the spread its middle eigenvalue's root over sqrt(n)."""
+    count = points.shape[0]
+    centroid = np.zeros(3)
+    for row in range(count):
+        centroid += points[row]
+    centroid /= count
+    fallback_offset = up[0] * centroid[0] + up[1] * centroid[1] + up[2] * centroid[2]
+    if count < 3:
+        return up.copy(), fallback_offset, False
+    centred = points - centroid
+    eigenvalues, vectors = symmetric_eigen(matmul_at(centred, centred))
+    if np.sqrt(max(eigenvalues[1], 0.0)) / np.sqrt(count) < min_spread:
+        return up.copy(), fallback_offset, False
+    normal = vectors[:, 0].copy()
+    alignment = normal[0] * up[0] + normal[1] * up[1] + normal[2] * up[2]
+    if alignment < 0:
         normal = -normal
-    if normal @ up < math.cos(max_tilt):
-        return fallback
-    return PlaneFit(normal, float(normal @ centroid), True)
+        alignment = -alignment
+    if alignment < np.cos(max_tilt):
+        return up.copy(), fallback_offset, False
+    return normal, normal[0] * centroid[0] + normal[1] * centroid[1] + normal[2] * centroid[2], True
 
 
 def paper_plane_normal(points) -> np.ndarray:
