@@ -29,10 +29,10 @@ clears the highest known cell on the straight line from the foot's lift-off poin
 foothold by clearance (`path_clearance`).
 """
 
-import math
 
 import numpy as np
 
+from quad_drake.common.compiled import kernel
 from quad_drake.terrain.terrain_map import highest_near, nearest_steppable
 
 GRAVITY = 9.81
@@ -56,27 +56,60 @@ def raibert_footholds(
     p_BH_shoulders: hip positions with the lateral thigh offset, in B (4x3).
     command: [vx, vy, wz] in the yaw frame. swing_remaining, stance_duration: per leg [s].
     """
-    c, s = math.cos(yaw), math.sin(yaw)
-    v_desired = np.array([c * command[0] - s * command[1], s * command[0] + c * command[1]])
-    v = np.asarray(v_WB[:2], dtype=float)
-    remaining = np.asarray(swing_remaining, dtype=float)
-    # Hips at touchdown: moved by the commanded velocity, turned by the yaw rate.
-    yaw_touchdown = yaw + command[2] * remaining
-    ct, st = np.cos(yaw_touchdown), np.sin(yaw_touchdown)
-    inset = params.longitudinal_inset
-    if inset > 0:
-        p_BH_shoulders = np.array(p_BH_shoulders, dtype=float)
-        p_BH_shoulders[:, 0] -= np.sign(p_BH_shoulders[:, 0]) * inset
-    hip_x = ct * p_BH_shoulders[:, 0] - st * p_BH_shoulders[:, 1]
-    hip_y = st * p_BH_shoulders[:, 0] + ct * p_BH_shoulders[:, 1]
-    p_hip = p_WB[:2] + np.outer(remaining, v_desired) + np.stack([hip_x, hip_y], axis=1)
-    step = (np.asarray(stance_duration)[:, None] / 2) * v + params.velocity_gain * (v - v_desired)
+    return _raibert_rows(
+        np.ascontiguousarray(p_BH_shoulders, dtype=float),
+        np.ascontiguousarray(p_WB, dtype=float),
+        float(yaw),
+        np.ascontiguousarray(v_WB, dtype=float),
+        np.ascontiguousarray(command, dtype=float),
+        np.ascontiguousarray(swing_remaining, dtype=float),
+        np.ascontiguousarray(stance_duration, dtype=float),
+        float(height),
+        float(params.longitudinal_inset),
+        float(params.velocity_gain),
+        float(max_step),
+    )
+
+
+@kernel
+def _raibert_rows(
+    p_BH_shoulders,
+    p_WB,
+    yaw,
+    v_WB,
+    command,
+    swing_remaining,
+    stance_duration,
+    height,
+    inset,
+    velocity_gain,
+    max_step,
+):
+    """raibert_footholds' math, leg by leg."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    v_desired_x = c * command[0] - s * command[1]
+    v_desired_y = s * command[0] + c * command[1]
+    vx, vy = v_WB[0], v_WB[1]
     # The centrifugal term 0.5 sqrt(h/g) (v x w_des), w_des = [0, 0, wz]: (vy wz, -vx wz).
-    step += 0.5 * math.sqrt(max(height, 0.05) / GRAVITY) * command[2] * np.array([v[1], -v[0]])
-    length = np.linalg.norm(step, axis=1)
-    step *= np.minimum(1.0, max_step / np.maximum(length, 1e-12))[:, None]
+    centrifugal = 0.5 * np.sqrt(max(height, 0.05) / GRAVITY) * command[2]
     footholds = np.zeros((4, 3))
-    footholds[:, :2] = p_hip + step
+    for leg in range(4):
+        remaining = swing_remaining[leg]
+        # Hips at touchdown: moved by the commanded velocity, turned by the yaw rate.
+        yaw_touchdown = yaw + command[2] * remaining
+        ct, st = np.cos(yaw_touchdown), np.sin(yaw_touchdown)
+        x, y = p_BH_shoulders[leg, 0], p_BH_shoulders[leg, 1]
+        if inset > 0:
+            x -= np.sign(x) * inset
+        hip_x = p_WB[0] + remaining * v_desired_x + (ct * x - st * y)
+        hip_y = p_WB[1] + remaining * v_desired_y + (st * x + ct * y)
+        half_stance = stance_duration[leg] / 2
+        step_x = half_stance * vx + velocity_gain * (vx - v_desired_x) + centrifugal * vy
+        step_y = half_stance * vy + velocity_gain * (vy - v_desired_y) - centrifugal * vx
+        length = np.sqrt(step_x**2 + step_y**2)
+        scale = min(1.0, max_step / max(length, 1e-12))
+        footholds[leg, 0] = hip_x + step_x * scale
+        footholds[leg, 1] = hip_y + step_y * scale
     return footholds
 
 
