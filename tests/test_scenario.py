@@ -186,6 +186,38 @@ class TestAppContract(unittest.TestCase):
                 self.assertEqual(result.stdout, "")
 
 
+class TestAppExitStatus(unittest.TestCase):
+    """apps/simulate.py exits 0 when the run met its goal and 1 when the robot fell."""
+
+    @pytest.mark.slow
+    def test_fall_and_success(self):
+        for text, status in [
+            ("actuators: {torque_limit_fraction: 0.01}", 1),  # the legs give way at once
+            ("{}", 0),
+        ]:
+            with self.subTest(text=text):
+                result = subprocess.run(
+                    [
+                        sys.executable,
+                        "apps/simulate.py",
+                        "--scenario",
+                        "stand",
+                        "--duration",
+                        "0.3",
+                        "--scenario-text",
+                        text,
+                        "--no-meshcat",
+                        "--quiet",
+                    ],
+                    cwd=_REPO,
+                    capture_output=True,
+                    text=True,
+                    timeout=120,
+                )
+                self.assertEqual(result.returncode, status, result.stdout + result.stderr)
+                self.assertIn('"fell": true' if status else '"fell": false', result.stdout)
+
+
 class TestDump(unittest.TestCase):
     """dump_scenario writes a named scenario that loads back to the same Scenario."""
 

@@ -20,7 +20,8 @@ def run(*, scenario, name: str, options: RunOptions) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """python apps/simulate.py (quad-simulate): 0, or 2 on bad input."""
+    """python apps/simulate.py (quad-simulate): 0 when the run met its goal, 1 when it did not (a fall, or the
+    goal not reached), 2 on bad input."""
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
@@ -49,4 +50,4 @@ def main(argv: list[str] | None = None) -> int:
         print(f"replay: {args.html}")
     if not args.report and not args.html:
         print(json.dumps({key: report[key] for key in ("fell", "success", "sim_time_s")}))
-    return 0
+    return 0 if report["success"] else 1

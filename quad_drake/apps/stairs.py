@@ -31,7 +31,8 @@ def run(*, scenario, name: str, options: RunOptions) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """python apps/stairs.py (quad-stairs): 0, or 2 on bad input."""
+    """python apps/stairs.py (quad-stairs): 0 when the run met its goal, 1 when it did not (a fall, or the
+    goal not reached), 2 on bad input."""
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
@@ -66,4 +67,4 @@ def main(argv: list[str] | None = None) -> int:
             input(f"Meshcat still serving at {meshcat.web_url()} - press Enter to quit. ")
         except (KeyboardInterrupt, EOFError):
             print()
-    return 0
+    return 0 if report["success"] else 1
