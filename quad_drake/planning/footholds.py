@@ -29,7 +29,6 @@ clears the highest known cell on the straight line from the foot's lift-off poin
 foothold by clearance (`path_clearance`).
 """
 
-
 import numpy as np
 
 from quad_drake.common.compiled import kernel
