@@ -121,7 +121,7 @@ class ConvexMpc(LeafSystem):
     def _steps_since_plan(self, context) -> int:
         plan_time = context.get_discrete_state(self._plan_time).GetAtIndex(0)
         elapsed = (context.get_time() - plan_time) / self._params.dt
-        return int(np.clip(math.floor(elapsed + 1e-6), 0, self._n - 1))
+        return min(max(math.floor(elapsed + 1e-6), 0), self._n - 1)
 
     def _calc_maybe_replan(self, context, state):
         plan_time = context.get_discrete_state(self._plan_time).GetAtIndex(0)

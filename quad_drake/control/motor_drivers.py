@@ -65,7 +65,7 @@ class MotorDrivers(LeafSystem):
         q = self._index_maps.joint_positions(x[: self._index_maps.nq])
         v = self._index_maps.joint_velocities(x[self._index_maps.nq :])
         torque = kp * (q_desired - q) + kd * (v_desired - v) + tau
-        return np.clip(torque, -self._limits, self._limits)
+        return np.minimum(np.maximum(torque, -self._limits), self._limits)
 
     def _calc_actuation(self, context, output: BasicVector):
         output.SetFromVector(self.joint_torques(context)[self._order])

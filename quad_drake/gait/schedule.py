@@ -196,7 +196,9 @@ def legs(x, reaching: bool = True):
     False the planned ones (a leg reaching for a late contact counted in stance)."""
     contact, swing_progress, stance_progress = leg_schedule(x[PHASE], x[OFFSETS], x[FRACTIONS])
     held = x[HELD] > 0.5
-    hold_progress = np.clip(np.mod(x[PHASE] - x[HOLD_START], 1.0) / x[HOLD_LENGTH], 0.0, 1.0)
+    hold_progress = np.minimum(
+        np.maximum(np.mod(x[PHASE] - x[HOLD_START], 1.0) / x[HOLD_LENGTH], 0.0), 1.0
+    )
     contact = contact | held
     swing_progress = np.where(held, 0.0, swing_progress)
     stance_progress = np.where(held, hold_progress, stance_progress)

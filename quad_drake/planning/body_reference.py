@@ -241,7 +241,7 @@ class BodyReference(LeafSystem):
         limits = (
             np.array([params.max_acceleration, params.max_acceleration, MAX_YAW_ACCELERATION]) * dt
         )
-        filtered = filtered + np.clip(command - filtered, -limits, limits)
+        filtered = filtered + np.minimum(np.maximum(command - filtered, -limits), limits)
         yaw = desired[2] + filtered[2] * dt
         c, s = math.cos(yaw), math.sin(yaw)
         xy = desired[0:2] + dt * np.array(
@@ -252,7 +252,7 @@ class BodyReference(LeafSystem):
         if distance > params.max_position_error:
             xy = x0[3:5] + error * params.max_position_error / distance
         yaw_error = math.remainder(yaw - x0[2], 2 * math.pi)
-        yaw = x0[2] + float(np.clip(yaw_error, -MAX_YAW_ERROR, MAX_YAW_ERROR))
+        yaw = x0[2] + min(max(yaw_error, -MAX_YAW_ERROR), MAX_YAW_ERROR)
         stance = self.contact_input.Eval(context) > 0.5
         feet_height = desired[7]
         feet = self.foot_positions_input.Eval(context).reshape(4, 3)
@@ -267,8 +267,8 @@ class BodyReference(LeafSystem):
                 target = np.array(
                     [
                         reference.height + self._p_BC[2],
-                        np.clip(reference.pitch, -params.plane_max_pitch, params.plane_max_pitch),
-                        np.clip(reference.roll, -params.plane_max_roll, params.plane_max_roll),
+                        min(max(reference.pitch, -params.plane_max_pitch), params.plane_max_pitch),
+                        min(max(reference.roll, -params.plane_max_roll), params.plane_max_roll),
                     ]
                 )
                 if self._max_leg_length > 0 and stance.any():

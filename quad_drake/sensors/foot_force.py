@@ -68,7 +68,7 @@ class FootForceSensors(LeafSystem):
                 elif info.bodyA_index() == body:
                     forces[leg] += abs(float(force_on_B @ normal))
         noisy = forces + self._params.noise * self.noise_input.Eval(context)
-        output.SetFromVector(np.clip(noisy, 0.0, None))
+        output.SetFromVector(np.maximum(noisy, 0.0))
 
 
 def add_foot_force_sensors(builder, *, plant, model_instance, robot, params, sample_period):
