@@ -20,8 +20,11 @@ wbic: the loop scenario with WBIC and with the J^T f leg controller: body orient
     over plant-only.
 loop: the closed-loop real-time factor of a scenario's whole Diagram (default trot_flat),
     reported as a ratio to `plant` from the same run; loop_stairs: the same for
-    stairs_blind_15cm; estimator: the state estimator's tick in loop_stairs (the
-    LinearKalmanFilter's discrete update, its port reads included).
+    stairs_blind_15cm; loop_stairs_floor: loop_stairs's Diagram with every Python callback a
+    no-op, the floor its design sets (the plant, Drake's systems and events, and each
+    Python output's and event's dispatch), with the bindings' costs (python_callbacks_per_tick,
+    output_recompute_us, input_eval_us); estimator: the state estimator's tick in
+    loop_stairs (the LinearKalmanFilter's discrete update, its port reads included).
 sweep: sweep_scaling, the wall time of the same small sweep (4 stairs_blind_15cm trials of
     3 s, whatever --sim-seconds) on 1 and on 2 worker processes, and the speedup.
 profile: where the closed loop's CPU time goes (--loop-scenario, --sim-seconds): each
@@ -123,6 +126,13 @@ def main(argv: list[str] | None = None) -> int:
                 loop["realtime_factor"] / results["plant"]["realtime_factor"]
             )
             results[name] = loop
+        floor = run_isolated(
+            "floor", sim_seconds=args.sim_seconds, repeats=args.repeats, scenario_name=STAIRS
+        )
+        floor["ratio_to_plant_only"] = (
+            floor["realtime_factor"] / results["plant"]["realtime_factor"]
+        )
+        results["loop_stairs_floor"] = floor
         estimator = results["loop_stairs"]["timing"]["state_estimator"]
         results["estimator"] = {
             "median_ms": estimator["median_ms"],
@@ -164,12 +174,20 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _details(row: dict) -> str:
-    """The table's extra text for a closed-loop or sweep row: CPU seconds per simulated
-    second, or the sweep's wall times [s] and speedup (empty for other rows)."""
+    """The table's extra text for a closed-loop, floor or sweep row: CPU seconds per
+    simulated second, the bindings' costs, or the sweep's wall times [s] and speedup (empty
+    for other rows)."""
     if "controller_cpu_s_per_sim_s" in row:
         return (
             f" | CPU {row['cpu_s_per_sim_s']:.3f} s/s, timed systems "
             f"{row['controller_cpu_s_per_sim_s']:.3f} s/s"
+        )
+    if "python_callbacks_per_tick" in row:
+        return (
+            f" | CPU {row['cpu_s_per_sim_s']:.3f} s/s; the loop calls "
+            f"{row['python_callbacks_per_tick']:.0f} Python callbacks per 2 ms tick, each a "
+            f"{row['output_recompute_us']:.1f} us dispatch, each input read "
+            f"{row['input_eval_us']:.1f} us"
         )
     if "speedup" in row:
         return (
