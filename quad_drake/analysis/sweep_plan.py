@@ -31,6 +31,8 @@ TRIAL_FIELDS = [
     "friction",
     "mass_factor",
     "mass_applied",
+    "rises",
+    "treads",
 ]
 """The columns of a trial's plan (trial_plan's keys; trials.csv's first columns)."""
 
@@ -49,6 +51,10 @@ class TrialRandomization:
     """The plant's friction coefficient, low and high."""
     mass_fraction: float = 0.10
     """Half-width of the plant mass factor's offset from 1."""
+    rise_offset: float = 0.02
+    """Irregular flights: half-width of each rise's offset from the step height [m]."""
+    treads: tuple[float, float] = (0.26, 0.32)
+    """Irregular flights: each tread [m], low and high."""
 
 
 def configuration_keys(configuration: str) -> dict[str, bool]:
@@ -90,13 +96,18 @@ def trial_plan(
     trials: int,
     step_heights,
     configs,
+    irregular_steps: int = 0,
     randomization: TrialRandomization = TrialRandomization(),
 ) -> list[dict]:
     """Every trial of the sweep, in order (config, height, trial).
 
     The random draws depend only on (seed, step height, trial index), not on the config:
     trial k at height h is the same start, heading, command and friction for every config.
-    Returns dicts with TRIAL_FIELDS (mass_applied: the factor is the plant_mass_scale)."""
+    irregular_steps > 0: each trial's flight of that many risers also gets its own rises
+    (the step height +- rise_offset) and treads (within `treads`), drawn after the rest, so
+    the other draws are those of the regular plan.
+    Returns dicts with TRIAL_FIELDS (mass_applied: the factor is the plant_mass_scale;
+    rises, treads: ';'-joined [m], empty for a regular flight)."""
     rows = []
     offset, yaw = randomization.start_offset, randomization.yaw_offset
     mass_fraction = randomization.mass_fraction
@@ -122,8 +133,17 @@ def trial_plan(
                             1.0 + generator.uniform(-mass_fraction, mass_fraction)
                         ),
                         "mass_applied": True,
+                        "rises": "",
+                        "treads": "",
                     }
                 )
+                if irregular_steps > 0:
+                    rises = float(height) + generator.uniform(
+                        -randomization.rise_offset, randomization.rise_offset, irregular_steps
+                    )
+                    treads = generator.uniform(*randomization.treads, irregular_steps - 1)
+                    rows[-1]["rises"] = ";".join(f"{rise:.4f}" for rise in rises)
+                    rows[-1]["treads"] = ";".join(f"{tread:.4f}" for tread in treads)
     return rows
 
 
@@ -162,7 +182,10 @@ def trial_scenario(row: dict, base):
         base.controller, **controller_keys(row["config"], base.controller)
     )
     terrain = dataclasses.replace(
-        base.terrain, step_height=float(row["step_height"]), step_heights=[]
+        base.terrain,
+        step_height=float(row["step_height"]),
+        step_heights=[float(rise) for rise in row["rises"].split(";")] if row["rises"] else [],
+        step_depths=[float(tread) for tread in row["treads"].split(";")] if row["treads"] else [],
     )
     initial = dataclasses.replace(
         base.initial_state,

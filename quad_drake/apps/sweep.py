@@ -2,7 +2,7 @@
 
     python apps/sweep.py --scenario stairs_blind_15cm --step-heights 0.10,0.15 --trials N
         --configs baseline,modified[,perceptive] [--seed S] [--workers K] [--duration S]
-        [--scenario-file F] [--scenario-text YAML] --out DIR
+        [--irregular] [--scenario-file F] [--scenario-text YAML] --out DIR
 
 Configurations (controller keys; a key the ControllerConfig does not have is skipped, so the
 tool keeps working as keys are added):
@@ -31,6 +31,9 @@ many configurations are in the run. Same seed, same plan, same results.
     mass          mass_factor = U(0.9, 1.1), applied as the scenario's plant_mass_scale (the
                   simulated robot is heavier or lighter; the controller keeps the URDF's
                   mass unless it weighs itself, controller.mass).
+    flight        with --irregular only, drawn after the rest (the other draws stay the
+                  regular plan's): each rise U(h - 0.02, h + 0.02) m and each tread
+                  U(0.26, 0.32) m (the terrain's step_heights and step_depths).
 
 Duration per trial: --duration, else the scenario's when it already is a locomotion
 !ConstantVelocity scenario, else 15 s (stairs at 0.2-0.4 m/s need about that).
@@ -125,10 +128,12 @@ def run(
     seed: int | None = None,
     workers: int | None = None,
     duration: float | None = None,
+    irregular: bool = False,
     out: Path,
     command_line: str = "python apps/sweep.py",
 ) -> dict:
-    """Plans, runs, summarizes, prints and writes the sweep (exits 2 on bad input). Returns
+    """Plans, runs, summarizes, prints and writes the sweep (exits 2 on bad input);
+    irregular: each trial's flight its own rises and treads (trial_plan). Returns
     {"rows", "summary", "paths", "wall_time", "errors"} (wall_time in s)."""
     from quad_drake.cli import fail
     from quad_drake.common.config_loading import ConfigError, dump_typed, load_typed
@@ -168,7 +173,13 @@ def run(
     seed = loaded.seed if seed is None else int(seed)
     base = prepare_base(loaded, duration=duration)
     base_yaml = dump_typed(base)
-    rows = trial_plan(seed=seed, trials=trials, step_heights=step_heights, configs=configs)
+    rows = trial_plan(
+        seed=seed,
+        trials=trials,
+        step_heights=step_heights,
+        configs=configs,
+        irregular_steps=base.terrain.num_steps if irregular else 0,
+    )
     tasks = []
     for row in rows:
         text = trial_scenario_text(row, base_yaml)
@@ -297,6 +308,11 @@ def main(argv: list[str] | None = None) -> int:
         help="simulated seconds per trial (default: see the module doc; 15 "
         "for a scenario not already a locomotion scenario)",
     )
+    parser.add_argument(
+        "--irregular",
+        action="store_true",
+        help="each trial's flight gets its own rises (step height +- 2 cm) and treads (26-32 cm)",
+    )
     parser.add_argument("--out", type=Path, required=True, help="output directory")
     args = parser.parse_args(argv)
     heights = parse_heights(args.step_heights)
@@ -311,6 +327,7 @@ def main(argv: list[str] | None = None) -> int:
         seed=args.seed,
         workers=args.workers,
         duration=args.duration,
+        irregular=args.irregular,
         out=args.out,
         command_line=shlex.join(["python", "apps/sweep.py", *argv]),
     )

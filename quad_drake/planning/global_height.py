@@ -63,7 +63,7 @@ def fit_global_height_line(terrain, *, samples: int = 400) -> GlobalHeightLine:
     half a tread before the first riser to half a tread past the last (Fig. 4's fit), in
     the terrain's heading."""
     edges = terrain.edges_u()
-    depth = terrain.step_depth
+    depth = float(np.mean(terrain.treads())) if terrain.num_steps > 1 else terrain.step_depth
     u_start, u_end = edges[0] - 0.5 * depth, edges[-1] + 0.5 * depth
     u = np.linspace(u_start, u_end, samples)
     yaw = math.radians(terrain.yaw_deg)

@@ -87,7 +87,10 @@ class Stairs:
     step_height [m]: rise of every step (ignored when step_heights is given).
     step_heights [m]: optional list of individual rises (irregular stairs); its length must
         equal num_steps.
-    step_depth [m]: tread depth. num_steps: number of rises. width [m]: flight width.
+    step_depth [m]: tread depth (ignored when step_depths is given).
+    step_depths [m]: optional list of individual treads between successive risers
+        (irregular stairs); its length must be num_steps - 1.
+    num_steps: number of rises. width [m]: flight width.
     start_x [m]: where the first riser stands, measured along the flight from the world
         origin (the robot starts at the origin facing +x).
     yaw_deg: rotation of the flight about the vertical through (start_x, 0): the approach
@@ -99,6 +102,7 @@ class Stairs:
     step_height: float = 0.15
     step_heights: list[float] = dataclasses.field(default_factory=list)
     step_depth: float = 0.30
+    step_depths: list[float] = dataclasses.field(default_factory=list)
     num_steps: int = 5
     width: float = 1.6
     start_x: float = 0.8
@@ -121,12 +125,24 @@ class Stairs:
                 f"every rise must be in (0, 0.5] m, got {rise}",
             )
         _require(self.step_depth > 0.0, "step_depth", f"must be > 0, got {self.step_depth}")
+        if self.step_depths:
+            _require(
+                len(self.step_depths) == self.num_steps - 1,
+                "step_depths",
+                f"has {len(self.step_depths)} treads but num_steps - 1 is {self.num_steps - 1}",
+            )
+            for depth in self.step_depths:
+                _require(
+                    0.0 < depth <= 1.0,
+                    "step_depths",
+                    f"every tread must be in (0, 1] m, got {depth}",
+                )
         _require(self.width > 0.0, "width", f"must be > 0, got {self.width}")
         _require(
             self.landing_depth > 0.0, "landing_depth", f"must be > 0, got {self.landing_depth}"
         )
         _require(abs(self.yaw_deg) < 90.0, "yaw_deg", f"must be within +-90, got {self.yaw_deg}")
-        far_end = abs(self.start_x) + (self.num_steps - 1) * self.step_depth + self.landing_depth
+        far_end = abs(self.start_x) + self.edges_u()[-1] + self.landing_depth
         _require(
             far_end + self.width / 2 < GROUND_HALF_EXTENT,
             "step_depth",
@@ -142,9 +158,15 @@ class Stairs:
         climbed = np.concatenate([[0.0], np.cumsum(self.rises())])
         return climbed[-1] - climbed if self.descending else climbed
 
+    def treads(self):
+        """The treads between successive risers [m] (num_steps - 1 of them)."""
+        if self.step_depths:
+            return list(self.step_depths)
+        return [self.step_depth] * (self.num_steps - 1)
+
     def edges_u(self):
         """Positions of the risers along the flight axis, relative to start_x."""
-        return np.arange(self.num_steps) * self.step_depth
+        return np.concatenate([[0.0], np.cumsum(self.treads())])
 
     @property
     def top_level(self) -> float:

@@ -73,6 +73,25 @@ class TestTrialPlan(unittest.TestCase):
             self.assertTrue(row["mass_applied"])
 
 
+    def test_irregular_flights(self):
+        regular = self.plan(trials=20)
+        irregular = self.plan(trials=20, irregular_steps=5)
+        for plain, row in zip(regular, irregular):
+            # The other draws are the regular plan's.
+            self.assertEqual(
+                {k: v for k, v in plain.items() if k not in ("rises", "treads")},
+                {k: v for k, v in row.items() if k not in ("rises", "treads")},
+            )
+            self.assertEqual((plain["rises"], plain["treads"]), ("", ""))
+            rises = np.array(row["rises"].split(";"), dtype=float)
+            treads = np.array(row["treads"].split(";"), dtype=float)
+            self.assertEqual((len(rises), len(treads)), (5, 4))
+            self.assertTrue(np.all(np.abs(rises - row["step_height"]) <= 0.02 + 1e-4))
+            self.assertTrue(np.all((treads >= 0.26 - 1e-4) & (treads <= 0.32 + 1e-4)))
+        # Each trial its own flight.
+        self.assertEqual(len({row["treads"] for row in irregular}), len(irregular) // 2)
+
+
 class TestTrialScenario(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
@@ -129,6 +148,17 @@ class TestTrialScenario(unittest.TestCase):
         self.assertEqual(scenario.seed, row["trial_seed"])
         self.assertEqual(scenario.duration, 12.0)
         self.assertTrue(scenario.stop_on_fall)
+
+    def test_irregular_flight_in_the_terrain(self):
+        (row,) = trial_plan(
+            seed=0, trials=1, step_heights=[0.15], configs=["modified"], irregular_steps=5
+        )
+        terrain = self.scenario(row).terrain
+        assert_allclose(terrain.rises(), np.array(row["rises"].split(";"), dtype=float))
+        assert_allclose(terrain.treads(), np.array(row["treads"].split(";"), dtype=float))
+        assert_allclose(
+            np.diff(terrain.edges_u()), np.array(row["treads"].split(";"), dtype=float)
+        )
 
     def test_default_duration_for_forced_locomotion(self):
         self.assertEqual(prepare_base(self.loaded).duration, DEFAULT_STAIRS_DURATION)

@@ -157,6 +157,14 @@ class TestStairs(unittest.TestCase):
             atol=1e-12,
         )
 
+    def test_irregular_treads(self):
+        """step_depths gives each tread between successive risers."""
+        dut = Stairs(step_heights=[0.10, 0.20, 0.05], step_depths=[0.26, 0.32], num_steps=3)
+        dut.validate()
+        assert_allclose(dut.edges_u(), [0.0, 0.26, 0.58], atol=1e-12)
+        x = np.array([0.85, 1.07, 1.37, 1.39, 2.5])
+        assert_allclose(dut.height_at(x, 0 * x), [0.10, 0.30, 0.30, 0.35, 0.35], atol=1e-12)
+
     def test_yaw(self):
         """The flight turns by yaw_deg about the vertical through (start_x, 0)."""
         dut = Stairs(yaw_deg=20.0)
@@ -215,6 +223,8 @@ class TestValidate(unittest.TestCase):
             (Stairs(step_heights=[0.1, 0.0], num_steps=2), "step_heights"),
             (Stairs(step_depth=3.0), "step_depth"),  # 0.8 + 15 + 1.5: deeper than the world
             (Stairs(step_depth=0.0), "step_depth"),
+            (Stairs(step_depths=[0.3, 0.3], num_steps=2), "step_depths"),
+            (Stairs(step_depths=[0.3, 0.0], num_steps=3), "step_depths"),
             (Stairs(width=-1.0), "width"),
             (Stairs(yaw_deg=90.0), "yaw_deg"),
             (Stairs(landing_depth=0.0), "landing_depth"),
