@@ -282,6 +282,8 @@ def _add_loggers(
             names.append("wbic_statistics")
         if config.mass.enabled:
             names.append("mass_scale")
+        if config.stair_model.enabled:
+            names.append("flight")
         for name in names:
             loggers[name] = LogVectorOutput(controller.GetOutputPort(name), builder, log_period)
     for name, logger in loggers.items():
@@ -293,10 +295,10 @@ def _add_visualization(
     builder, scenario: Scenario, config: ControllerConfig, plant: _Plant, controller, meshcat
 ):
     """The Meshcat visualizer (None without Meshcat), after the terrain-map overlay where
-    the controller perceives."""
+    the controller has a map (the camera's or the stair model's)."""
     if meshcat is None:
         return None
-    if _perceives(config):
+    if config.mode == "locomotion" and config.maps_terrain:
         overlay = builder.AddSystem(TerrainMapVisualizer(meshcat=meshcat))
         builder.Connect(controller.GetOutputPort("terrain_map"), overlay.terrain_map_input)
         builder.Connect(controller.GetOutputPort("footholds"), overlay.footholds_input)
