@@ -153,12 +153,9 @@ def _add_body_reference(builder, parts, robot, config, global_height_line):
             walking_plane=config.walking_plane,
             heuristics=config.heuristics if config.pitch_roll_heuristics else None,
             global_height=global_height_line if config.global_height_heuristic else None,
-            flight=parts.stairs is not None and config.stair_model.climb,
             period=config.period,
         )
     )
-    if parts.stairs is not None and config.stair_model.climb:
-        builder.Connect(parts.stairs.flight_output, parts.body.flight_input)
     builder.Connect(parts.estimator.GetOutputPort("base_state"), parts.body.base_state_input)
     builder.Connect(
         parts.estimator.GetOutputPort("foot_positions"), parts.body.foot_positions_input

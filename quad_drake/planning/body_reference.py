@@ -32,7 +32,6 @@ from quad_drake.common.rotations import (
     rotation_from_roll_pitch_yaw,
 )
 from quad_drake.common.timing import timed
-from quad_drake.planning.flight_line import flight_line
 from quad_drake.planning.global_height import GlobalHeightLine
 from quad_drake.planning.pitch_roll_heuristics import PitchRollHeuristics
 from quad_drake.planning.walking_plane import (
@@ -41,7 +40,6 @@ from quad_drake.planning.walking_plane import (
     walking_plane_reference,
 )
 from quad_drake.robot.model import Robot
-from quad_drake.terrain.stair_model import FLIGHT_SIZE
 
 MAX_YAW_ACCELERATION = 4.0
 """[rad/s^2] The limit on the commanded yaw rate's change."""
@@ -135,7 +133,6 @@ class BodyReference(LeafSystem):
         - command
         - foot_positions
         - contact
-        - flight (optional)
         output_ports:
         - mpc_state
         - reference_trajectory
@@ -146,9 +143,7 @@ class BodyReference(LeafSystem):
     steps k = 1..horizon_steps at spacing mpc_dt; desired_state: the same reference now
     (12; for the whole-body controller's body tasks); walking_plane: [unit normal n (3),
     offset d] of the plane fitted to each leg's last contact point(s) (n . p = d, world; eq.
-    6), for the overlay. flight: the stair model's flight (terrain/stair_model.py), with
-    `flight`: the height rises along its line over the horizon, at vz = H'(s) v_along
-    (planning/flight_line.py).
+    6), for the overlay.
     """
 
     def __init__(
@@ -161,15 +156,12 @@ class BodyReference(LeafSystem):
         walking_plane: bool = False,
         heuristics: PitchRollHeuristics = None,
         global_height: GlobalHeightLine = None,
-        flight: bool = False,
         period: float = CONTROL_PERIOD,
     ):
         """walking_plane: height, pitch and roll from the walking plane (eq. 6-8).
         heuristics: the velocity heuristics' coefficients, or None for none.
         global_height: the known obstacle's ground line (Fig. 4), or None: height and
-        pitch from it instead (roll still from the walking plane when that is on).
-        flight: the flight input (the stair model's) is connected: the height rises along
-        its line over the horizon (planning/flight_line.py)."""
+        pitch from it instead (roll still from the walking plane when that is on)."""
         super().__init__()
         self._period = period
         self.set_name("body_reference")
@@ -193,7 +185,6 @@ class BodyReference(LeafSystem):
         self.command_input = self.DeclareVectorInputPort("command", 3)
         self.foot_positions_input = self.DeclareVectorInputPort("foot_positions", 12)
         self.contact_input = self.DeclareVectorInputPort("contact", 4)
-        self.flight_input = self.DeclareVectorInputPort("flight", FLIGHT_SIZE) if flight else None
         # State: desired p_WC xy (2), yaw (1), filtered command (3), start COM height (1),
         # stance feet height (1), each leg's last contact point in W (12), and the walking
         # plane's COM height, pitch and roll references (3).
@@ -203,17 +194,17 @@ class BodyReference(LeafSystem):
             self._period, 0.0, timed("body_reference")(self._calc_update)
         )
         self.mpc_state_output = self.DeclareVectorOutputPort("mpc_state", 12, self._calc_mpc_state)
-        rows_depend_on = {self.discrete_state_ticket(self._desired), self.time_ticket()}
-        if self.flight_input is not None:
-            rows_depend_on.add(self.flight_input.ticket())
         self.reference_trajectory_output = self.DeclareVectorOutputPort(
             "reference_trajectory",
             horizon_steps * 12,
             self._calc_reference,
-            prerequisites_of_calc=rows_depend_on,
+            prerequisites_of_calc={self.discrete_state_ticket(self._desired), self.time_ticket()},
         )
         self.desired_state_output = self.DeclareVectorOutputPort(
-            "desired_state", 12, self._calc_desired_state, prerequisites_of_calc=rows_depend_on
+            "desired_state",
+            12,
+            self._calc_desired_state,
+            prerequisites_of_calc={self.discrete_state_ticket(self._desired), self.time_ticket()},
         )
         self.walking_plane_output = self.DeclareVectorOutputPort(
             "walking_plane",
@@ -361,12 +352,4 @@ class BodyReference(LeafSystem):
         rows[:, 3:5] = xy + rows[:, 9:11] * elapsed[:, None]
         rows[:, 5] = height
         rows[:, 8] = filtered[2]
-        line = None if self.flight_input is None else flight_line(self.flight_input.Eval(context))
-        if line is not None:
-            # Climb along the flight's line over the horizon, at the vertical velocity the
-            # forward one gives on it.
-            along = rows[:, 9:11] @ line.direction
-            stations = rows[:, 3:5] @ line.direction
-            rows[:, 5] += line.height(stations) - line.height(xy @ line.direction)
-            rows[:, 11] = line.slope(stations) * along
         return rows

@@ -55,11 +55,9 @@ class StairModelParams:
     enabled: learn the flight from the feet and give the planner its map (ours, F8).
     prior_tread [m], prior_tread_sigma [m]: the tread assumed, and its uncertainty, until
     two risers have been found.
-    climb: the body reference rises along the flight's line (planning/flight_line.py).
     """
 
     enabled: bool = False
-    climb: bool = False
     prior_tread: float = parameter(0.28, greater_than=0.0, unit="m")
     prior_tread_sigma: float = parameter(0.05, greater_than=0.0, unit="m")
 
