@@ -69,7 +69,9 @@ class InferenceConstants:
     within settle_distance of where it was for settle_ticks ticks (a foot sliding down a
     riser's face is not). below_margin [m]: a sole this far below a new level's height
     was on its low side. height_gain: the weight of a new settled foot in its level's
-    height. min_half_width, max_half_width [m]: the bounds of a riser's uncertainty.
+    height. min_half_width, max_half_width [m]: the bounds of a riser's uncertainty;
+    min_predicted_half_width [m]: a predicted riser's least (the predictions' median error
+    on the climbs was 1-5 cm).
     free_sole_margin [m]: a foot in the air this far below a riser's top is behind it (the
     estimate's heights drift by a few cm, so more than a touching foot's match_tolerance).
     min_rise [m]: a settled foot at least this far above or below the top level, past the
@@ -89,7 +91,8 @@ class InferenceConstants:
     below_margin: float = 0.03
     height_gain: float = 0.1
     min_half_width: float = 0.015
-    max_half_width: float = 0.04
+    min_predicted_half_width: float = 0.03
+    max_half_width: float = 0.05
 
 
 CONSTANTS = InferenceConstants()
@@ -216,9 +219,10 @@ def _observe_standing(state, station, sole, foot_radius, constants):
     if abs(heights[j] - sole) <= constants.match_tolerance:
         if j >= 1:
             state[HEIGHT.start + j - 1] += constants.height_gain * (sole - heights[j])
-            # Riser j is behind the foot (the foot's radius more where j drops: the ball
-            # stands on the lower tread, clear of the face above it).
-            behind = station - (foot_radius if heights[j] < heights[j - 1] else 0.0)
+            # Riser j is behind the foot: up to the foot's radius ahead of its centre where
+            # j rises (the ball can rest on the nose's corner), the radius behind it where
+            # j drops (the ball stands on the lower tread, clear of the face above it).
+            behind = station + (foot_radius if heights[j] > heights[j - 1] else -foot_radius)
             _lower_upper(state, j, behind)
         if j < count:
             ahead = station + (foot_radius if heights[j + 1] > heights[j] else 0.0)
@@ -238,7 +242,7 @@ def _observe_standing(state, station, sole, foot_radius, constants):
         bins = int(np.floor(rise / BIN_HEIGHT + 1e-9))
         if bins >= 1:
             lower = max(lower, state[BELOW][min(bins, NUM_BINS) - 1])
-    upper = station - (0.0 if rising else foot_radius)
+    upper = station + (foot_radius if rising else -foot_radius)
     k = count + 1
     state[COUNT] = k
     state[HEIGHT.start + k - 1] = sole
@@ -371,7 +375,14 @@ def risers(
     return Flight(
         np.concatenate([stations, ahead]),
         np.concatenate(
-            [half, np.minimum((np.arange(len(ahead)) + 1) * sigma, constants.max_half_width)]
+            [
+                half,
+                np.clip(
+                    (np.arange(len(ahead)) + 1) * sigma,
+                    constants.min_predicted_half_width,
+                    constants.max_half_width,
+                ),
+            ]
         ),
         np.concatenate([heights[1:], heights[-1] + rise * (np.arange(len(ahead)) + 1)]),
         count,

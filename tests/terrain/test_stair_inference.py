@@ -110,7 +110,7 @@ class TestRegularFlight(unittest.TestCase):
         flight = walker.flight_read()
         self.assertGreaterEqual(flight.found, 3)
         truth = walker.flight.risers[: flight.found]
-        assert_allclose(flight.stations[: flight.found], truth, atol=0.04)
+        assert_allclose(flight.stations[: flight.found], truth, atol=0.05)
         assert_allclose(
             flight.heights[: flight.found], 0.15 * np.arange(1, flight.found + 1), atol=0.01
         )
@@ -175,9 +175,10 @@ class TestEvidence(unittest.TestCase):
         walker.swing([0, 3], stub_at=0.8, targets=[0.92, 0.30])
         state = walker.state
         self.assertEqual(int(state[si.COUNT]), 1)
-        # The stub (foot face at 0.8) is the lower bound; the landing at 0.92 the upper.
+        # The stub (foot face at 0.8) is the lower bound; the landing at 0.92 the upper (a
+        # foot's radius more: a ball on a nose's corner has its centre before the nose).
         self.assertAlmostEqual(state[si.LOWER][0], 0.8, delta=0.01)
-        self.assertLessEqual(state[si.UPPER][0], 0.92 + 1e-9)
+        self.assertLessEqual(state[si.UPPER][0], 0.92 + RADIUS + 1e-9)
 
     def test_a_missed_riser_leaves_a_consistent_model(self):
         # A front foot steps from the ground straight onto the second tread.
