@@ -40,6 +40,17 @@ def read_trials(folder: Path, config: str | None) -> tuple[dict, str]:
     }, config
 
 
+def _same_draw(a: str, b: str) -> bool:
+    """Whether two trials.csv cells hold the same draw: numbers to 1e-9, or ';'-joined
+    lists of them (an irregular flight's rises and treads; empty for a regular one, and in
+    files written before the columns existed)."""
+    values_a = [float(value) for value in a.split(";")] if a else []
+    values_b = [float(value) for value in b.split(";")] if b else []
+    return len(values_a) == len(values_b) and all(
+        math.isclose(x, y, rel_tol=0, abs_tol=1e-9) for x, y in zip(values_a, values_b)
+    )
+
+
 def compare(rows_a: dict, rows_b: dict) -> list[dict]:
     """Per step height: {step_height, trials, successes_a, successes_b, only_a, only_b,
     p_value, mean_steps_difference}. Raises ValueError when the trials differ."""
@@ -57,7 +68,7 @@ def compare(rows_a: dict, rows_b: dict) -> list[dict]:
         for key in keys:
             a, b = rows_a[key], rows_b[key]
             for field in PLAN_FIELDS:
-                if not math.isclose(float(a[field]), float(b[field]), rel_tol=0, abs_tol=1e-9):
+                if not _same_draw(a.get(field, ""), b.get(field, "")):
                     raise ValueError(
                         f"trial {key[1]} at {height:g} m differs in {field} "
                         f"({a[field]} against {b[field]}): not the same plan"
