@@ -22,7 +22,6 @@ from quad_drake.planning.body_reference import BodyReferenceParams
 from quad_drake.planning.footstep_planner import FootstepPlannerParams
 from quad_drake.planning.pitch_roll_heuristics import PitchRollHeuristics
 from quad_drake.planning.speed_limit import SpeedLimitParams
-from quad_drake.terrain.stair_model import StairModelParams
 from quad_drake.terrain.terrain_map import TerrainMapParams
 
 CONTROLLER_MODES = ("locomotion", "stand")
@@ -80,7 +79,6 @@ class ControllerConfig:
     estimator: kalman (from the sensors) or ground_truth (the plant's state; ablations).
     perception: the head depth camera's elevation map (`terrain_map`) and foothold
         adaptation (paper 3.6-3.7, Fig. 7); with speed_limit.max_speed, slower on steps.
-    stair_model: blind, the flight learnt from the feet, as the same map (ours, F8).
     baseline: MIT's controller as the paper compares against: control/baseline.yaml is laid
         over the other keys (`resolved`).
     force_limits: the contact force limits the MPC and the WBIC share.
@@ -115,7 +113,6 @@ class ControllerConfig:
     contact: ContactDetectorParams = dataclasses.field(default_factory=ContactDetectorParams)
     speed_limit: SpeedLimitParams = dataclasses.field(default_factory=SpeedLimitParams)
     mass: MassEstimatorParams = dataclasses.field(default_factory=MassEstimatorParams)
-    stair_model: StairModelParams = dataclasses.field(default_factory=StairModelParams)
 
     def validate(self):
         if self.mode not in CONTROLLER_MODES:
@@ -144,25 +141,14 @@ class ControllerConfig:
             self.contact,
             self.speed_limit,
             self.mass,
-            self.stair_model,
         ):
             part.validate()
-        if self.speed_limit.enabled and not self.maps_terrain:
+        if self.speed_limit.enabled and not self.perception:
             raise ValueError(
-                "controller.speed_limit.max_speed: needs controller.perception or "
-                "controller.stair_model.enabled (the limit reads the elevation map)"
-            )
-        if self.perception and self.stair_model.enabled:
-            raise ValueError(
-                "controller.stair_model.enabled: the map comes from the camera "
-                "(controller.perception) or from the feet, not both"
+                "controller.speed_limit.max_speed: needs controller.perception "
+                "(the limit reads the elevation map)"
             )
         self.schedule_params().validate()
-
-    @property
-    def maps_terrain(self) -> bool:
-        """Whether the planner has a terrain map: the camera's, or the stair model's."""
-        return self.perception or self.stair_model.enabled
 
     def resolved(self) -> "ControllerConfig":
         """The configuration that runs: itself, or with `baseline` the keys of

@@ -282,8 +282,6 @@ def _add_loggers(
             names.append("wbic_statistics")
         if config.mass.enabled:
             names.append("mass_scale")
-        if config.stair_model.enabled:
-            names.append("flight")
         for name in names:
             loggers[name] = LogVectorOutput(controller.GetOutputPort(name), builder, log_period)
     for name, logger in loggers.items():
@@ -295,10 +293,10 @@ def _add_visualization(
     builder, scenario: Scenario, config: ControllerConfig, plant: _Plant, controller, meshcat
 ):
     """The Meshcat visualizer (None without Meshcat), after the terrain-map overlay where
-    the controller has a map (the camera's or the stair model's)."""
+    the controller perceives."""
     if meshcat is None:
         return None
-    if config.mode == "locomotion" and config.maps_terrain:
+    if _perceives(config):
         overlay = builder.AddSystem(TerrainMapVisualizer(meshcat=meshcat))
         builder.Connect(controller.GetOutputPort("terrain_map"), overlay.terrain_map_input)
         builder.Connect(controller.GetOutputPort("footholds"), overlay.footholds_input)

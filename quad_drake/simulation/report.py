@@ -41,7 +41,6 @@ import numpy as np
 from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RollPitchYaw, RotationMatrix
 
-from quad_drake.analysis import stair_model_accuracy
 from quad_drake.common.timing import timing_summary
 from quad_drake.terrain.terrains import Stairs
 
@@ -187,17 +186,6 @@ def build_report(*, name, scenario, sim, logs, fall_record, wall_time_s, terrain
             "saturated_ticks": int(statistics[2, -1]),
         }
 
-    stair_model = None
-    if "flight" in logs and isinstance(scenario.terrain, Stairs):
-        # The blind stair model against the true flight, at each front touchdown.
-        _, flight = logs["flight"]
-        _, detected = logs["detected_contact"]
-        _, estimate = logs["estimated_base_state"]
-        rows = stair_model_accuracy.run_rows(
-            times, flight.T, detected.T, estimate.T[:, 4:7], base, scenario.terrain
-        )
-        stair_model = {"risers_found": int(flight[2, -1]), "by_front_touchdown": rows}
-
     final = base[-1]
     fell = bool(fall_record.fell)
     success = not fell
@@ -240,7 +228,6 @@ def build_report(*, name, scenario, sim, logs, fall_record, wall_time_s, terrain
         "mpc": mpc,
         "wbic": wbic,
         "terrain_map": None if terrain_map is None else map_errors(terrain_map, scenario.terrain),
-        "stair_model": stair_model,
         "timing": timing,
     }
     return _clean(report)
