@@ -7,6 +7,7 @@ Bad input exits with status 2 and one line naming what is wrong; no traceback.
 """
 
 import argparse
+import math
 import sys
 from pathlib import Path
 
@@ -77,6 +78,11 @@ def add_scenario_arguments(
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
+INTERRUPTED = 130
+"""The apps' exit status when Ctrl-C ended a run (the shell's 128 + SIGINT); the report
+and replay of what ran are written first."""
+
+
 def fail(message: str):
     """One clear line on stderr and exit status 2."""
     print(f"error: {message}", file=sys.stderr)
@@ -87,8 +93,8 @@ def scenario_from_arguments(args):
     """The validated Scenario the arguments name (exits 2 on bad input)."""
     from quad_drake.scenario import load_scenario
 
-    if args.duration is not None and args.duration <= 0:
-        fail(f"--duration: must be > 0, got {args.duration}")
+    if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
+        fail(f"--duration: must be a finite number > 0 s, got {args.duration}")
     try:
         scenario = load_scenario(
             scenario_name=args.scenario,
@@ -107,7 +113,6 @@ def scenario_from_arguments(args):
 def number_list(text: str, *, flag: str, example: str, in_range, range_text: str) -> list:
     """The distinct numbers of a comma list (empty items skipped), in the order given; exits
     2 naming `flag` on a non-number or a value for which in_range(value) is false."""
-    import math
 
     values = []
     for item in (part.strip() for part in text.split(",")):

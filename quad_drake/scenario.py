@@ -14,7 +14,7 @@ import yaml
 from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.analysis import SimulatorConfig
 
-from quad_drake.common.config_loading import ConfigError, dump_typed, load_typed
+from quad_drake.common.config_loading import ConfigError, YamlLoader, dump_typed, load_typed
 from quad_drake.common.parameters import require_finite
 from quad_drake.control.controller_config import ControllerConfig
 from quad_drake.control.motor_drivers import MotorDriverConfig
@@ -130,6 +130,15 @@ class Scenario:
             raise ConfigError(f"duration: must be > 0, got {self.duration}")
         if self.plant_config.time_step <= 0:
             raise ConfigError("plant_config.time_step: must be > 0 (a discrete plant)")
+        if self.plant_config.time_step > self.controller.period:
+            # The motor drivers' joint PD runs at the plant's step, and the controller's
+            # commands reach the plant only at its steps: a step longer than the
+            # controller's period is not the robot this project models (and at 0.5 s the
+            # contact blows up without a word).
+            raise ConfigError(
+                f"plant_config.time_step: at most controller.period "
+                f"({self.controller.period:g} s), got {self.plant_config.time_step:g}"
+            )
         if self.plant_config.discrete_contact_approximation not in ("sap", "similar", "lagged"):
             raise ConfigError(
                 "plant_config.discrete_contact_approximation: must be sap, similar or lagged "
@@ -139,7 +148,7 @@ class Scenario:
 
 def scenario_names(scenario_file: Path = DEFAULT_SCENARIO_FILE) -> list[str]:
     with open(scenario_file) as stream:
-        root = yaml.compose(stream, Loader=yaml.SafeLoader)
+        root = yaml.compose(stream, Loader=YamlLoader)
     return [key.value for key, _ in root.value]
 
 
@@ -148,11 +157,20 @@ def load_scenario(*, scenario_name: str, scenario_file=None, scenario_text: str 
     path = Path(scenario_file) if scenario_file else DEFAULT_SCENARIO_FILE
     if not path.exists():
         raise ConfigError(f"--scenario-file: {path} does not exist")
-    with open(path) as stream:
-        try:
-            root = yaml.compose(stream, Loader=yaml.SafeLoader)
-        except yaml.YAMLError as error:
-            raise ConfigError(f"{path}: not valid YAML ({error})") from None
+    if not path.is_file():
+        raise ConfigError(f"--scenario-file: {path} is not a file")
+    try:
+        with open(path) as stream:
+            root = yaml.compose(stream, Loader=YamlLoader)
+    except (yaml.YAMLError, UnicodeDecodeError) as error:
+        raise ConfigError(f"--scenario-file: {path} is not valid YAML ({error})") from None
+    except OSError as error:
+        raise ConfigError(f"--scenario-file: {path} cannot be read ({error.strerror})") from None
+    if root is not None and not isinstance(root, yaml.MappingNode):
+        raise ConfigError(
+            f"--scenario-file: {path} must map scenario names to scenarios, not hold a "
+            f"{'list' if isinstance(root, yaml.SequenceNode) else 'single value'}"
+        )
     named = {key.value: value for key, value in (root.value if root else [])}
     if scenario_name not in named:
         raise ConfigError(

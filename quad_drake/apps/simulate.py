@@ -8,7 +8,7 @@ import argparse
 import json
 import sys
 
-from quad_drake.cli import add_scenario_arguments, scenario_from_arguments
+from quad_drake.cli import INTERRUPTED, add_scenario_arguments, scenario_from_arguments
 from quad_drake.simulation.report import verdict
 from quad_drake.simulation.runner import RunOptions, run_scenario
 from quad_drake.visualization.meshcat_server import start_meshcat
@@ -50,4 +50,6 @@ def main(argv: list[str] | None = None) -> int:
         print(f"replay: {args.html}")
     if not args.report and not args.html:
         print(json.dumps({key: report[key] for key in ("fell", "success", "sim_time_s")}))
+    if report.get("interrupted"):
+        return INTERRUPTED
     return 0 if report["success"] else 1

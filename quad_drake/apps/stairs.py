@@ -17,7 +17,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from quad_drake.cli import add_scenario_arguments, scenario_from_arguments
+from quad_drake.cli import INTERRUPTED, add_scenario_arguments, scenario_from_arguments
 from quad_drake.simulation.report import verdict
 from quad_drake.simulation.runner import RunOptions, run_scenario
 from quad_drake.visualization.meshcat_server import start_meshcat
@@ -67,4 +67,6 @@ def main(argv: list[str] | None = None) -> int:
             input(f"Meshcat still serving at {meshcat.web_url()} - press Enter to quit. ")
         except (KeyboardInterrupt, EOFError):
             print()
+    if report.get("interrupted"):
+        return INTERRUPTED
     return 0 if report["success"] else 1

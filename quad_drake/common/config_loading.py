@@ -10,6 +10,7 @@ variant of the union.
 
 import dataclasses
 import io
+import re
 import types
 import typing
 
@@ -39,6 +40,37 @@ def _describe(node) -> str:
     if isinstance(node, yaml.ScalarNode):
         return repr(node.value)
     return "a mapping" if isinstance(node, yaml.MappingNode) else "a list"
+
+
+class YamlLoader(yaml.SafeLoader):
+    """PyYAML's safe loader that also reads YAML 1.2's exponent floats without a dot
+    (1e9, 2E-3) as numbers; YAML 1.1, PyYAML's, reads them as strings."""
+
+
+YamlLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
+)
+
+
+def _spell_floats(node):
+    """Rewrites every float scalar YAML 1.1 would not read as one (1e9) as one it does
+    (1.0000000000000000e+09), for the serializer and Drake's loader downstream."""
+    if isinstance(node, yaml.ScalarNode):
+        if node.tag == "tag:yaml.org,2002:float" and node.style is None:
+            resolved = yaml.SafeLoader.resolve(
+                yaml.SafeLoader, yaml.ScalarNode, node.value, (True, False)
+            )
+            if resolved != node.tag:
+                node.value = f"{float(node.value):.16e}"
+        return
+    if isinstance(node, yaml.SequenceNode):
+        for child in node.value:
+            _spell_floats(child)
+    elif isinstance(node, yaml.MappingNode):
+        for _, value in node.value:
+            _spell_floats(value)
 
 
 _SCALAR_KINDS = {
@@ -126,11 +158,12 @@ def _check_mapping(node, schema, default, path: str):
 def load_typed(*, schema, data: str, defaults=None, path: str = ""):
     """yaml_load_typed(schema, data, defaults) with key-naming errors (ConfigError)."""
     try:
-        root = yaml.compose(io.StringIO(data), Loader=yaml.SafeLoader)
+        root = yaml.compose(io.StringIO(data), Loader=YamlLoader)
     except yaml.YAMLError as error:
         raise ConfigError(f"{path or 'yaml'}: not valid YAML ({error.problem})") from None
     if root is None:
         return defaults if defaults is not None else schema()
+    _spell_floats(root)
     _check_mapping(root, schema, defaults, path)
     text = yaml.serialize(root, Dumper=yaml.SafeDumper)
     try:

@@ -4,6 +4,9 @@ A fall is: trunk, hip or thigh touching the terrain; |roll| or |pitch| > 60 deg;
 base lower than 0.12 m above the terrain beneath it (60 deg and 0.12 m: FallCriteria's
 defaults, the scenario's `fall` key). The first fall is latched with its time and reason;
 the simulation runner stops there when the scenario asks it to.
+
+Leaving the terrain is its own outcome, not a fall: a base within EDGE_MARGIN of the
+ground slab's edge (GROUND_HALF_EXTENT) is latched as left_terrain, and the runner stops.
 """
 
 import dataclasses
@@ -18,8 +21,12 @@ from pydrake.systems.framework import LeafSystem
 
 from quad_drake.common.timing import timed
 from quad_drake.robot.model import LEG_NAMES
+from quad_drake.terrain.terrains import GROUND_HALF_EXTENT
 
 TOUCHED = " touched the terrain"
+
+EDGE_MARGIN = 0.5
+"""[m] A base this close to the ground slab's edge has left the terrain."""
 
 
 @dataclasses.dataclass
@@ -34,9 +41,13 @@ class FallCriteria:
 
 @dataclasses.dataclass
 class FallRecord:
+    """The first fall, or the robot leaving the terrain (left_terrain, not a fall), with
+    its time [s] and reason."""
+
     fell: bool = False
     time: float = math.nan
     reason: str = ""
+    left_terrain: bool = False
 
 
 class FallMonitor(LeafSystem):
@@ -51,7 +62,7 @@ class FallMonitor(LeafSystem):
         output_ports:
         - fall_record
 
-    fall_record is a FallRecord (abstract): fell, time, reason.
+    fall_record is a FallRecord (abstract): fell, time, reason, left_terrain.
     """
 
     def __init__(self, *, plant, model_instance, index_maps, terrain, criteria: FallCriteria):
@@ -82,7 +93,19 @@ class FallMonitor(LeafSystem):
         self.fall_record_output = self.DeclareStateOutputPort("fall_record", self._record)
 
     def _calc_check(self, context, state):
-        if context.get_abstract_state(self._record).get_value().fell:
+        record = context.get_abstract_state(self._record).get_value()
+        if record.fell or record.left_terrain:
+            return
+        x = self.plant_state_input.Eval(context)
+        _, p_WB = self._index_maps.base_pose(x[: self._index_maps.nq])
+        if max(abs(p_WB[0]), abs(p_WB[1])) > GROUND_HALF_EXTENT - EDGE_MARGIN:
+            state.get_mutable_abstract_state(self._record).set_value(
+                FallRecord(
+                    time=context.get_time(),
+                    reason=f"left the terrain at x = {p_WB[0]:.1f} m, y = {p_WB[1]:.1f} m",
+                    left_terrain=True,
+                )
+            )
             return
         reason = self._fall_reason(context)
         if reason:

@@ -22,6 +22,19 @@ class Stand:
         return np.zeros(3)
 
 
+MAX_VELOCITY = (3.0, 2.0, 4.0)
+"""|vx| [m/s], |vy| [m/s], |wz| [rad/s]: beyond these no small quadruped goes."""
+
+
+def check_velocity(key: str, vx: float, vy: float, wz: float):
+    """ValueError naming key when a commanded (vx, vy, wz) is beyond MAX_VELOCITY."""
+    if any(abs(value) > limit for value, limit in zip((vx, vy, wz), MAX_VELOCITY)):
+        raise ValueError(
+            f"{key}: vx, vy, wz = {vx:g}, {vy:g}, {wz:g} beyond what a small quadruped can do "
+            "(|vx| <= 3 m/s, |vy| <= 2 m/s, |wz| <= 4 rad/s)"
+        )
+
+
 @dataclasses.dataclass
 class ConstantVelocity:
     """vx, vy [m/s], wz [rad/s], commanded from start_time [s] on."""
@@ -34,11 +47,7 @@ class ConstantVelocity:
     def validate(self):
         if self.start_time < 0:
             raise ValueError("command.start_time: must be >= 0")
-        if abs(self.vx) > 3 or abs(self.vy) > 2 or abs(self.wz) > 4:
-            raise ValueError(
-                "command: vx, vy, wz beyond what a small quadruped can do "
-                "(|vx| <= 3 m/s, |vy| <= 2 m/s, |wz| <= 4 rad/s)"
-            )
+        check_velocity("command", self.vx, self.vy, self.wz)
 
     def velocity_at(self, time: float) -> np.ndarray:
         if time < self.start_time:
@@ -62,6 +71,10 @@ class VelocitySchedule:
         times = [row[0] for row in self.points]
         if any(b < a for a, b in zip(times, times[1:])):
             raise ValueError("command.points: times must not decrease")
+        if times[0] < 0:
+            raise ValueError(f"command.points: times must be >= 0, got {times[0]}")
+        for index, (_, vx, vy, wz) in enumerate(self.points):
+            check_velocity(f"command.points[{index}]", vx, vy, wz)
 
     def velocity_at(self, time: float) -> np.ndarray:
         current = np.zeros(3)

@@ -5,7 +5,10 @@ Keys and what they measure:
 - scenario, robot, seed, controller (stand | locomotion), estimator (its errors, below);
   sim_time_s (simulated), wall_time_s, realtime_factor.
 - fell, fall_reason, fall_time_s: the FallMonitor's first fall (ground truth).
-- success: no fall and the terrain's goal reached. Stairs: the base beyond the last riser
+- left_terrain, left_terrain_time_s: the base reached the ground slab's edge (its own
+  outcome, not a fall; the run stops there).
+- interrupted: present (true) when Ctrl-C ended the run; the report covers what ran.
+- success: no fall, not off the terrain, not interrupted, and the terrain's goal reached. Stairs: the base beyond the last riser
   (the top step's front edge when climbing) by 0.1 m, standing. Other terrains: no fall.
 - final_base_position_W; distance_travelled_m: horizontal displacement of the base from its
   start; steps_climbed: risers behind the base at the end (stairs only, else 0).
@@ -188,7 +191,8 @@ def build_report(*, name, scenario, sim, logs, fall_record, wall_time_s, terrain
 
     final = base[-1]
     fell = bool(fall_record.fell)
-    success = not fell
+    left_terrain = bool(fall_record.left_terrain)
+    success = not fell and not left_terrain
     steps_climbed = 0
     if isinstance(scenario.terrain, Stairs):
         steps_climbed = scenario.terrain.risers_passed(final[0], final[1])
@@ -212,6 +216,8 @@ def build_report(*, name, scenario, sim, logs, fall_record, wall_time_s, terrain
         "fell": fell,
         "fall_reason": fall_record.reason if fell else None,
         "fall_time_s": fall_record.time if fell else None,
+        "left_terrain": left_terrain,
+        "left_terrain_time_s": fall_record.time if left_terrain else None,
         "success": bool(success),
         "final_base_position_W": [float(value) for value in final],
         "distance_travelled_m": float(np.linalg.norm(final[:2] - base[0, :2])),
@@ -238,6 +244,16 @@ def verdict(report: dict) -> str:
     if report["fell"]:
         return (
             f"FELL at t={report['fall_time_s']:.2f} s: {report['fall_reason']} "
+            f"({report['scenario']}, {report['robot']})"
+        )
+    if report.get("left_terrain"):
+        return (
+            f"LEFT THE TERRAIN at t={report['left_terrain_time_s']:.2f} s (not a fall) "
+            f"({report['scenario']}, {report['robot']})"
+        )
+    if report.get("interrupted"):
+        return (
+            f"INTERRUPTED at t={report['sim_time_s']:.2f} s (Ctrl-C) "
             f"({report['scenario']}, {report['robot']})"
         )
     outcome = "SUCCESS" if report["success"] else "NO FALL, GOAL NOT REACHED"

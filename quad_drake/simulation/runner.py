@@ -81,6 +81,31 @@ def prepare_simulator(scenario: Scenario, sim):
     return simulator
 
 
+def _advance(sim, scenario: Scenario, simulator, duration: float, progress):
+    """Advances in 0.1 s chunks to duration, or until a fall (with stop_on_fall), leaving
+    the terrain, or the stairs' goal held for GOAL_HOLD_S (with stop_on_success)."""
+    context = simulator.get_mutable_context()
+    monitor_context = sim.fall_monitor.GetMyContextFromRoot(context)
+    plant_context = sim.plant.GetMyContextFromRoot(context)
+    chunk = 0.1
+    goal_since = None
+    while context.get_time() < duration - 1e-9:
+        simulator.AdvanceTo(min(context.get_time() + chunk, duration))
+        progress.update(context.get_time())
+        record = sim.fall_monitor.fall_record_output.Eval(monitor_context)
+        if (record.fell and scenario.stop_on_fall) or record.left_terrain:
+            break
+        if scenario.stop_on_success and isinstance(scenario.terrain, Stairs):
+            base = sim.index_maps.drake_q_base  # quaternion wxyz, then p_WB
+            x, y = sim.plant.GetPositions(plant_context)[base + 4 : base + 6]
+            if not scenario.terrain.past_last_riser(x, y, SUCCESS_MARGIN_M):
+                goal_since = None
+            elif goal_since is None:
+                goal_since = context.get_time()
+            elif context.get_time() - goal_since >= GOAL_HOLD_S - 1e-9:
+                break
+
+
 def run_scenario(scenario: Scenario, name: str, options: RunOptions) -> dict:
     """Simulates the scenario and returns its report (also written where asked)."""
     reset_timing()
@@ -96,24 +121,12 @@ def run_scenario(scenario: Scenario, name: str, options: RunOptions) -> dict:
     progress = _Progress(duration, options.progress)
     wall_start = time.perf_counter()
     simulator.Initialize()
-    chunk = 0.1
-    goal_since = None
-    plant_context = sim.plant.GetMyContextFromRoot(context)
-    while context.get_time() < duration - 1e-9:
-        simulator.AdvanceTo(min(context.get_time() + chunk, duration))
-        progress.update(context.get_time())
-        record = sim.fall_monitor.fall_record_output.Eval(monitor_context)
-        if record.fell and scenario.stop_on_fall:
-            break
-        if scenario.stop_on_success and isinstance(scenario.terrain, Stairs):
-            base = sim.index_maps.drake_q_base  # quaternion wxyz, then p_WB
-            x, y = sim.plant.GetPositions(plant_context)[base + 4 : base + 6]
-            if not scenario.terrain.past_last_riser(x, y, SUCCESS_MARGIN_M):
-                goal_since = None
-            elif goal_since is None:
-                goal_since = context.get_time()
-            elif context.get_time() - goal_since >= GOAL_HOLD_S - 1e-9:
-                break
+    interrupted = False
+    try:
+        _advance(sim, scenario, simulator, duration, progress)
+    except KeyboardInterrupt:
+        # Ctrl-C: the report and replay of what was simulated are still written.
+        interrupted = True
     wall_time = time.perf_counter() - wall_start
     progress.update(context.get_time(), final=True)
     logs = {"state": sim.state_logger.FindLog(context)}
@@ -132,6 +145,9 @@ def run_scenario(scenario: Scenario, name: str, options: RunOptions) -> dict:
         wall_time_s=wall_time,
         terrain_map=terrain_map,
     )
+    if interrupted:
+        report["interrupted"] = True
+        report["success"] = False
     if recording:
         sim.visualizer.StopRecording()
         sim.visualizer.PublishRecording()
