@@ -21,11 +21,12 @@ from quad_drake.control.motor_drivers import MotorDriverConfig
 from quad_drake.monitoring.fall_monitor import FallCriteria
 from quad_drake.planning.commands import CommandVariant, Stand
 from quad_drake.robot.initial_state import InitialState
-from quad_drake.robot.model import RobotConfig
+from quad_drake.robot.model import RobotConfig, urdf_link_names
 from quad_drake.sensors.depth_camera import DepthCameraParams
 from quad_drake.sensors.foot_force import FootForceParams
 from quad_drake.sensors.imu import ImuParams
 from quad_drake.sensors.joint_encoders import JointEncoderParams
+from quad_drake.simulation.disturbances import DisturbanceVariant, validate_disturbances
 from quad_drake.terrain.terrains import Flat, TerrainError, TerrainVariant
 
 DEFAULT_SCENARIO_FILE = Path(__file__).resolve().parent.parent / "apps" / "scenarios.yaml"
@@ -95,6 +96,8 @@ class Scenario:
     # What counts as a fall: the tilt and base-height limits and how often they are checked
     # (bodies touching the terrain are always one; quad_drake/monitoring/fall_monitor.py).
     fall: FallCriteria = dataclasses.field(default_factory=FallCriteria)
+    # What is done to the robot from outside: !Push and !Payload entries (disturbances.py).
+    disturbances: list[DisturbanceVariant] = dataclasses.field(default_factory=list)
     # Drake's MultibodyPlant: time step and contact model.
     plant_config: MultibodyPlantConfig = dataclasses.field(default_factory=_default_plant_config)
     # Drake's Simulator: integration scheme, step and accuracy (ApplySimulatorConfig).
@@ -116,6 +119,7 @@ class Scenario:
             self.sensors.foot_force.validate,
             self.sensors.depth_camera.validate,
             self.actuators.validate,
+            lambda: validate_disturbances(self.disturbances, urdf_link_names(self.robot.name)),
         ]
         for check in checks:
             try:

@@ -170,6 +170,12 @@ def run(
             ).validate()
         except ValueError as error:
             fail(f"--configs: {config}: {error}")
+    try:
+        Path(out).mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        fail(f"--out: {out} cannot be created ({error.strerror})")
+    if not os.access(out, os.W_OK):
+        fail(f"--out: {out} is not writable")
     seed = loaded.seed if seed is None else int(seed)
     base = prepare_base(loaded, duration=duration)
     base_yaml = dump_typed(base)

@@ -46,6 +46,13 @@ class RobotConfig:
             )
 
 
+@functools.lru_cache
+def urdf_link_names(robot_name: str) -> tuple[str, ...]:
+    """The link (body) names of models/<robot_name>/<robot_name>.urdf."""
+    root = ET.parse(MODELS_DIR / robot_name / f"{robot_name}.urdf").getroot()
+    return tuple(link.get("name") for link in root.findall("link"))
+
+
 @dataclasses.dataclass(frozen=True)
 class LegGeometry:
     """One leg's kinematic constants, in the base frame B (all from the URDF).

@@ -37,6 +37,7 @@ from quad_drake.sensors.depth_camera import add_depth_camera
 from quad_drake.sensors.foot_force import add_foot_force_sensors
 from quad_drake.sensors.imu import add_imu
 from quad_drake.sensors.joint_encoders import JointEncoders
+from quad_drake.simulation.disturbances import Push, PushSource, add_payloads
 from quad_drake.terrain.terrains import Stairs
 from quad_drake.visualization.terrain_map_visualizer import TerrainMapVisualizer
 
@@ -79,6 +80,8 @@ def make_diagram(
     builder = DiagramBuilder()
     # Add the plant: the robot on the terrain.
     plant = _add_plant(builder, scenario)
+    # Add the pushes of the scenario's disturbances (the payloads are in the plant).
+    _add_pushes(builder, scenario, plant)
     # Add the sensors the controller reads (encoders, IMU, foot forces); `sources` names
     # each output port after the controller input it feeds.
     sources = _add_sensors(builder, scenario, plant)
@@ -127,6 +130,8 @@ def _add_plant(builder, scenario: Scenario) -> _Plant:
     robot = Robot(scenario.robot)
     instance = add_robot_to_plant(plant, scene_graph, robot, friction=scenario.friction)
     scenario.terrain.add_to_plant(plant, scenario.friction)
+    # A payload is part of the robot's body, so it is welded on before Finalize.
+    add_payloads(plant, instance, robot.trunk_body_name, scenario.disturbances)
     plant.Finalize()
     return _Plant(
         plant=plant,
@@ -134,6 +139,24 @@ def _add_plant(builder, scenario: Scenario) -> _Plant:
         model_instance=instance,
         robot=robot,
         index_maps=IndexMaps(robot=robot, plant=plant, model_instance=instance),
+    )
+
+
+def _add_pushes(builder, scenario: Scenario, plant: _Plant):
+    """The !Push disturbances, into the plant's applied spatial force input."""
+    pushes = [d for d in scenario.disturbances if isinstance(d, Push)]
+    if not pushes:
+        return
+    source = builder.AddSystem(
+        PushSource(
+            plant=plant.plant,
+            model_instance=plant.model_instance,
+            trunk_name=plant.robot.trunk_body_name,
+            pushes=pushes,
+        )
+    )
+    builder.Connect(
+        source.applied_spatial_force_output, plant.plant.get_applied_spatial_force_input_port()
     )
 
 

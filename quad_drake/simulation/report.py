@@ -8,6 +8,7 @@ Keys and what they measure:
 - left_terrain, left_terrain_time_s: the base reached the ground slab's edge (its own
   outcome, not a fall; the run stops there).
 - interrupted: present (true) when Ctrl-C ended the run; the report covers what ran.
+- disturbances: every disturbance applied, {kind, its keys} (a push also impulse_Ns).
 - success: no fall, not off the terrain, not interrupted, and the terrain's goal reached. Stairs: the base beyond the last riser
   (the top step's front edge when climbing) by 0.1 m, standing. Other terrains: no fall.
 - final_base_position_W; distance_travelled_m: horizontal displacement of the base from its
@@ -45,6 +46,7 @@ from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RollPitchYaw, RotationMatrix
 
 from quad_drake.common.timing import timing_summary
+from quad_drake.simulation.disturbances import disturbance_record
 from quad_drake.terrain.terrains import Stairs
 
 SUCCESS_MARGIN_M = 0.1
@@ -234,6 +236,7 @@ def build_report(*, name, scenario, sim, logs, fall_record, wall_time_s, terrain
         "mpc": mpc,
         "wbic": wbic,
         "terrain_map": None if terrain_map is None else map_errors(terrain_map, scenario.terrain),
+        "disturbances": [disturbance_record(d) for d in scenario.disturbances],
         "timing": timing,
     }
     return _clean(report)

@@ -72,7 +72,6 @@ class TestTrialPlan(unittest.TestCase):
             self.assertTrue(0.9 <= row["mass_factor"] <= 1.1)
             self.assertTrue(row["mass_applied"])
 
-
     def test_irregular_flights(self):
         regular = self.plan(trials=20)
         irregular = self.plan(trials=20, irregular_steps=5)
@@ -156,9 +155,7 @@ class TestTrialScenario(unittest.TestCase):
         terrain = self.scenario(row).terrain
         assert_allclose(terrain.rises(), np.array(row["rises"].split(";"), dtype=float))
         assert_allclose(terrain.treads(), np.array(row["treads"].split(";"), dtype=float))
-        assert_allclose(
-            np.diff(terrain.edges_u()), np.array(row["treads"].split(";"), dtype=float)
-        )
+        assert_allclose(np.diff(terrain.edges_u()), np.array(row["treads"].split(";"), dtype=float))
 
     def test_default_duration_for_forced_locomotion(self):
         self.assertEqual(prepare_base(self.loaded).duration, DEFAULT_STAIRS_DURATION)

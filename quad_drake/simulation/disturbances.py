@@ -1,0 +1,169 @@
+"""What a scenario does to the robot from outside (F9): pushes and payloads.
+
+`disturbances:` in a scenario is a list of tagged entries, several of which may be combined:
+
+    disturbances:
+      - !Push {start_time: 3.0, duration: 0.1, force: [0.0, 80.0, 0.0], body: trunk}
+      - !Payload {mass: 3.0, offset: [0.05, 0.0, 0.04]}
+
+A push is a force [N] in the world frame on a body of the robot (by its URDF link name;
+empty: the trunk, Robot.trunk_body_name), at that body's origin,
+from start_time [s] for duration [s] (its impulse is force x duration [N s]). It enters the
+plant through Drake's ExternallyAppliedSpatialForce input (`PushSource`). A payload is a
+body of that mass [kg] welded to the trunk at offset [m] (in the trunk's frame), a solid
+cube of PAYLOAD_SIDE, with the matching inertia; the controller is not told about it.
+"""
+
+import dataclasses
+import math
+import typing
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform
+from pydrake.multibody.math import SpatialForce
+from pydrake.multibody.plant import ExternallyAppliedSpatialForce
+from pydrake.multibody.tree import SpatialInertia, UnitInertia
+from pydrake.systems.framework import LeafSystem
+
+PAYLOAD_SIDE = 0.1
+"""[m] A payload's cube side (its inertia is the solid cube's)."""
+
+
+def _vector3(value, key: str):
+    if len(value) != 3:
+        raise ValueError(f"{key}: needs 3 numbers [x, y, z], got {len(value)}")
+    if not all(math.isfinite(v) for v in value):
+        raise ValueError(f"{key}: must be finite, got {value}")
+
+
+@dataclasses.dataclass
+class Push:
+    """A force [N] in the world frame on `body` (a URDF link of the robot; empty: its
+    trunk) from start_time [s] for duration [s]."""
+
+    start_time: float = 3.0
+    duration: float = 0.1
+    force: list[float] = dataclasses.field(default_factory=lambda: [0.0, 80.0, 0.0])
+    body: str = ""
+
+    def validate(self, key: str):
+        if not self.start_time >= 0:
+            raise ValueError(f"{key}.start_time: must be >= 0 s, got {self.start_time}")
+        if not self.duration > 0:
+            raise ValueError(f"{key}.duration: must be > 0 s, got {self.duration}")
+        _vector3(self.force, f"{key}.force")
+        if np.linalg.norm(self.force) > 2000.0:
+            raise ValueError(f"{key}.force: at most 2000 N, got {np.linalg.norm(self.force):.0f}")
+
+    @property
+    def impulse(self) -> float:
+        """|force| x duration [N s]."""
+        return float(np.linalg.norm(self.force) * self.duration)
+
+
+@dataclasses.dataclass
+class Payload:
+    """mass [kg] welded to the trunk at offset [m] (trunk frame)."""
+
+    mass: float = 3.0
+    offset: list[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0, 0.05])
+
+    def validate(self, key: str):
+        if not 0.0 < self.mass <= 20.0:
+            raise ValueError(f"{key}.mass: must be in (0, 20] kg, got {self.mass}")
+        _vector3(self.offset, f"{key}.offset")
+        if np.linalg.norm(self.offset) > 0.5:
+            raise ValueError(f"{key}.offset: at most 0.5 m from the trunk's origin")
+
+
+# (typing.Union: Drake's yaml_load_typed reads the variant's !Tag from it.)
+DisturbanceVariant = typing.Union[Push, Payload]  # noqa: UP007
+
+
+def disturbance_record(disturbance) -> dict:
+    """A disturbance as the report lists it: {kind, its keys}, a push also impulse_Ns."""
+    record = {"kind": type(disturbance).__name__, **dataclasses.asdict(disturbance)}
+    if isinstance(disturbance, Push):
+        record["impulse_Ns"] = disturbance.impulse
+    return record
+
+
+def validate_disturbances(disturbances: list, robot_bodies: list[str]):
+    """ValueError naming disturbances[i].<key> for the first impossible entry."""
+    for index, disturbance in enumerate(disturbances):
+        key = f"disturbances[{index}]"
+        disturbance.validate(key)
+        if (
+            isinstance(disturbance, Push)
+            and disturbance.body
+            and disturbance.body not in robot_bodies
+        ):
+            raise ValueError(
+                f"{key}.body: no body {disturbance.body!r} in the robot "
+                f"(bodies: {', '.join(robot_bodies)})"
+            )
+
+
+def add_payloads(plant, model_instance, trunk_name: str, disturbances: list) -> list:
+    """Welds each !Payload's body to the trunk (before Finalize); returns their bodies."""
+    bodies = []
+    trunk = plant.GetBodyByName(trunk_name, model_instance)
+    for index, payload in enumerate(d for d in disturbances if isinstance(d, Payload)):
+        inertia = SpatialInertia(
+            mass=payload.mass, p_PScm_E=np.zeros(3), G_SP_E=UnitInertia.SolidCube(PAYLOAD_SIDE)
+        )
+        body = plant.AddRigidBody(f"payload_{index}", model_instance, inertia)
+        plant.WeldFrames(
+            trunk.body_frame(), body.body_frame(), RigidTransform(np.asarray(payload.offset))
+        )
+        bodies.append(body)
+    return bodies
+
+
+def push_force(pushes: list, time: float) -> list[tuple[int, np.ndarray]]:
+    """(push index, force [N]) of the pushes acting at time [s]."""
+    return [
+        (index, np.asarray(push.force, dtype=float))
+        for index, push in enumerate(pushes)
+        if push.start_time <= time < push.start_time + push.duration
+    ]
+
+
+class PushSource(LeafSystem):
+    """The scenario's pushes as the plant's externally applied spatial forces.
+
+    .. pydrake_system::
+
+        name: push_source
+        output_ports:
+        - applied_spatial_force
+
+    applied_spatial_force: a list of ExternallyAppliedSpatialForce, one per push acting now
+    (world-frame force at its body's origin, no torque).
+    """
+
+    def __init__(self, *, plant, model_instance, trunk_name: str, pushes: list):
+        super().__init__()
+        self.set_name("push_source")
+        self._pushes = list(pushes)
+        self._bodies = [
+            plant.GetBodyByName(push.body or trunk_name, model_instance).index()
+            for push in self._pushes
+        ]
+        self.applied_spatial_force_output = self.DeclareAbstractOutputPort(
+            "applied_spatial_force",
+            lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
+            self._calc_forces,
+            {self.time_ticket()},
+        )
+
+    def _calc_forces(self, context, output):
+        forces = []
+        for index, force in push_force(self._pushes, context.get_time()):
+            applied = ExternallyAppliedSpatialForce()
+            applied.body_index = self._bodies[index]
+            applied.p_BoBq_B = np.zeros(3)
+            applied.F_Bq_W = SpatialForce(np.zeros(3), force)
+            forces.append(applied)
+        output.set_value(forces)

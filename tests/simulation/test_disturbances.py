@@ -1,0 +1,100 @@
+"""The scenario's disturbances (simulation/disturbances.py): a push is a world-frame force
+on its body for its window and nothing outside it; a payload adds its mass to the robot;
+bad entries are refused naming their key; a push moves the robot."""
+
+import unittest
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from quad_drake.common.config_loading import ConfigError
+from quad_drake.scenario import load_scenario
+from quad_drake.simulation.disturbances import Payload, Push, push_force
+
+
+class TestPushWindow(unittest.TestCase):
+    def test_force_only_inside_its_window(self):
+        pushes = [Push(start_time=1.0, duration=0.1, force=[0.0, 80.0, 0.0])]
+        self.assertEqual(push_force(pushes, 0.99), [])
+        ((index, force),) = push_force(pushes, 1.05)
+        self.assertEqual(index, 0)
+        assert_allclose(force, [0.0, 80.0, 0.0])
+        self.assertEqual(push_force(pushes, 1.1), [])
+        self.assertAlmostEqual(pushes[0].impulse, 8.0)
+
+    def test_push_source_output_on_the_trunk(self):
+        from quad_drake.simulation.diagram_builder import make_diagram
+
+        scenario = load_scenario(
+            scenario_name="stand",
+            scenario_text="disturbances: [!Push {start_time: 0.5, duration: 0.2, force: [10, 0, 0]}]",
+        )
+        sim = make_diagram(scenario)
+        source = sim.diagram.GetSubsystemByName("push_source")
+        context = source.CreateDefaultContext()
+        context.SetTime(0.6)
+        (applied,) = source.applied_spatial_force_output.Eval(context)
+        trunk = sim.plant.GetBodyByName(sim.robot.trunk_body_name)
+        self.assertEqual(applied.body_index, trunk.index())
+        assert_allclose(applied.F_Bq_W.translational(), [10.0, 0.0, 0.0])
+        assert_allclose(applied.F_Bq_W.rotational(), np.zeros(3))
+        context.SetTime(0.8)
+        self.assertEqual(source.applied_spatial_force_output.Eval(context), [])
+
+
+class TestPayload(unittest.TestCase):
+    def test_payload_adds_its_mass(self):
+        from quad_drake.simulation.diagram_builder import make_diagram
+
+        def robot_mass(text):
+            scenario = load_scenario(scenario_name="stand", scenario_text=text)
+            sim = make_diagram(scenario)
+            context = sim.plant.CreateDefaultContext()
+            return sim.plant.CalcTotalMass(context, [sim.model_instance])
+
+        bare = robot_mass("{}")
+        loaded = robot_mass("disturbances: [!Payload {mass: 3.0, offset: [0.05, 0, 0.04]}]")
+        self.assertAlmostEqual(loaded - bare, 3.0, places=9)
+
+
+class TestValidation(unittest.TestCase):
+    def test_bad_entries_name_their_key(self):
+        for text, key in (
+            ("[!Push {force: [0, 80]}]", "disturbances[0].force"),
+            ("[!Push {duration: 0.0}]", "disturbances[0].duration"),
+            ("[!Push {body: wing}]", "disturbances[0].body"),
+            ("[!Payload {}, !Payload {mass: -1.0}]", "disturbances[1].mass"),
+            ("[!Push {force: [0, .nan, 0]}]", "disturbances[0].force"),
+        ):
+            with self.subTest(text=text):
+                with self.assertRaises(ConfigError) as raised:
+                    load_scenario(scenario_name="stand", scenario_text=f"disturbances: {text}")
+                self.assertIn(key, str(raised.exception))
+
+    def test_payload_and_push_together(self):
+        scenario = load_scenario(
+            scenario_name="stand", scenario_text="disturbances: [!Push {}, !Payload {mass: 1.0}]"
+        )
+        self.assertIsInstance(scenario.disturbances[0], Push)
+        self.assertIsInstance(scenario.disturbances[1], Payload)
+
+
+class TestPushMovesTheRobot(unittest.TestCase):
+    @pytest.mark.slow
+    def test_a_lateral_push_moves_the_standing_robot_sideways(self):
+        from quad_drake.simulation.runner import RunOptions, run_scenario
+
+        def final_y(text):
+            scenario = load_scenario(scenario_name="trot_flat", scenario_text=text)
+            report = run_scenario(scenario, "trot_flat", RunOptions(duration=3.0))
+            self.assertFalse(report["fell"])
+            return report["final_base_position_W"][1], report
+
+        y_still, _ = final_y("{}")
+        y_pushed, report = final_y(
+            "disturbances: [!Push {start_time: 2.0, duration: 0.1, force: [0, 150, 0]}]"
+        )
+        self.assertGreater(y_pushed - y_still, 0.05)
+        self.assertEqual(report["disturbances"][0]["kind"], "Push")
+        self.assertAlmostEqual(report["disturbances"][0]["impulse_Ns"], 15.0)
