@@ -113,7 +113,6 @@ def scenario_from_arguments(args):
 def number_list(text: str, *, flag: str, example: str, in_range, range_text: str) -> list:
     """The distinct numbers of a comma list (empty items skipped), in the order given; exits
     2 naming `flag` on a non-number or a value for which in_range(value) is false."""
-
     values = []
     for item in (part.strip() for part in text.split(",")):
         if not item:

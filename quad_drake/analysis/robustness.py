@@ -1,0 +1,164 @@
+"""The robustness matrix (F9, apps/robustness.py): what the robot survives, as survival
+rates over push phases.
+
+Each cell is one case (a scenario and the YAML laid over it) run at `phases` start
+times spread over one gait cycle, so that a push lands in every part of the stride. The
+pushes are PUSH_DURATION long in the world frame's y (lateral) or x (forward), of the
+impulses [N s] asked for, while trotting_flat's robot trots at 0.5 m/s; the other cases
+(a payload, low friction) run the same trot for the same time. A trial survives when the
+robot has not fallen SETTLE_TIME after its push began.
+"""
+
+import dataclasses
+
+import numpy as np
+
+from quad_drake.analysis.statistics import wilson_interval
+
+SCENARIO = "trot_flat"
+"""The trot the matrix pushes (0.5 m/s on flat ground)."""
+
+FIRST_PUSH = 3.0
+"""[s] The earliest push start (the trot is steady by then: it starts at 1.5 s)."""
+
+PUSH_DURATION = 0.1
+"""[s] Every push's duration (force = impulse / PUSH_DURATION)."""
+
+SETTLE_TIME = 2.5
+"""[s] How long after the push's start the robot must still stand."""
+
+DIRECTIONS = {"lateral": (0.0, 1.0, 0.0), "forward": (1.0, 0.0, 0.0)}
+"""The push directions, world frame."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Case:
+    """One row of the matrix: its name, what it varies (impulse [N s] for a push, else
+    None) and the YAML laid over SCENARIO for the trial at push start t."""
+
+    name: str
+    impulse: float | None
+    direction: str | None = None
+    text: str = ""
+
+    def scenario_text(self, start_time: float) -> str:
+        lines = [f"duration: {start_time + SETTLE_TIME:.4f}"]
+        if self.direction is not None:
+            force = np.array(DIRECTIONS[self.direction]) * self.impulse / PUSH_DURATION
+            fx, fy, fz = force
+            lines.append(
+                f"disturbances: [!Push {{start_time: {start_time:.4f}, "
+                f"duration: {PUSH_DURATION:g}, force: [{fx:g}, {fy:g}, {fz:g}]}}]"
+            )
+        if self.text:
+            lines.append(self.text)
+        return "\n".join(lines)
+
+
+def cases(impulses) -> list[Case]:
+    """The matrix's rows: lateral and forward pushes of each impulse [N s], then a 3 kg
+    payload 5 cm off the trunk's centre, and friction 0.4."""
+    rows = [
+        Case(f"{direction} push {impulse:g} N s", float(impulse), direction)
+        for direction in DIRECTIONS
+        for impulse in impulses
+    ]
+    rows.append(
+        Case(
+            "payload 3 kg, 5 cm off centre",
+            None,
+            text="disturbances: [!Payload {mass: 3.0, offset: [0.05, 0.0, 0.0]}]",
+        )
+    )
+    rows.append(Case("friction 0.4", None, text="friction: 0.4"))
+    return rows
+
+
+def push_starts(phases: int, cycle_duration: float) -> np.ndarray:
+    """The push start times [s]: `phases` spread evenly over one gait cycle."""
+    return FIRST_PUSH + cycle_duration * np.arange(phases) / phases
+
+
+def summarize(results: list[dict]) -> list[dict]:
+    """Per case, in the order they first appear: {case, impulse_Ns, direction, trials,
+    survived, survival_rate, survival_ci95 (Wilson)}."""
+    rows = {}
+    for result in results:
+        row = rows.setdefault(
+            result["case"],
+            {
+                "case": result["case"],
+                "impulse_Ns": result["impulse_Ns"],
+                "direction": result["direction"],
+                "trials": 0,
+                "survived": 0,
+            },
+        )
+        row["trials"] += 1
+        row["survived"] += int(result["survived"])
+    for row in rows.values():
+        row["survival_rate"] = row["survived"] / row["trials"]
+        row["survival_ci95"] = list(wilson_interval(row["survived"], row["trials"]))
+    return list(rows.values())
+
+
+def markdown(rows: list[dict]) -> str:
+    """The summary as a Markdown table."""
+    lines = ["| case | survived [95 % interval] |", "|---|---|"]
+    for row in rows:
+        low, high = row["survival_ci95"]
+        lines.append(
+            f"| {row['case']} | {row['survived']}/{row['trials']} = "
+            f"{100 * row['survival_rate']:.0f} % [{100 * low:.0f}-{100 * high:.0f} %] |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def run_trial(task: dict) -> dict:
+    """Worker: one trial, task {case, impulse_Ns, direction, start_time, scenario_text}."""
+    from quad_drake.scenario import load_scenario
+    from quad_drake.simulation.runner import RunOptions, run_scenario
+
+    scenario = load_scenario(scenario_name=SCENARIO, scenario_text=task["scenario_text"])
+    report = run_scenario(scenario, SCENARIO, RunOptions())
+    return {
+        **{key: task[key] for key in ("case", "impulse_Ns", "direction", "start_time")},
+        "survived": not report["fell"],
+        "fall_reason": report["fall_reason"],
+        "fall_time_s": report["fall_time_s"],
+        "mpc_failures": (report.get("mpc") or {}).get("failures"),
+    }
+
+
+def plot(rows: list[dict], path) -> None:
+    """Survival against impulse, one line per push direction, with Wilson intervals."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for direction in DIRECTIONS:
+        points = [row for row in rows if row["direction"] == direction]
+        if not points:
+            continue
+        impulse = np.array([row["impulse_Ns"] for row in points])
+        rate = np.array([row["survival_rate"] for row in points])
+        low = rate - np.array([row["survival_ci95"][0] for row in points])
+        high = np.array([row["survival_ci95"][1] for row in points]) - rate
+        ax.errorbar(
+            impulse,
+            100 * rate,
+            yerr=100 * np.array([low, high]),
+            marker="o",
+            capsize=3,
+            label=f"{direction} push",
+        )
+    ax.set_xlabel(f"impulse [N s] ({PUSH_DURATION:g} s pushes)")
+    ax.set_ylabel("survived [%]")
+    ax.set_ylim(-5, 105)
+    ax.set_title(f"Pushes while trotting at 0.5 m/s ({SCENARIO})")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -1,0 +1,89 @@
+"""What the robot survives, as a matrix (F9): pushes of growing impulse while trotting,
+lateral and forward, landed at every phase of the stride, and a payload and low friction.
+
+    python apps/robustness.py [--impulses 4,8,12,16] [--phases 10] [--workers K]
+                              [--out out/robustness]
+
+Each case runs --phases trials of trot_flat (0.5 m/s), the pushes starting at phases spread
+over one gait cycle from 3 s on, 0.1 s long in the world frame; a trial survives when the
+robot has not fallen 2.5 s after the push began (quad_drake/analysis/robustness.py).
+Writes in DIR: results.json (every trial and the summary), table.md and survival.png
+(survival against impulse with 95 % Wilson intervals), and prints the table.
+Exit status: 0, or 2 on bad input.
+"""
+
+import argparse
+import json
+import os
+import time
+from pathlib import Path
+
+from quad_drake.analysis import robustness
+from quad_drake.analysis.process_pool import results_as_completed
+
+
+def main(argv: list[str] | None = None) -> int:
+    """python apps/robustness.py (quad-robustness): 0, or 2 on bad input."""
+    from quad_drake.cli import fail, number_list
+    from quad_drake.scenario import load_scenario
+
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--impulses", default="4,8,12,16", help="push impulses [N s]")
+    parser.add_argument("--phases", type=int, default=10, help="trials (push phases) per case")
+    parser.add_argument("--workers", type=int, default=None, help="default: one per core")
+    parser.add_argument("--out", type=Path, default=Path("out/robustness"))
+    args = parser.parse_args(argv)
+    impulses = number_list(
+        args.impulses,
+        flag="--impulses",
+        example="4,8,12",
+        in_range=lambda value: 0 < value <= 100,
+        range_text="in (0, 100] N s",
+    )
+    if args.phases < 1:
+        fail(f"--phases: must be >= 1, got {args.phases}")
+    if args.workers is not None and args.workers < 1:
+        fail(f"--workers: must be >= 1, got {args.workers}")
+    try:
+        args.out.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        fail(f"--out: {args.out} cannot be created ({error.strerror})")
+    cycle = load_scenario(scenario_name=robustness.SCENARIO).controller.schedule.cycle_duration
+    tasks = [
+        {
+            "case": case.name,
+            "impulse_Ns": case.impulse,
+            "direction": case.direction,
+            "start_time": float(start),
+            "scenario_text": case.scenario_text(float(start)),
+        }
+        for case in robustness.cases(impulses)
+        for start in robustness.push_starts(args.phases, cycle)
+    ]
+    workers = min(args.workers or os.cpu_count() or 1, len(tasks))
+    print(f"robustness: {len(tasks)} trials of {robustness.SCENARIO} on {workers} worker(s)")
+    start = time.perf_counter()
+    results = []
+    for done, result in enumerate(
+        results_as_completed(robustness.run_trial, tasks, workers=workers), start=1
+    ):
+        results.append(result)
+        print(
+            f"  [{done}/{len(tasks)}] {result['case']} at {result['start_time']:.3f} s: "
+            f"{'survived' if result['survived'] else 'fell (' + result['fall_reason'] + ')'}",
+            flush=True,
+        )
+    order = {task["case"]: index for index, task in enumerate(tasks)}
+    results.sort(key=lambda r: (order[r["case"]], r["start_time"]))
+    rows = robustness.summarize(results)
+    table = robustness.markdown(rows)
+    (args.out / "table.md").write_text(table)
+    (args.out / "results.json").write_text(
+        json.dumps({"summary": rows, "trials": results}, indent=2) + "\n"
+    )
+    robustness.plot(rows, args.out / "survival.png")
+    print(table)
+    print(f"wrote {args.out} ({time.perf_counter() - start:.0f} s wall)")
+    return 0
