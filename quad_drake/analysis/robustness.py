@@ -4,8 +4,9 @@ rates over push phases.
 Each cell is one case (a scenario and the YAML laid over it) run at `phases` start
 times spread over one gait cycle, so that a push lands in every part of the stride. The
 pushes are PUSH_DURATION long in the world frame's y (lateral) or x (forward), of the
-impulses [N s] asked for, while trotting_flat's robot trots at 0.5 m/s; the other cases
-(a payload, low friction) run the same trot for the same time. A trial survives when the
+impulses [N s] asked for, while trot_flat's robot trots at 0.5 m/s; the other cases (a
+payload, a foot sensor lost from the trial's phase on, a weak motor, low friction) run
+the same trot for the same time. A trial survives when the
 robot has not fallen SETTLE_TIME after its push began.
 """
 
@@ -34,7 +35,8 @@ DIRECTIONS = {"lateral": (0.0, 1.0, 0.0), "forward": (1.0, 0.0, 0.0)}
 @dataclasses.dataclass(frozen=True)
 class Case:
     """One row of the matrix: its name, what it varies (impulse [N s] for a push, else
-    None) and the YAML laid over SCENARIO for the trial at push start t."""
+    None) and the YAML laid over SCENARIO for the trial whose event starts at t ("{t}" in
+    text is replaced by it)."""
 
     name: str
     impulse: float | None
@@ -51,13 +53,14 @@ class Case:
                 f"duration: {PUSH_DURATION:g}, force: [{fx:g}, {fy:g}, {fz:g}]}}]"
             )
         if self.text:
-            lines.append(self.text)
+            lines.append(self.text.replace("{t}", f"{start_time:.4f}"))
         return "\n".join(lines)
 
 
 def cases(impulses) -> list[Case]:
     """The matrix's rows: lateral and forward pushes of each impulse [N s], then a 3 kg
-    payload 5 cm off the trunk's centre, and friction 0.4."""
+    payload 5 cm off the trunk's centre, the FR foot sensor lost for 0.2 s (from the
+    trial's phase), the FR calf motor at half its torque, and friction 0.4."""
     rows = [
         Case(f"{direction} push {impulse:g} N s", float(impulse), direction)
         for direction in DIRECTIONS
@@ -68,6 +71,21 @@ def cases(impulses) -> list[Case]:
             "payload 3 kg, 5 cm off centre",
             None,
             text="disturbances: [!Payload {mass: 3.0, offset: [0.05, 0.0, 0.0]}]",
+        )
+    )
+    rows.append(
+        Case(
+            "FR foot sensor lost for 0.2 s",
+            None,
+            text="disturbances: [!SensorDropout {sensor: foot_force, legs: [FR], "
+            "start_time: {t}, duration: 0.2}]",
+        )
+    )
+    rows.append(
+        Case(
+            "FR calf motor at 50 % torque",
+            None,
+            text="disturbances: [!MotorWeakness {joints: [FR_calf], torque_fraction: 0.5}]",
         )
     )
     rows.append(Case("friction 0.4", None, text="friction: 0.4"))

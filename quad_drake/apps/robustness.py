@@ -1,5 +1,6 @@
 """What the robot survives, as a matrix (F9): pushes of growing impulse while trotting,
-lateral and forward, landed at every phase of the stride, and a payload and low friction.
+lateral and forward, landed at every phase of the stride; a payload, a lost foot sensor,
+a weak motor and low friction.
 
     python apps/robustness.py [--impulses 4,8,12,16] [--phases 10] [--workers K]
                               [--out out/robustness]

@@ -40,12 +40,16 @@ class MotorDrivers(LeafSystem):
     order. The saturation count is in the `saturated` output (per joint, 0/1).
     """
 
-    def __init__(self, *, robot: Robot, index_maps, config: MotorDriverConfig):
+    def __init__(self, *, robot: Robot, index_maps, config: MotorDriverConfig, weakness=None):
+        """weakness: each joint's torque-limit fraction (12, project order) on top of
+        config's (a weak motor), or None."""
         super().__init__()
         self.set_name("motor_drivers")
         self._index_maps = index_maps
         self._order = index_maps.actuator_from_project
         self._limits = robot.torque_limits * config.torque_limit_fraction
+        if weakness is not None:
+            self._limits = self._limits * np.asarray(weakness, dtype=float)
         self.motor_command_input = self.DeclareVectorInputPort(
             "motor_command", motor_command.MOTOR_COMMAND_SIZE
         )

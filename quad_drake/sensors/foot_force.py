@@ -28,7 +28,8 @@ class FootForceParams:
 
 
 class FootForceSensors(LeafSystem):
-    """Normal force on each foot (FR, FL, RR, RL) in newtons.
+    """Normal force on each foot (FR, FL, RR, RL) in newtons (0 for a leg whose sensor is
+    in a dropout window).
 
     .. pydrake_system::
 
@@ -40,10 +41,15 @@ class FootForceSensors(LeafSystem):
         - foot_forces
     """
 
-    def __init__(self, *, plant, model_instance, robot: Robot, params: FootForceParams):
+    def __init__(
+        self, *, plant, model_instance, robot: Robot, params: FootForceParams, dropouts=()
+    ):
+        """dropouts: (legs (4 bool), start [s], end [s]) windows in which those legs'
+        sensors read no force (a lost sensor)."""
         super().__init__()
         self.set_name("foot_force_sensors")
         self._params = params
+        self._dropouts = list(dropouts)
         self._foot_bodies = [
             plant.GetBodyByName(name, model_instance).index() for name in robot.foot_frame_names
         ]
@@ -67,16 +73,28 @@ class FootForceSensors(LeafSystem):
                     forces[leg] += abs(float(force_on_B @ normal))
                 elif info.bodyA_index() == body:
                     forces[leg] += abs(float(force_on_B @ normal))
-        noisy = forces + self._params.noise * self.noise_input.Eval(context)
-        output.SetFromVector(np.maximum(noisy, 0.0))
+        noisy = np.maximum(forces + self._params.noise * self.noise_input.Eval(context), 0.0)
+        time = context.get_time()
+        for legs, start, end in self._dropouts:
+            if start <= time < end:
+                noisy[legs] = 0.0
+        output.SetFromVector(noisy)
 
 
-def add_foot_force_sensors(builder, *, plant, model_instance, robot, params, sample_period):
+def add_foot_force_sensors(
+    builder, *, plant, model_instance, robot, params, sample_period, dropouts=()
+):
     from pydrake.common import RandomDistribution
     from pydrake.systems.primitives import RandomSource
 
     sensors = builder.AddSystem(
-        FootForceSensors(plant=plant, model_instance=model_instance, robot=robot, params=params)
+        FootForceSensors(
+            plant=plant,
+            model_instance=model_instance,
+            robot=robot,
+            params=params,
+            dropouts=dropouts,
+        )
     )
     noise = builder.AddSystem(RandomSource(RandomDistribution.kGaussian, 4, sample_period))
     noise.set_name("foot_force_noise_source")

@@ -37,7 +37,13 @@ from quad_drake.sensors.depth_camera import add_depth_camera
 from quad_drake.sensors.foot_force import add_foot_force_sensors
 from quad_drake.sensors.imu import add_imu
 from quad_drake.sensors.joint_encoders import JointEncoders
-from quad_drake.simulation.disturbances import Push, PushSource, add_payloads
+from quad_drake.simulation.disturbances import (
+    Push,
+    PushSource,
+    add_payloads,
+    foot_dropouts,
+    torque_fractions,
+)
 from quad_drake.terrain.terrains import Stairs
 from quad_drake.visualization.terrain_map_visualizer import TerrainMapVisualizer
 
@@ -181,6 +187,7 @@ def _add_sensors(builder, scenario: Scenario, plant: _Plant) -> dict:
         robot=plant.robot,
         params=scenario.sensors.foot_force,
         sample_period=scenario.sensors.imu.sample_period,
+        dropouts=foot_dropouts(scenario.disturbances),
     )
     return {
         "joint_positions": encoders.joint_positions_output,
@@ -247,7 +254,12 @@ def _connect_controller_inputs(builder, controller, sources: dict):
 
 def _add_motor_drivers(builder, scenario: Scenario, plant: _Plant, controller):
     drivers = builder.AddSystem(
-        MotorDrivers(robot=plant.robot, index_maps=plant.index_maps, config=scenario.actuators)
+        MotorDrivers(
+            robot=plant.robot,
+            index_maps=plant.index_maps,
+            config=scenario.actuators,
+            weakness=torque_fractions(scenario.disturbances),
+        )
     )
     builder.Connect(controller.GetOutputPort("motor_command"), drivers.motor_command_input)
     builder.Connect(plant.plant.get_state_output_port(), drivers.plant_state_input)

@@ -5,13 +5,17 @@
     disturbances:
       - !Push {start_time: 3.0, duration: 0.1, force: [0.0, 80.0, 0.0], body: trunk}
       - !Payload {mass: 3.0, offset: [0.05, 0.0, 0.04]}
+      - !SensorDropout {sensor: foot_force, legs: [FR], start_time: 4.0, duration: 0.2}
+      - !MotorWeakness {joints: [FR_calf], torque_fraction: 0.5}
 
 A push is a force [N] in the world frame on a body of the robot (by its URDF link name;
 empty: the trunk, Robot.trunk_body_name), at that body's origin,
 from start_time [s] for duration [s] (its impulse is force x duration [N s]). It enters the
 plant through Drake's ExternallyAppliedSpatialForce input (`PushSource`). A payload is a
 body of that mass [kg] welded to the trunk at offset [m] (in the trunk's frame), a solid
-cube of PAYLOAD_SIDE, with the matching inertia; the controller is not told about it.
+cube of PAYLOAD_SIDE, with the matching inertia; the controller is not told about it. A
+foot-sensor dropout makes the listed legs' sensors read no force (no contact) over its
+window. A weak motor's driver gives at most torque_fraction of its torque limit.
 """
 
 import dataclasses
@@ -25,6 +29,8 @@ from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.multibody.tree import SpatialInertia, UnitInertia
 from pydrake.systems.framework import LeafSystem
+
+from quad_drake.robot.model import JOINT_KINDS, LEG_NAMES
 
 PAYLOAD_SIDE = 0.1
 """[m] A payload's cube side (its inertia is the solid cube's)."""
@@ -77,8 +83,77 @@ class Payload:
             raise ValueError(f"{key}.offset: at most 0.5 m from the trunk's origin")
 
 
+DROPOUT_SENSORS = ("foot_force",)
+"""The sensors a !SensorDropout can silence."""
+
+
+@dataclasses.dataclass
+class SensorDropout:
+    """The `sensor`'s readings lost for `legs` (FR, FL, RR, RL; foot_force) from
+    start_time [s] for duration [s]: a foot sensor then reads no force."""
+
+    sensor: str = "foot_force"
+    legs: list[str] = dataclasses.field(default_factory=lambda: ["FR"])
+    start_time: float = 4.0
+    duration: float = 0.2
+
+    def validate(self, key: str):
+        if self.sensor not in DROPOUT_SENSORS:
+            raise ValueError(
+                f"{key}.sensor: {self.sensor!r} (a dropout of: {', '.join(DROPOUT_SENSORS)})"
+            )
+        unknown = [leg for leg in self.legs if leg not in LEG_NAMES]
+        if unknown or not self.legs:
+            raise ValueError(f"{key}.legs: from {', '.join(LEG_NAMES)}, got {self.legs}")
+        if not self.start_time >= 0:
+            raise ValueError(f"{key}.start_time: must be >= 0 s, got {self.start_time}")
+        if not self.duration > 0:
+            raise ValueError(f"{key}.duration: must be > 0 s, got {self.duration}")
+
+
+@dataclasses.dataclass
+class MotorWeakness:
+    """The motors of `joints` (FR_calf, ... : leg and joint kind) give at most
+    torque_fraction of their torque limit."""
+
+    joints: list[str] = dataclasses.field(default_factory=lambda: ["FR_calf"])
+    torque_fraction: float = 0.5
+
+    def validate(self, key: str):
+        known = [f"{leg}_{kind}" for leg in LEG_NAMES for kind in JOINT_KINDS]
+        unknown = [joint for joint in self.joints if joint not in known]
+        if unknown or not self.joints:
+            raise ValueError(f"{key}.joints: from {', '.join(known)}, got {self.joints}")
+        if not 0.0 < self.torque_fraction <= 1.0:
+            raise ValueError(
+                f"{key}.torque_fraction: must be in (0, 1], got {self.torque_fraction}"
+            )
+
+
 # (typing.Union: Drake's yaml_load_typed reads the variant's !Tag from it.)
-DisturbanceVariant = typing.Union[Push, Payload]  # noqa: UP007
+DisturbanceVariant = typing.Union[Push, Payload, SensorDropout, MotorWeakness]  # noqa: UP007
+
+
+def foot_dropouts(disturbances: list) -> list[tuple[np.ndarray, float, float]]:
+    """(legs silenced (4 bool, FR FL RR RL), start [s], end [s]) of each foot-force dropout."""
+    return [
+        (np.isin(LEG_NAMES, d.legs), d.start_time, d.start_time + d.duration)
+        for d in disturbances
+        if isinstance(d, SensorDropout) and d.sensor == "foot_force"
+    ]
+
+
+def torque_fractions(disturbances: list) -> np.ndarray:
+    """Each joint's torque-limit fraction (12, project order: leg-major, hip thigh calf)
+    under the !MotorWeakness entries (the smallest where several name a joint)."""
+    fractions = np.ones(len(LEG_NAMES) * len(JOINT_KINDS))
+    names = [f"{leg}_{kind}" for leg in LEG_NAMES for kind in JOINT_KINDS]
+    for d in disturbances:
+        if isinstance(d, MotorWeakness):
+            for joint in d.joints:
+                index = names.index(joint)
+                fractions[index] = min(fractions[index], d.torque_fraction)
+    return fractions
 
 
 def disturbance_record(disturbance) -> dict:

@@ -31,7 +31,15 @@ class TestMatrix(unittest.TestCase):
         self.assertAlmostEqual(scenario.duration, 3.1 + robustness.SETTLE_TIME)
 
     def test_other_cases(self):
-        *_, payload, friction = robustness.cases([4.0])
+        named = {case.name: case for case in robustness.cases([4.0])}
+        payload = named["payload 3 kg, 5 cm off centre"]
+        friction = named["friction 0.4"]
+        dropout = named["FR foot sensor lost for 0.2 s"]
+        loaded = load_scenario(
+            scenario_name=robustness.SCENARIO, scenario_text=dropout.scenario_text(3.2)
+        )
+        self.assertEqual(loaded.disturbances[0].start_time, 3.2)
+        self.assertEqual(loaded.disturbances[0].legs, ["FR"])
         loaded = load_scenario(
             scenario_name=robustness.SCENARIO, scenario_text=payload.scenario_text(3.0)
         )
@@ -73,6 +81,7 @@ class TestApp(unittest.TestCase):
             )
             self.assertEqual(result.returncode, 0, result.stdout + result.stderr)
             written = json.loads((Path(out) / "results.json").read_text())
-            self.assertEqual(len(written["trials"]), 4)  # lateral, forward, payload, friction
+            # lateral, forward, payload, dropout, weak motor, friction
+            self.assertEqual(len(written["trials"]), 6)
             self.assertTrue((Path(out) / "survival.png").exists())
             self.assertTrue(written["summary"][0]["survived"] == 1)  # 4 N s is a nudge

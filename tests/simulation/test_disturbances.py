@@ -98,3 +98,72 @@ class TestPushMovesTheRobot(unittest.TestCase):
         self.assertGreater(y_pushed - y_still, 0.05)
         self.assertEqual(report["disturbances"][0]["kind"], "Push")
         self.assertAlmostEqual(report["disturbances"][0]["impulse_Ns"], 15.0)
+
+
+class TestSensorDropoutAndWeakMotor(unittest.TestCase):
+    def test_dropout_windows_and_torque_fractions(self):
+        from quad_drake.simulation.disturbances import (
+            MotorWeakness,
+            SensorDropout,
+            foot_dropouts,
+            torque_fractions,
+        )
+
+        ((legs, start, end),) = foot_dropouts(
+            [SensorDropout(legs=["FR", "RL"], start_time=1.0, duration=0.2), Payload()]
+        )
+        assert_allclose(legs, [True, False, False, True])
+        self.assertEqual((start, end), (1.0, 1.2))
+        fractions = torque_fractions(
+            [
+                MotorWeakness(joints=["FR_calf"], torque_fraction=0.5),
+                MotorWeakness(joints=["FR_calf", "RL_hip"], torque_fraction=0.8),
+            ]
+        )
+        expected = np.ones(12)
+        expected[2], expected[9] = 0.5, 0.8
+        assert_allclose(fractions, expected)
+
+    def test_a_lost_foot_sensor_reads_no_force(self):
+        from quad_drake.simulation.diagram_builder import make_diagram
+        from quad_drake.simulation.runner import prepare_simulator
+
+        scenario = load_scenario(
+            scenario_name="stand",
+            scenario_text="disturbances: [!SensorDropout {legs: [FL], start_time: 0.6, "
+            "duration: 0.1}]",
+        )
+        sim = make_diagram(scenario)
+        simulator = prepare_simulator(scenario, sim)
+        simulator.Initialize()
+        sensors = sim.diagram.GetSubsystemByName("foot_force_sensors")
+        context = sensors.GetMyContextFromRoot(simulator.get_context())
+        simulator.AdvanceTo(0.65)
+        during = sensors.foot_forces_output.Eval(context).copy()
+        simulator.AdvanceTo(0.75)
+        after = sensors.foot_forces_output.Eval(context).copy()
+        self.assertEqual(during[1], 0.0)
+        self.assertTrue(np.all(during[[0, 2, 3]] > 10.0), during)
+        self.assertGreater(after[1], 10.0)
+
+    def test_a_weak_motor_saturates_at_its_fraction(self):
+        from quad_drake.control import motor_command
+        from quad_drake.control.motor_drivers import MotorDriverConfig, MotorDrivers
+        from tests.a1_plant import a1_plant
+
+        a1 = a1_plant()
+        maps = a1.maps
+        weakness = np.ones(12)
+        weakness[2] = 0.5
+        dut = MotorDrivers(
+            robot=a1.robot, index_maps=maps, config=MotorDriverConfig(), weakness=weakness
+        )
+        context = dut.CreateDefaultContext()
+        zeros = np.zeros(12)
+        command = motor_command.pack(zeros, zeros, zeros, zeros, np.full(12, 1e4))
+        dut.motor_command_input.FixValue(context, command)
+        dut.plant_state_input.FixValue(context, np.zeros(maps.nq + maps.nv))
+        torques = dut.joint_torques(context)
+        expected = a1.robot.torque_limits.copy()
+        expected[2] *= 0.5
+        assert_allclose(torques, expected)
