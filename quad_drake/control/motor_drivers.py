@@ -36,7 +36,8 @@ class MotorDrivers(LeafSystem):
         - actuation
 
     tau = clip(kp (q_des - q) + kd (v_des - v) + tau_ff, -limit, limit) with q, v the
-    joints' present state, evaluated every plant step; actuation is in the plant's actuator
+    joints' present state, evaluated every plant step (0 for a joint whose command is not
+    finite); actuation is in the plant's actuator
     order. The saturation count is in the `saturated` output (per joint, 0/1).
     """
 
@@ -69,6 +70,9 @@ class MotorDrivers(LeafSystem):
         q = self._index_maps.joint_positions(x[: self._index_maps.nq])
         v = self._index_maps.joint_velocities(x[self._index_maps.nq :])
         torque = kp * (q_desired - q) + kd * (v_desired - v) + tau
+        # A non-finite command (a controller fault) must never reach the motor: that
+        # joint goes limp (zero torque) rather than NaN.
+        torque = np.where(np.isfinite(torque), torque, 0.0)
         return np.minimum(np.maximum(torque, -self._limits), self._limits)
 
     def _calc_actuation(self, context, output: BasicVector):

@@ -167,3 +167,23 @@ class TestSensorDropoutAndWeakMotor(unittest.TestCase):
         expected = a1.robot.torque_limits.copy()
         expected[2] *= 0.5
         assert_allclose(torques, expected)
+
+    def test_a_non_finite_command_gives_no_nan_torque(self):
+        from quad_drake.control import motor_command
+        from quad_drake.control.motor_drivers import MotorDriverConfig, MotorDrivers
+        from tests.a1_plant import a1_plant
+
+        a1 = a1_plant()
+        dut = MotorDrivers(robot=a1.robot, index_maps=a1.maps, config=MotorDriverConfig())
+        context = dut.CreateDefaultContext()
+        tau = np.full(12, 1.0)
+        tau[4] = np.nan
+        zeros = np.zeros(12)
+        dut.motor_command_input.FixValue(
+            context, motor_command.pack(zeros, zeros, zeros, zeros, tau)
+        )
+        dut.plant_state_input.FixValue(context, np.zeros(a1.maps.nq + a1.maps.nv))
+        torques = dut.joint_torques(context)
+        self.assertTrue(np.all(np.isfinite(torques)))
+        self.assertEqual(torques[4], 0.0)
+        self.assertEqual(torques[3], 1.0)
