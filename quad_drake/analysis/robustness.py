@@ -5,8 +5,8 @@ Each cell is one case (a scenario and the YAML laid over it) run at `phases` sta
 times spread over one gait cycle, so that a push lands in every part of the stride. The
 pushes are PUSH_DURATION long in the world frame's y (lateral) or x (forward), of the
 impulses [N s] asked for, while trot_flat's robot trots at 0.5 m/s; the other cases (a
-payload, a foot sensor lost from the trial's phase on, a weak motor, low friction) run
-the same trot for the same time. A trial survives when the
+payload, a foot sensor lost from the trial's phase on, a weak motor, low friction, rough
+ground drawn anew for each trial) run the same trot for the same time. A trial survives when the
 robot has not fallen SETTLE_TIME after its push began.
 """
 
@@ -35,15 +35,15 @@ DIRECTIONS = {"lateral": (0.0, 1.0, 0.0), "forward": (1.0, 0.0, 0.0)}
 @dataclasses.dataclass(frozen=True)
 class Case:
     """One row of the matrix: its name, what it varies (impulse [N s] for a push, else
-    None) and the YAML laid over SCENARIO for the trial whose event starts at t ("{t}" in
-    text is replaced by it)."""
+    None) and the YAML laid over SCENARIO for trial k, whose event starts at t ("{t}" and
+    "{k}" in text are replaced by them)."""
 
     name: str
     impulse: float | None
     direction: str | None = None
     text: str = ""
 
-    def scenario_text(self, start_time: float) -> str:
+    def scenario_text(self, start_time: float, trial: int = 0) -> str:
         lines = [f"duration: {start_time + SETTLE_TIME:.4f}"]
         if self.direction is not None:
             force = np.array(DIRECTIONS[self.direction]) * self.impulse / PUSH_DURATION
@@ -53,14 +53,15 @@ class Case:
                 f"duration: {PUSH_DURATION:g}, force: [{fx:g}, {fy:g}, {fz:g}]}}]"
             )
         if self.text:
-            lines.append(self.text.replace("{t}", f"{start_time:.4f}"))
+            lines.append(self.text.replace("{t}", f"{start_time:.4f}").replace("{k}", str(trial)))
         return "\n".join(lines)
 
 
 def cases(impulses) -> list[Case]:
     """The matrix's rows: lateral and forward pushes of each impulse [N s], then a 3 kg
     payload 5 cm off the trunk's centre, the FR foot sensor lost for 0.2 s (from the
-    trial's phase), the FR calf motor at half its torque, and friction 0.4."""
+    trial's phase), the FR calf motor at half its torque, friction 0.4, and rough ground
+    (20 cm cells up to 3 cm high, a new patch per trial)."""
     rows = [
         Case(f"{direction} push {impulse:g} N s", float(impulse), direction)
         for direction in DIRECTIONS
@@ -89,6 +90,13 @@ def cases(impulses) -> list[Case]:
         )
     )
     rows.append(Case("friction 0.4", None, text="friction: 0.4"))
+    rows.append(
+        Case(
+            "rough ground, cells up to 3 cm",
+            None,
+            text="terrain: !Rough {amplitude: 0.03, cell_size: 0.2, seed: {k}}",
+        )
+    )
     return rows
 
 

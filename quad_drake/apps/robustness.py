@@ -1,6 +1,6 @@
 """What the robot survives, as a matrix (F9): pushes of growing impulse while trotting,
 lateral and forward, landed at every phase of the stride; a payload, a lost foot sensor,
-a weak motor and low friction.
+a weak motor, low friction and rough ground.
 
     python apps/robustness.py [--impulses 4,8,12,16] [--phases 10] [--workers K]
                               [--out out/robustness]
@@ -58,10 +58,10 @@ def main(argv: list[str] | None = None) -> int:
             "impulse_Ns": case.impulse,
             "direction": case.direction,
             "start_time": float(start),
-            "scenario_text": case.scenario_text(float(start)),
+            "scenario_text": case.scenario_text(float(start), trial),
         }
         for case in robustness.cases(impulses)
-        for start in robustness.push_starts(args.phases, cycle)
+        for trial, start in enumerate(robustness.push_starts(args.phases, cycle))
     ]
     workers = min(args.workers or os.cpu_count() or 1, len(tasks))
     print(f"robustness: {len(tasks)} trials of {robustness.SCENARIO} on {workers} worker(s)")

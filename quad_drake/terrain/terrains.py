@@ -340,4 +340,74 @@ class Slope:
 
 
 # (typing.Union: Drake's yaml_load_typed reads the variant's !Tag from it.)
-TerrainVariant = typing.Union[Flat, Stairs, Step, Slope]  # noqa: UP007
+@dataclasses.dataclass
+class Rough:
+    """Random rough ground: a patch of square cells (cell_size [m] a side) from x_start [m]
+    on, length [m] along x and width [m] across y, centred on y = 0, each a box of height
+    drawn uniformly in [0, amplitude] [m] from numpy's generator seeded with seed; level
+    ground elsewhere."""
+
+    amplitude: float = 0.03
+    cell_size: float = 0.2
+    seed: int = 0
+    x_start: float = 0.5
+    length: float = 4.0
+    width: float = 1.6
+
+    def validate(self):
+        _require(
+            0.0 < self.amplitude <= 0.2, "amplitude", f"must be in (0, 0.2] m, got {self.amplitude}"
+        )
+        _require(
+            0.05 <= self.cell_size <= 1.0,
+            "cell_size",
+            f"must be in [0.05, 1] m, got {self.cell_size}",
+        )
+        _require(self.length > 0.0, "length", f"must be > 0, got {self.length}")
+        _require(self.width > 0.0, "width", f"must be > 0, got {self.width}")
+        _require(
+            self.length * self.width / self.cell_size**2 <= 2000,
+            "cell_size",
+            "at most 2000 cells (length x width / cell_size^2)",
+        )
+        reach = max(abs(self.x_start), abs(self.x_start + self.length)) + self.width / 2
+        _require(
+            reach < GROUND_HALF_EXTENT,
+            "length",
+            f"the patch reaches {reach:.2f} m, past the {GROUND_HALF_EXTENT:.0f} m ground",
+        )
+
+    def _cells(self) -> tuple[int, int]:
+        return (
+            max(1, int(round(self.length / self.cell_size))),
+            max(1, int(round(self.width / self.cell_size))),
+        )
+
+    def heights(self) -> np.ndarray:
+        """The cells' heights [m] (along x, across y)."""
+        rows, columns = self._cells()
+        return np.random.default_rng(self.seed).uniform(0.0, self.amplitude, (rows, columns))
+
+    def height_at(self, x, y):
+        x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+        rows, columns = self._cells()
+        i = np.floor((x - self.x_start) / self.cell_size).astype(int)
+        j = np.floor((y + columns * self.cell_size / 2) / self.cell_size).astype(int)
+        inside = (i >= 0) & (i < rows) & (j >= 0) & (j < columns)
+        heights = self.heights()
+        return np.where(inside, heights[np.clip(i, 0, rows - 1), np.clip(j, 0, columns - 1)], 0.0)
+
+    def blocks(self):
+        rows, columns = self._cells()
+        side = self.cell_size
+        blocks = [_ground_block()]
+        for (i, j), height in np.ndenumerate(self.heights()):
+            center = (self.x_start + (i + 0.5) * side, (j + 0.5 - columns / 2) * side, height / 2)
+            blocks.append(_Block(center=center, size=(side, side, height)))
+        return blocks
+
+    def add_to_plant(self, plant, friction: float):
+        _register_blocks(plant, self.blocks(), friction, "rough")
+
+
+TerrainVariant = typing.Union[Flat, Stairs, Step, Slope, Rough]  # noqa: UP007

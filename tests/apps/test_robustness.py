@@ -40,6 +40,14 @@ class TestMatrix(unittest.TestCase):
         )
         self.assertEqual(loaded.disturbances[0].start_time, 3.2)
         self.assertEqual(loaded.disturbances[0].legs, ["FR"])
+        rough = named["rough ground, cells up to 3 cm"]
+        seeds = {
+            load_scenario(
+                scenario_name=robustness.SCENARIO, scenario_text=rough.scenario_text(3.0, k)
+            ).terrain.seed
+            for k in range(3)
+        }
+        self.assertEqual(seeds, {0, 1, 2})
         loaded = load_scenario(
             scenario_name=robustness.SCENARIO, scenario_text=payload.scenario_text(3.0)
         )
@@ -81,7 +89,7 @@ class TestApp(unittest.TestCase):
             )
             self.assertEqual(result.returncode, 0, result.stdout + result.stderr)
             written = json.loads((Path(out) / "results.json").read_text())
-            # lateral, forward, payload, dropout, weak motor, friction
-            self.assertEqual(len(written["trials"]), 6)
+            # lateral, forward, payload, dropout, weak motor, friction, rough
+            self.assertEqual(len(written["trials"]), 7)
             self.assertTrue((Path(out) / "survival.png").exists())
             self.assertTrue(written["summary"][0]["survived"] == 1)  # 4 N s is a nudge

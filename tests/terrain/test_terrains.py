@@ -10,7 +10,15 @@ from pydrake.multibody.plant import AddMultibodyPlant
 from pydrake.systems.framework import DiagramBuilder
 
 from quad_drake.scenario import Scenario
-from quad_drake.terrain.terrains import GROUND_HALF_EXTENT, Flat, Slope, Stairs, Step, TerrainError
+from quad_drake.terrain.terrains import (
+    GROUND_HALF_EXTENT,
+    Flat,
+    Rough,
+    Slope,
+    Stairs,
+    Step,
+    TerrainError,
+)
 
 _PROBE = 0.002
 """Vertical offset of the probes above and below height_at [m]."""
@@ -61,6 +69,7 @@ class TestHeightMatchesGeometry(unittest.TestCase):
         "stairs_down_yaw-20": (Stairs(descending=True, yaw_deg=-20.0, start_x=1.2), 0.0),
         "step": (Step(height=0.10, x=0.10, depth=0.30, width=0.20, y=-0.20), 0.0),
         "slope": (Slope(angle_deg=15.0), math.tan(math.radians(15.0))),
+        "rough": (Rough(amplitude=0.03, cell_size=0.2, length=1.0, width=0.6, seed=3), 0.0),
     }
 
     def test_height_is_geometry_top(self):
@@ -100,6 +109,29 @@ class TestHeightMatchesGeometry(unittest.TestCase):
                 ground = dut.blocks()[0]
                 assert_allclose(ground.size[:2], [2 * GROUND_HALF_EXTENT] * 2)
                 assert_allclose(ground.center[2] + ground.size[2] / 2, 0.0, atol=1e-15)
+
+
+class TestRough(unittest.TestCase):
+    def test_cells_are_seeded_and_within_the_amplitude(self):
+        dut = Rough(amplitude=0.03, cell_size=0.2, length=1.0, width=0.6, seed=3)
+        heights = dut.heights()
+        self.assertEqual(heights.shape, (5, 3))
+        self.assertTrue(np.all((heights >= 0) & (heights <= 0.03)))
+        assert_allclose(heights, Rough(**{**dut.__dict__}).heights())
+        self.assertFalse(np.allclose(heights, Rough(seed=4, length=1.0, width=0.6).heights()))
+        # The cell (1, 2) spans x in [0.7, 0.9], y in [0.1, 0.3]; outside the patch, level.
+        assert_allclose(dut.height_at(0.8, 0.2), heights[1, 2])
+        assert_allclose(dut.height_at(np.array([0.4, 1.6]), np.array([0.0, 0.0])), [0.0, 0.0])
+
+    def test_bad_values(self):
+        for dut, key in (
+            (Rough(amplitude=0.0), "amplitude"),
+            (Rough(cell_size=0.01), "cell_size"),
+            (Rough(length=20.0), "length"),
+        ):
+            with self.subTest(key=key), self.assertRaises(TerrainError) as raised:
+                dut.validate()
+            self.assertIn(f"terrain.{key}", str(raised.exception))
 
 
 class TestStairs(unittest.TestCase):
