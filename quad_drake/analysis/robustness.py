@@ -59,8 +59,8 @@ class Case:
 
 def cases(impulses) -> list[Case]:
     """The matrix's rows: lateral and forward pushes of each impulse [N s], then a 3 kg
-    payload 5 cm off the trunk's centre, the FR foot sensor lost for 0.2 s (from the
-    trial's phase), the FR calf motor at half its torque, friction 0.4, and rough ground
+    payload 5 cm off the trunk's centre, the FR foot sensor lost for 0.2 s and the IMU for
+    0.05 s (from the trial's phase), the FR calf motor at half its torque, friction 0.4, and rough ground
     (20 cm cells up to 3 cm high, a new patch per trial)."""
     rows = [
         Case(f"{direction} push {impulse:g} N s", float(impulse), direction)
@@ -80,6 +80,13 @@ def cases(impulses) -> list[Case]:
             None,
             text="disturbances: [!SensorDropout {sensor: foot_force, legs: [FR], "
             "start_time: {t}, duration: 0.2}]",
+        )
+    )
+    rows.append(
+        Case(
+            "IMU lost for 0.05 s",
+            None,
+            text="disturbances: [!SensorDropout {sensor: imu, start_time: {t}, duration: 0.05}]",
         )
     )
     rows.append(

@@ -1,6 +1,6 @@
 """What the robot survives, as a matrix (F9): pushes of growing impulse while trotting,
 lateral and forward, landed at every phase of the stride; a payload, a lost foot sensor,
-a weak motor, low friction and rough ground.
+a lost IMU, a weak motor, low friction and rough ground.
 
     python apps/robustness.py [--impulses 4,8,12,16] [--phases 10] [--workers K]
                               [--out out/robustness]

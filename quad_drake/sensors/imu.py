@@ -58,14 +58,19 @@ class ImuNoise(LeafSystem):
 
     orientation: quaternion wxyz of the base in world (4); angular_velocity: gyro, base
     frame (3); acceleration: specific force a - g in the base frame (3; +9.81 z at rest).
+    In a dropout window all three hold their last readings from before it.
     noise: 9 standard-normal samples (RandomSource).
     """
 
-    def __init__(self, *, index_maps, params: ImuParams):
+    def __init__(self, *, index_maps, params: ImuParams, dropouts=()):
+        """dropouts: (start [s], end [s]) windows in which the IMU's outputs hold the last
+        readings it gave before the window (a lost sensor); each reading is latched every
+        sample_period outside them."""
         super().__init__()
         self.set_name("imu")
         self._index_maps = index_maps
         self._params = params
+        self._dropouts = list(dropouts)
         self.ideal_acceleration_input = self.DeclareVectorInputPort("ideal_acceleration", 3)
         self.ideal_angular_velocity_input = self.DeclareVectorInputPort("ideal_angular_velocity", 3)
         self.plant_state_input = self.DeclareVectorInputPort(
@@ -81,31 +86,66 @@ class ImuNoise(LeafSystem):
         self.acceleration_output = self.DeclareVectorOutputPort(
             "acceleration", 3, self._calc_acceleration
         )
+        if self._dropouts:
+            # The last readings before a dropout: orientation (4), gyro (3), accel (3).
+            self._held = self.DeclareDiscreteState(np.array([1.0] + [0.0] * 9))
+            self.DeclarePeriodicDiscreteUpdateEvent(params.sample_period, 0.0, self._calc_latch)
+
+    def _lost(self, context) -> bool:
+        time = context.get_time()
+        return any(start <= time < end for start, end in self._dropouts)
+
+    def _calc_latch(self, context, discrete_state):
+        if self._lost(context):
+            return
+        discrete_state.get_mutable_vector(self._held).SetFromVector(
+            np.concatenate(
+                [
+                    self._orientation(context),
+                    self._angular_velocity(context),
+                    self._acceleration(context),
+                ]
+            )
+        )
+
+    def _reading(self, context, live, held: slice) -> np.ndarray:
+        if self._dropouts and self._lost(context):
+            return context.get_discrete_state(self._held).get_value()[held]
+        return live(context)
 
     def _calc_orientation(self, context, output: BasicVector):
+        output.SetFromVector(self._reading(context, self._orientation, slice(0, 4)))
+
+    def _calc_angular_velocity(self, context, output: BasicVector):
+        output.SetFromVector(self._reading(context, self._angular_velocity, slice(4, 7)))
+
+    def _calc_acceleration(self, context, output: BasicVector):
+        output.SetFromVector(self._reading(context, self._acceleration, slice(7, 10)))
+
+    def _orientation(self, context) -> np.ndarray:
         x = self.plant_state_input.Eval(context)
         quaternion_wxyz, _ = self._index_maps.base_pose(x[: self._index_maps.nq])
         R_WB = RotationMatrix(Quaternion(quaternion_wxyz / np.linalg.norm(quaternion_wxyz)))
         error = self._params.attitude_noise * self.noise_input.Eval(context)[6:9]
         R_measured = R_WB @ RotationMatrix(RollPitchYaw(error))
-        output.SetFromVector(R_measured.ToQuaternion().wxyz())
+        return R_measured.ToQuaternion().wxyz()
 
-    def _calc_angular_velocity(self, context, output: BasicVector):
+    def _angular_velocity(self, context) -> np.ndarray:
         noise = self.noise_input.Eval(context)[3:6]
-        output.SetFromVector(
+        return (
             self.ideal_angular_velocity_input.Eval(context)
             + np.asarray(self._params.gyroscope_bias)
             + self._params.gyroscope_noise * noise
         )
 
-    def _calc_acceleration(self, context, output: BasicVector):
+    def _acceleration(self, context) -> np.ndarray:
         noise = self.noise_input.Eval(context)[0:3]
-        output.SetFromVector(
+        return (
             self.ideal_acceleration_input.Eval(context) + self._params.accelerometer_noise * noise
         )
 
 
-def add_imu(builder, *, plant, robot, index_maps, params: ImuParams):
+def add_imu(builder, *, plant, robot, index_maps, params: ImuParams, dropouts=()):
     """Adds Drake's Accelerometer and Gyroscope on the trunk, a RandomSource and ImuNoise;
     returns the ImuNoise system (its outputs are the IMU's)."""
     from pydrake.common import RandomDistribution
@@ -133,7 +173,7 @@ def add_imu(builder, *, plant, robot, index_maps, params: ImuParams):
         RandomSource(RandomDistribution.kGaussian, NOISE_CHANNELS, params.sample_period)
     )
     noise.set_name("imu_noise_source")
-    imu = builder.AddSystem(ImuNoise(index_maps=index_maps, params=params))
+    imu = builder.AddSystem(ImuNoise(index_maps=index_maps, params=params, dropouts=dropouts))
     builder.Connect(accelerometer.get_measurement_output_port(), imu.ideal_acceleration_input)
     builder.Connect(gyroscope.get_measurement_output_port(), imu.ideal_angular_velocity_input)
     builder.Connect(plant.get_state_output_port(), imu.plant_state_input)

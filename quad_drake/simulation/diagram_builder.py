@@ -42,6 +42,7 @@ from quad_drake.simulation.disturbances import (
     PushSource,
     add_payloads,
     foot_dropouts,
+    imu_dropouts,
     torque_fractions,
 )
 from quad_drake.terrain.terrains import Stairs
@@ -179,6 +180,7 @@ def _add_sensors(builder, scenario: Scenario, plant: _Plant) -> dict:
         robot=plant.robot,
         index_maps=plant.index_maps,
         params=scenario.sensors.imu,
+        dropouts=imu_dropouts(scenario.disturbances),
     )
     foot_forces = add_foot_force_sensors(
         builder,

@@ -15,7 +15,7 @@ plant through Drake's ExternallyAppliedSpatialForce input (`PushSource`). A payl
 body of that mass [kg] welded to the trunk at offset [m] (in the trunk's frame), a solid
 cube of PAYLOAD_SIDE, with the matching inertia; the controller is not told about it. A
 foot-sensor dropout makes the listed legs' sensors read no force (no contact) over its
-window. A weak motor's driver gives at most torque_fraction of its torque limit.
+window; an IMU dropout holds the IMU's last readings over its window. A weak motor's driver gives at most torque_fraction of its torque limit.
 """
 
 import dataclasses
@@ -83,14 +83,14 @@ class Payload:
             raise ValueError(f"{key}.offset: at most 0.5 m from the trunk's origin")
 
 
-DROPOUT_SENSORS = ("foot_force",)
+DROPOUT_SENSORS = ("foot_force", "imu")
 """The sensors a !SensorDropout can silence."""
 
 
 @dataclasses.dataclass
 class SensorDropout:
-    """The `sensor`'s readings lost for `legs` (FR, FL, RR, RL; foot_force) from
-    start_time [s] for duration [s]: a foot sensor then reads no force."""
+    """The `sensor`'s readings lost from start_time [s] for duration [s]: foot_force, for
+    `legs` (FR, FL, RR, RL), reads no force; imu holds its last readings (legs unused)."""
 
     sensor: str = "foot_force"
     legs: list[str] = dataclasses.field(default_factory=lambda: ["FR"])
@@ -103,7 +103,7 @@ class SensorDropout:
                 f"{key}.sensor: {self.sensor!r} (a dropout of: {', '.join(DROPOUT_SENSORS)})"
             )
         unknown = [leg for leg in self.legs if leg not in LEG_NAMES]
-        if unknown or not self.legs:
+        if self.sensor == "foot_force" and (unknown or not self.legs):
             raise ValueError(f"{key}.legs: from {', '.join(LEG_NAMES)}, got {self.legs}")
         if not self.start_time >= 0:
             raise ValueError(f"{key}.start_time: must be >= 0 s, got {self.start_time}")
@@ -140,6 +140,15 @@ def foot_dropouts(disturbances: list) -> list[tuple[np.ndarray, float, float]]:
         (np.isin(LEG_NAMES, d.legs), d.start_time, d.start_time + d.duration)
         for d in disturbances
         if isinstance(d, SensorDropout) and d.sensor == "foot_force"
+    ]
+
+
+def imu_dropouts(disturbances: list) -> list[tuple[float, float]]:
+    """(start [s], end [s]) of each IMU dropout."""
+    return [
+        (d.start_time, d.start_time + d.duration)
+        for d in disturbances
+        if isinstance(d, SensorDropout) and d.sensor == "imu"
     ]
 
 

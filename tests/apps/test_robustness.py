@@ -89,7 +89,8 @@ class TestApp(unittest.TestCase):
             )
             self.assertEqual(result.returncode, 0, result.stdout + result.stderr)
             written = json.loads((Path(out) / "results.json").read_text())
-            # lateral, forward, payload, dropout, weak motor, friction, rough
-            self.assertEqual(len(written["trials"]), 7)
+            # lateral, forward, payload, foot dropout, IMU dropout, weak motor, friction,
+            # rough
+            self.assertEqual(len(written["trials"]), 8)
             self.assertTrue((Path(out) / "survival.png").exists())
             self.assertTrue(written["summary"][0]["survived"] == 1)  # 4 N s is a nudge

@@ -187,3 +187,28 @@ class TestSensorDropoutAndWeakMotor(unittest.TestCase):
         self.assertTrue(np.all(np.isfinite(torques)))
         self.assertEqual(torques[4], 0.0)
         self.assertEqual(torques[3], 1.0)
+
+    def test_a_lost_imu_holds_its_last_readings(self):
+        from quad_drake.simulation.diagram_builder import make_diagram
+        from quad_drake.simulation.runner import prepare_simulator
+
+        scenario = load_scenario(
+            scenario_name="trot_flat",
+            scenario_text="disturbances: [!SensorDropout {sensor: imu, start_time: 2.0, "
+            "duration: 0.1}]",
+        )
+        sim = make_diagram(scenario)
+        simulator = prepare_simulator(scenario, sim)
+        simulator.Initialize()
+        imu = sim.diagram.GetSubsystemByName("imu")
+        context = imu.GetMyContextFromRoot(simulator.get_context())
+        ports = (imu.orientation_output, imu.angular_velocity_output, imu.acceleration_output)
+        simulator.AdvanceTo(2.02)
+        first = [port.Eval(context).copy() for port in ports]
+        simulator.AdvanceTo(2.08)
+        later = [port.Eval(context).copy() for port in ports]
+        for a, b in zip(first, later):
+            assert_allclose(a, b)  # held
+        simulator.AdvanceTo(2.15)
+        after = [port.Eval(context).copy() for port in ports]
+        self.assertFalse(np.allclose(after[1], later[1]))  # live again (the trot moves)
