@@ -47,23 +47,27 @@ class YamlLoader(yaml.SafeLoader):
     (1e9, 2E-3) as numbers; YAML 1.1, PyYAML's, reads them as strings."""
 
 
-YamlLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)[eE][-+]?[0-9]+$"),
-    list("-+0123456789."),
-)
+_EXPONENT_FLOAT = re.compile(r"^[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)[eE][-+]?[0-9]+$")
+"""A float with an exponent, with or without a dot (YAML 1.2)."""
+
+_YAML11_FLOAT = re.compile(r"^[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+][0-9]+)?$")
+"""The same as YAML 1.1 (PyYAML's SafeLoader) reads it: a dot, and a signed exponent."""
+
+YamlLoader.add_implicit_resolver("tag:yaml.org,2002:float", _EXPONENT_FLOAT, list("-+0123456789."))
 
 
 def _spell_floats(node):
     """Rewrites every float scalar YAML 1.1 would not read as one (1e9) as one it does
     (1.0000000000000000e+09), for the serializer and Drake's loader downstream."""
     if isinstance(node, yaml.ScalarNode):
-        if node.tag == "tag:yaml.org,2002:float" and node.style is None:
-            resolved = yaml.SafeLoader.resolve(
-                yaml.SafeLoader, yaml.ScalarNode, node.value, (True, False)
-            )
-            if resolved != node.tag:
-                node.value = f"{float(node.value):.16e}"
+        value = node.value
+        if (
+            node.tag == "tag:yaml.org,2002:float"
+            and node.style is None
+            and _EXPONENT_FLOAT.match(value)
+            and not _YAML11_FLOAT.match(value)
+        ):
+            node.value = f"{float(value):.16e}"
         return
     if isinstance(node, yaml.SequenceNode):
         for child in node.value:

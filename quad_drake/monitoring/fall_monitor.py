@@ -97,7 +97,7 @@ class FallMonitor(LeafSystem):
         if record.fell or record.left_terrain:
             return
         x = self.plant_state_input.Eval(context)
-        _, p_WB = self._index_maps.base_pose(x[: self._index_maps.nq])
+        quaternion_wxyz, p_WB = self._index_maps.base_pose(x[: self._index_maps.nq])
         if max(abs(p_WB[0]), abs(p_WB[1])) > GROUND_HALF_EXTENT - EDGE_MARGIN:
             state.get_mutable_abstract_state(self._record).set_value(
                 FallRecord(
@@ -107,15 +107,13 @@ class FallMonitor(LeafSystem):
                 )
             )
             return
-        reason = self._fall_reason(context)
+        reason = self._fall_reason(context, quaternion_wxyz, p_WB)
         if reason:
             state.get_mutable_abstract_state(self._record).set_value(
                 FallRecord(fell=True, time=context.get_time(), reason=reason)
             )
 
-    def _fall_reason(self, context) -> str:
-        x = self.plant_state_input.Eval(context)
-        quaternion_wxyz, p_WB = self._index_maps.base_pose(x[: self._index_maps.nq])
+    def _fall_reason(self, context, quaternion_wxyz, p_WB) -> str:
         rpy = RollPitchYaw(Quaternion(quaternion_wxyz / np.linalg.norm(quaternion_wxyz)))
         limit = math.radians(self._criteria.max_tilt_deg)
         if abs(rpy.roll_angle()) > limit:

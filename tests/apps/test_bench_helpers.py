@@ -7,7 +7,8 @@ import unittest
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
-from quad_drake.analysis.benchmarks import PARTS, _no_op_callbacks, timed_cpu_seconds
+from quad_drake.analysis.benchmarks import PARTS, timed_cpu_seconds
+from quad_drake.analysis.dispatch_floor import no_op_callbacks
 
 
 class _Counter(LeafSystem):
@@ -63,14 +64,14 @@ class TestNoOpCallbacks(unittest.TestCase):
         return context.get_discrete_state_vector().value(), dut.output.Eval(context)
 
     def test_systems_built_inside_do_nothing(self):
-        with _no_op_callbacks():
+        with no_op_callbacks():
             dut = _Counter()
         state, output = self._advanced(dut)
         np.testing.assert_array_equal(state, [0.0])
         np.testing.assert_array_equal(output, [0.0])
 
     def test_systems_built_after_work(self):
-        with _no_op_callbacks():
+        with no_op_callbacks():
             pass
         state, output = self._advanced(_Counter())
         np.testing.assert_array_equal(state, [10.0])
