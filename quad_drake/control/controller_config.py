@@ -11,6 +11,7 @@ from quad_drake.common.rates import CONTROL_PERIOD
 from quad_drake.control.contact_force_limits import ContactForceLimits
 from quad_drake.control.leg_controller import LegControllerParams
 from quad_drake.control.mpc_model import ConvexMpcParams
+from quad_drake.control.safe_stand import SafeStandParams
 from quad_drake.control.stand_controller import StandControllerParams
 from quad_drake.control.swing_controller import SwingParams
 from quad_drake.control.whole_body_controller import WholeBodyControllerParams
@@ -82,6 +83,7 @@ class ControllerConfig:
     baseline: MIT's controller as the paper compares against: control/baseline.yaml is laid
         over the other keys (`resolved`).
     force_limits: the contact force limits the MPC and the WBIC share.
+    safe_stand: when a solver's failure hands the legs over to a stand (control/safe_stand.py).
     """
 
     mode: str = "locomotion"
@@ -113,6 +115,7 @@ class ControllerConfig:
     contact: ContactDetectorParams = dataclasses.field(default_factory=ContactDetectorParams)
     speed_limit: SpeedLimitParams = dataclasses.field(default_factory=SpeedLimitParams)
     mass: MassEstimatorParams = dataclasses.field(default_factory=MassEstimatorParams)
+    safe_stand: SafeStandParams = dataclasses.field(default_factory=SafeStandParams)
 
     def validate(self):
         if self.mode not in CONTROLLER_MODES:
@@ -141,8 +144,16 @@ class ControllerConfig:
             self.contact,
             self.speed_limit,
             self.mass,
+            self.safe_stand,
         ):
             part.validate()
+        horizon = self.mpc.horizon_steps * self.mpc.dt
+        if self.safe_stand.max_solver_outage > horizon + 1e-9:
+            raise ValueError(
+                "controller.safe_stand.max_solver_outage: at most the MPC's horizon "
+                f"(horizon_steps x dt = {horizon:g} s; past it the kept plan has no rows), "
+                f"got {self.safe_stand.max_solver_outage:g}"
+            )
         if self.speed_limit.enabled and not self.perception:
             raise ValueError(
                 "controller.speed_limit.max_speed: needs controller.perception "

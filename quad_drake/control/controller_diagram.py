@@ -14,6 +14,7 @@ from pydrake.systems.framework import DiagramBuilder
 from quad_drake.control.controller_config import ControllerConfig
 from quad_drake.control.convex_mpc import ConvexMpc
 from quad_drake.control.leg_controller import LegController
+from quad_drake.control.safe_stand import SafeStandSupervisor
 from quad_drake.control.stand_controller import StandController
 from quad_drake.control.swing_controller import SwingController
 from quad_drake.control.whole_body_controller import WholeBodyController
@@ -55,6 +56,7 @@ class _Parts:
     swing: object = None
     legs: object = None
     speed_limit: object = None
+    safe_stand: object = None
 
 
 def make_controller_diagram(
@@ -65,18 +67,21 @@ def make_controller_diagram(
     global_height_line: GlobalHeightLine | None = None,
     ground_truth_estimator=None,
     camera=None,
+    solver_failures=None,
 ):
     """The controller for `config` (resolved: with `baseline`, control/baseline.yaml laid
     over it). start: where the robot starts (the Kalman filter's initial estimate);
     global_height_line: the known obstacle's ground line (with global_height_heuristic);
     ground_truth_estimator: a LeafSystem fed the plant state, instead of the Kalman filter;
-    camera: the depth camera's parameters (perception).
+    camera: the depth camera's parameters (perception); solver_failures: {"mpc": windows,
+    "wbic": windows} of injected solver failures ((start [s], end [s]); a scenario's
+    !SolverFailure).
 
     Inputs (those the mode uses): SENSOR_INPUTS; depth_image with perception; plant_state
     with the ground-truth estimator. Outputs: motor_command ([q_des, v_des, kp, kd,
     tau_ff], 60); locomotion also planned_contact, swing_progress, detected_contact,
     estimated_base_state, mpc_statistics, footholds, planned_footholds, walking_plane,
-    reference_trajectory; with WBIC wbic_statistics; with the weighing mass_scale; with
+    reference_trajectory, safety_status; with WBIC wbic_statistics; with the weighing mass_scale; with
     perception terrain_map.
     """
     config = config.resolved()
@@ -88,13 +93,15 @@ def make_controller_diagram(
             raise ValueError(
                 "controller.perception: needs the depth camera's parameters (sensors.depth_camera)"
             )
+        failures = solver_failures or {}
         parts = _Parts()
         _add_contact_and_gait(builder, parts, robot, config)
         _add_estimator(builder, parts, robot, config, start, ground_truth_estimator)
         _add_body_reference(builder, parts, robot, config, global_height_line)
         _add_footsteps(builder, parts, robot, config, camera)
-        _add_mpc(builder, parts, robot, config)
-        _add_swing_and_legs(builder, parts, robot, config)
+        _add_mpc(builder, parts, robot, config, failures.get("mpc", ()))
+        _add_swing_and_legs(builder, parts, robot, config, failures.get("wbic", ()))
+        _add_safe_stand(builder, parts, robot, config)
         _export_inputs(builder, parts, config, ground_truth=ground_truth_estimator is not None)
         _export_outputs(builder, parts, config)
     diagram = builder.Build()
@@ -191,13 +198,17 @@ def _add_footsteps(builder, parts, robot, config, camera):
         connect(mapper.terrain_map_output, parts.speed_limit.terrain_map_input)
 
 
-def _add_mpc(builder, parts, robot, config):
+def _add_mpc(builder, parts, robot, config, failures):
     """The ground reaction forces over the horizon (convex MPC, eq. 1-4); with the weighing
     (ours), for the mass the robot measured while it stood."""
     connect = builder.Connect
     mpc = parts.mpc = builder.AddSystem(
         ConvexMpc(
-            robot=robot, params=config.mpc, force_limits=config.force_limits, period=config.period
+            robot=robot,
+            params=config.mpc,
+            force_limits=config.force_limits,
+            period=config.period,
+            failures=failures,
         )
     )
     connect(parts.body.mpc_state_output, mpc.base_state_input)
@@ -220,7 +231,7 @@ def _add_mpc(builder, parts, robot, config):
         connect(parts.weighing.mass_scale_output, mpc.mass_scale_input)
 
 
-def _add_swing_and_legs(builder, parts, robot, config):
+def _add_swing_and_legs(builder, parts, robot, config, wbic_failures):
     """The swing feet's references (lift-off latch, profile, stumble restart, reach-down),
     then the joint commands: whole-body impulse control (eq. 5), or MIT's swing impedance
     and stance -J^T f."""
@@ -246,6 +257,7 @@ def _add_swing_and_legs(builder, parts, robot, config):
                 params=config.whole_body,
                 force_limits=config.force_limits,
                 period=config.period,
+                failures=wbic_failures,
             )
         )
         connect(parts.body.desired_state_output, legs.body_reference_input)
@@ -261,6 +273,21 @@ def _add_swing_and_legs(builder, parts, robot, config):
     connect(parts.mpc.foot_forces_output, legs.GetInputPort("foot_forces"))
 
 
+def _add_safe_stand(builder, parts, robot, config):
+    """The watch over the solvers: the legs' command passes through it, and it stands the
+    robot when the MPC's or the WBIC's solver has failed too long (ours, F9)."""
+    connect = builder.Connect
+    safe_stand = parts.safe_stand = builder.AddSystem(
+        SafeStandSupervisor(
+            robot=robot, params=config.safe_stand, stand=config.stand, period=config.period
+        )
+    )
+    connect(parts.legs.GetOutputPort("motor_command"), safe_stand.locomotion_command_input)
+    connect(parts.mpc.statistics_output, safe_stand.mpc_statistics_input)
+    if config.wbic:
+        connect(parts.legs.statistics_output, safe_stand.wbic_statistics_input)
+
+
 def _export_inputs(builder, parts, config, *, ground_truth: bool):
     """The robot's signals and the operator's command, each to every system that reads it."""
 
@@ -270,7 +297,11 @@ def _export_inputs(builder, parts, config, *, ground_truth: bool):
             builder.ConnectInput(name, port)
 
     joint_readers = [parts.swing, parts.legs] + ([] if ground_truth else [parts.estimator])
-    export("joint_positions", *[system.GetInputPort("joint_positions") for system in joint_readers])
+    export(
+        "joint_positions",
+        *[system.GetInputPort("joint_positions") for system in joint_readers],
+        parts.safe_stand.joint_positions_input,
+    )
     export(
         "joint_velocities", *[system.GetInputPort("joint_velocities") for system in joint_readers]
     )
@@ -304,7 +335,8 @@ def _export_inputs(builder, parts, config, *, ground_truth: bool):
 
 def _export_outputs(builder, parts, config):
     outputs = {
-        "motor_command": parts.legs.GetOutputPort("motor_command"),
+        "motor_command": parts.safe_stand.motor_command_output,
+        "safety_status": parts.safe_stand.status_output,
         "planned_contact": parts.gait.contact_output,
         "swing_progress": parts.gait.swing_progress_output,
         "detected_contact": parts.contact.contact_output,

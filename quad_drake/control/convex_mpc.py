@@ -8,6 +8,7 @@ import math
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from quad_drake.common.time_windows import within
 from quad_drake.common.timing import timed
 from quad_drake.control.contact_force_limits import ContactForceLimits
 from quad_drake.control.convex_mpc_problem import ConvexMpcProblem
@@ -68,13 +69,16 @@ class ConvexMpc(LeafSystem):
         params: ConvexMpcParams,
         force_limits: ContactForceLimits,
         period: float,
+        failures=(),
     ):
         """period [s]: the controller's rate, at which a change of the gait's contact is
-        checked for (to re-plan at once)."""
+        checked for (to re-plan at once). failures: (start [s], end [s]) windows in which
+        every solve reports failure (an injected fault: the failure path runs)."""
         super().__init__()
         params.validate()
         self.set_name("convex_mpc")
         self._params = params
+        self._failures = list(failures)
         self._n = n = params.horizon_steps
         self.problem = ConvexMpcProblem(
             mass=robot.mass,
@@ -141,6 +145,9 @@ class ConvexMpc(LeafSystem):
         x_reference = self.reference_trajectory_input.Eval(context).reshape(n, STATE_SIZE)
         p_WF = self.foot_positions_input.Eval(context).reshape(NUM_LEGS, 3)
         contact_table = self.contact_table_input.Eval(context).reshape(n, NUM_LEGS)
+        if within(self._failures, context.get_time()):
+            self._keep_previous_plan(context, state)
+            return
         solution = self.problem.solve(
             x0,
             x_reference,
@@ -154,32 +161,40 @@ class ConvexMpc(LeafSystem):
             ),
         )
 
-        statistics = context.get_discrete_state(self._statistics).get_value().copy()
-        statistics[0] += 1
-        if (
+        if not (
             solution.success
             and np.all(np.isfinite(solution.forces))
             and np.all(np.isfinite(solution.predicted_states))
         ):
-            forces = solution.forces.reshape(-1)
-            predicted = solution.predicted_states.reshape(-1)
-            plan_time = context.get_time()
-        else:
-            statistics[1] += 1
-            shift = self._steps_since_plan(context)
-            old_plan_time = context.get_discrete_state(self._plan_time).GetAtIndex(0)
-            forces = self._shifted(
-                context.get_discrete_state(self._plan).get_value(), shift, FORCE_SIZE
-            )
-            predicted = self._shifted(
+            self._keep_previous_plan(context, state)
+            return
+        state.get_mutable_vector(self._plan).SetFromVector(solution.forces.reshape(-1))
+        state.get_mutable_vector(self._plan_contact).SetFromVector(contact_table.reshape(-1))
+        state.get_mutable_vector(self._predicted).SetFromVector(
+            solution.predicted_states.reshape(-1)
+        )
+        state.get_mutable_vector(self._plan_time).SetAtIndex(0, context.get_time())
+        self._count(context, state, failed=False)
+
+    def _keep_previous_plan(self, context, state):
+        """The failure path: the previous plan, shifted by the steps elapsed since it was
+        made (its rows for now on), and one more failure counted."""
+        shift = self._steps_since_plan(context)
+        plan_time = context.get_discrete_state(self._plan_time).GetAtIndex(0)
+        state.get_mutable_vector(self._plan).SetFromVector(
+            self._shifted(context.get_discrete_state(self._plan).get_value(), shift, FORCE_SIZE)
+        )
+        state.get_mutable_vector(self._predicted).SetFromVector(
+            self._shifted(
                 context.get_discrete_state(self._predicted).get_value(), shift, STATE_SIZE
             )
-            plan_time = old_plan_time + shift * self._params.dt
-        state.get_mutable_vector(self._plan).SetFromVector(forces)
-        if plan_time == context.get_time():
-            state.get_mutable_vector(self._plan_contact).SetFromVector(contact_table.reshape(-1))
-        state.get_mutable_vector(self._predicted).SetFromVector(predicted)
-        state.get_mutable_vector(self._plan_time).SetAtIndex(0, plan_time)
+        )
+        state.get_mutable_vector(self._plan_time).SetAtIndex(0, plan_time + shift * self._params.dt)
+        self._count(context, state, failed=True)
+
+    def _count(self, context, state, *, failed: bool):
+        statistics = context.get_discrete_state(self._statistics).get_value().copy()
+        statistics += [1, int(failed)]
         state.get_mutable_vector(self._statistics).SetFromVector(statistics)
 
     def _shifted(self, flat, shift: int, width: int) -> np.ndarray:

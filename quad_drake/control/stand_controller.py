@@ -101,29 +101,45 @@ class StandController(LeafSystem):
         self._write_command(state, start, time=context.get_time())
 
     def _write_command(self, state, start, time: float):
-        robot = self._robot
         # Target: same feet, base at the nominal height above their mean height.
         lift = self._target_height + start[:, 2].mean()
         target = start.copy()
         target[:, 2] -= lift
-        s, ds = _quintic(time / self._params.rise_duration)
-        p_BF = start + s * (target - start)
-        v_BF = (ds / self._params.rise_duration) * (target - start)
-        if time >= self._params.rise_duration:
-            v_BF[:] = 0.0
-        q_desired = inverse_kinematics(robot, p_BF)
-        jacobians = leg_jacobians_in_base(robot, q_desired)
-        v_desired = damped_inverse_apply(jacobians, v_BF)
-        # tau_leg = -J^T [0, 0, f]: minus f times the Jacobian's z row.
-        tau = (-jacobians[:, 2, :] * self._weight_distribution(p_BF)[:, None]).reshape(12)
         state.get_mutable_vector(self._command).SetFromVector(
-            motor_command.pack(q_desired, v_desired, self._params.kp, self._params.kd, tau)
+            stand_command(
+                self._robot,
+                start,
+                target,
+                time / self._params.rise_duration,
+                self._params.rise_duration,
+                kp=self._params.kp,
+                kd=self._params.kd,
+            )
         )
 
-    def _weight_distribution(self, p_BF) -> np.ndarray:
-        p_BC = self._robot.p_BCom_nominal
-        equations = np.vstack([np.ones(4), p_BF[:, 0] - p_BC[0], p_BF[:, 1] - p_BC[1]])
-        rhs = np.array([self._robot.mass * GRAVITY, 0.0, 0.0])
-        # Least-norm solution of the 3x4 system: A^T (A A^T)^-1 b.
-        forces = equations.T @ np.linalg.solve(equations @ equations.T, rhs)
-        return np.clip(forces, 0.0, None)
+
+def stand_command(robot: Robot, start, target, s: float, duration: float, *, kp, kd):
+    """The motor command (60) of a quintic move of the feet in B from start to target
+    (4x3 [m]) over duration [s], at s = elapsed / duration (held at the target from s = 1):
+    joint targets by inverse kinematics, joint PD gains kp, kd, and the feed-forward torque
+    that carries the robot's weight at the present feet (module docstring)."""
+    position, rate = _quintic(s)
+    p_BF = start + position * (target - start)
+    v_BF = (rate / duration) * (target - start) if s < 1.0 else np.zeros_like(start)
+    q_desired = inverse_kinematics(robot, p_BF)
+    jacobians = leg_jacobians_in_base(robot, q_desired)
+    v_desired = damped_inverse_apply(jacobians, v_BF)
+    # tau_leg = -J^T [0, 0, f]: minus f times the Jacobian's z row.
+    tau = (-jacobians[:, 2, :] * weight_distribution(robot, p_BF)[:, None]).reshape(12)
+    return motor_command.pack(q_desired, v_desired, kp, kd, tau)
+
+
+def weight_distribution(robot: Robot, p_BF) -> np.ndarray:
+    """The least-norm vertical foot forces [N] (4) that carry m g without moment about the
+    nominal centre of mass, for feet at p_BF (4x3, B), clipped at zero."""
+    p_BC = robot.p_BCom_nominal
+    equations = np.vstack([np.ones(4), p_BF[:, 0] - p_BC[0], p_BF[:, 1] - p_BC[1]])
+    rhs = np.array([robot.mass * GRAVITY, 0.0, 0.0])
+    # Least-norm solution of the 3x4 system: A^T (A A^T)^-1 b.
+    forces = equations.T @ np.linalg.solve(equations @ equations.T, rhs)
+    return np.clip(forces, 0.0, None)

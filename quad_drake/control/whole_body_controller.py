@@ -25,6 +25,7 @@ from pydrake.systems.framework import LeafSystem
 
 from quad_drake.common.parameters import parameter, validate_fields
 from quad_drake.common.rates import CONTROL_PERIOD
+from quad_drake.common.time_windows import within
 from quad_drake.common.timing import timed
 from quad_drake.control import motor_command
 from quad_drake.control.contact_force_limits import ContactForceLimits
@@ -183,12 +184,16 @@ class WholeBodyController(LeafSystem):
         params: WholeBodyControllerParams,
         force_limits: ContactForceLimits,
         period: float = CONTROL_PERIOD,
+        failures=(),
     ):
+        """failures: (start [s], end [s]) windows in which the QP reports failure (an
+        injected fault: the fallback f = f_MPC, delta_a = 0 runs)."""
         super().__init__()
         params.validate()
         force_limits.validate()
         self.set_name("whole_body_controller")
         self._params = params
+        self._failures = list(failures)
         self._dynamics = RobotDynamics(robot)
         self._qp = ReactionForceQp(force_limits=force_limits, q1=params.q1(), q2=params.q2())
         self._p_BC = np.asarray(robot.p_BCom_nominal, dtype=float)
@@ -251,7 +256,9 @@ class WholeBodyController(LeafSystem):
         ):
             return WholeBodyControllerSolution("hold: non-finite input")
         try:
-            solution = self._calc_tick(*inputs, mass_scale)
+            solution = self._calc_tick(
+                *inputs, mass_scale, qp_fails=within(self._failures, context.get_time())
+            )
         except (ValueError, np.linalg.LinAlgError, FloatingPointError) as error:
             return WholeBodyControllerSolution(f"hold: {type(error).__name__}: {error}")
         if not math.isfinite(
@@ -339,6 +346,8 @@ class WholeBodyController(LeafSystem):
         forces_mpc,
         body_reference,
         mass_scale=1.0,
+        *,
+        qp_fails=False,
     ) -> WholeBodyControllerSolution:
         robot_state = self._dynamics.state(base, joint_positions, joint_velocities)
         terms = self._terms(robot_state.q, robot_state.v)
@@ -356,7 +365,10 @@ class WholeBodyController(LeafSystem):
         )
 
         f_mpc = forces_mpc[stance_rows]
-        delta_a, delta_f, status = self._solve_qp(M, h, qddot_cmd, J_c, f_mpc)
+        if qp_fails:
+            delta_a, delta_f, status = np.zeros(6), np.zeros(len(f_mpc)), "fallback: injected"
+        else:
+            delta_a, delta_f, status = self._solve_qp(M, h, qddot_cmd, J_c, f_mpc)
         f_stance = f_mpc + delta_f
         qddot = qddot_cmd.copy()
         qddot[0:6] += delta_a

@@ -14,6 +14,7 @@ from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from quad_drake.common.time_windows import within
 from quad_drake.common.timing import timed
 
 NOISE_CHANNELS = 9  # accelerometer (3), gyroscope (3), attitude (3)
@@ -22,11 +23,14 @@ NOISE_CHANNELS = 9  # accelerometer (3), gyroscope (3), attitude (3)
 @dataclasses.dataclass
 class ImuParams:
     """Standard deviations: accelerometer_noise [m/s^2], gyroscope_noise [rad/s],
-    attitude_noise [rad]; gyroscope_bias [rad/s] per axis; sample_period [s]."""
+    attitude_noise [rad]; constant offsets gyroscope_bias [rad/s] and accelerometer_bias
+    [m/s^2] per axis (the attitude estimate's yaw drifts at the gyroscope's z bias: gravity
+    corrects roll and pitch, nothing corrects yaw); sample_period [s]."""
 
     accelerometer_noise: float = 0.05
     gyroscope_noise: float = 0.005
     gyroscope_bias: list[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0, 0.0])
+    accelerometer_bias: list[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0, 0.0])
     attitude_noise: float = 0.003
     sample_period: float = 0.002
 
@@ -34,8 +38,9 @@ class ImuParams:
         for key in ("accelerometer_noise", "gyroscope_noise", "attitude_noise"):
             if getattr(self, key) < 0:
                 raise ValueError(f"sensors.imu.{key}: must be >= 0")
-        if len(self.gyroscope_bias) != 3:
-            raise ValueError("sensors.imu.gyroscope_bias: needs 3 values")
+        for key in ("gyroscope_bias", "accelerometer_bias"):
+            if len(getattr(self, key)) != 3:
+                raise ValueError(f"sensors.imu.{key}: needs 3 values")
         if self.sample_period <= 0:
             raise ValueError("sensors.imu.sample_period: must be > 0")
 
@@ -92,8 +97,7 @@ class ImuNoise(LeafSystem):
             self.DeclarePeriodicDiscreteUpdateEvent(params.sample_period, 0.0, self._calc_latch)
 
     def _lost(self, context) -> bool:
-        time = context.get_time()
-        return any(start <= time < end for start, end in self._dropouts)
+        return within(self._dropouts, context.get_time())
 
     def _calc_latch(self, context, discrete_state):
         if self._lost(context):
@@ -127,7 +131,10 @@ class ImuNoise(LeafSystem):
         quaternion_wxyz, _ = self._index_maps.base_pose(x[: self._index_maps.nq])
         R_WB = RotationMatrix(Quaternion(quaternion_wxyz / np.linalg.norm(quaternion_wxyz)))
         error = self._params.attitude_noise * self.noise_input.Eval(context)[6:9]
-        R_measured = R_WB @ RotationMatrix(RollPitchYaw(error))
+        yaw_drift = self._params.gyroscope_bias[2] * context.get_time()
+        R_measured = (
+            RotationMatrix.MakeZRotation(yaw_drift) @ R_WB @ RotationMatrix(RollPitchYaw(error))
+        )
         return R_measured.ToQuaternion().wxyz()
 
     def _angular_velocity(self, context) -> np.ndarray:
@@ -141,7 +148,9 @@ class ImuNoise(LeafSystem):
     def _acceleration(self, context) -> np.ndarray:
         noise = self.noise_input.Eval(context)[0:3]
         return (
-            self.ideal_acceleration_input.Eval(context) + self._params.accelerometer_noise * noise
+            self.ideal_acceleration_input.Eval(context)
+            + np.asarray(self._params.accelerometer_bias)
+            + self._params.accelerometer_noise * noise
         )
 
 

@@ -11,6 +11,7 @@ quad_drake.scenario's. docs/architecture.md ("The Diagram") draws the result.
 import dataclasses
 from pathlib import Path
 
+import numpy as np
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Role
 from pydrake.multibody.plant import AddMultibodyPlant
 from pydrake.systems.framework import DiagramBuilder
@@ -38,11 +39,14 @@ from quad_drake.sensors.foot_force import add_foot_force_sensors
 from quad_drake.sensors.imu import add_imu
 from quad_drake.sensors.joint_encoders import JointEncoders
 from quad_drake.simulation.disturbances import (
+    SOLVER_COMPONENTS,
     Push,
     PushSource,
     add_payloads,
     foot_dropouts,
     imu_dropouts,
+    sensor_bias,
+    solver_failures,
     torque_fractions,
 )
 from quad_drake.terrain.terrains import Stairs
@@ -179,7 +183,7 @@ def _add_sensors(builder, scenario: Scenario, plant: _Plant) -> dict:
         plant=plant.plant,
         robot=plant.robot,
         index_maps=plant.index_maps,
-        params=scenario.sensors.imu,
+        params=_biased_imu(scenario),
         dropouts=imu_dropouts(scenario.disturbances),
     )
     foot_forces = add_foot_force_sensors(
@@ -200,6 +204,20 @@ def _add_sensors(builder, scenario: Scenario, plant: _Plant) -> dict:
         "foot_forces": foot_forces.foot_forces_output,
         "plant_state": plant.plant.get_state_output_port(),
     }
+
+
+def _biased_imu(scenario: Scenario):
+    """The IMU's parameters with the !SensorBias offsets added to its own biases."""
+    params = scenario.sensors.imu
+    return dataclasses.replace(
+        params,
+        gyroscope_bias=list(
+            np.add(params.gyroscope_bias, sensor_bias(scenario.disturbances, "gyroscope"))
+        ),
+        accelerometer_bias=list(
+            np.add(params.accelerometer_bias, sensor_bias(scenario.disturbances, "accelerometer"))
+        ),
+    )
 
 
 def _add_command_source(builder, scenario: Scenario, meshcat):
@@ -227,6 +245,10 @@ def _add_controller(builder, scenario: Scenario, config: ControllerConfig, plant
             global_height_line=_global_height_line(scenario, config),
             ground_truth_estimator=ground_truth,
             camera=scenario.sensors.depth_camera,
+            solver_failures={
+                component: solver_failures(scenario.disturbances, component)
+                for component in SOLVER_COMPONENTS
+            },
         )
     )
 
@@ -314,6 +336,7 @@ def _add_loggers(
             "swing_progress",
             "detected_contact",
             "footholds",
+            "safety_status",
         ]
         if config.wbic:
             names.append("wbic_statistics")

@@ -6,7 +6,9 @@
       - !Push {start_time: 3.0, duration: 0.1, force: [0.0, 80.0, 0.0], body: trunk}
       - !Payload {mass: 3.0, offset: [0.05, 0.0, 0.04]}
       - !SensorDropout {sensor: foot_force, legs: [FR], start_time: 4.0, duration: 0.2}
+      - !SensorBias {sensor: gyroscope, bias: [0.0, 0.0, 0.02]}
       - !MotorWeakness {joints: [FR_calf], torque_fraction: 0.5}
+      - !SolverFailure {component: mpc, start_time: 4.0, duration: 0.3}
 
 A push is a force [N] in the world frame on a body of the robot (by its URDF link name;
 empty: the trunk, Robot.trunk_body_name), at that body's origin,
@@ -15,7 +17,12 @@ plant through Drake's ExternallyAppliedSpatialForce input (`PushSource`). A payl
 body of that mass [kg] welded to the trunk at offset [m] (in the trunk's frame), a solid
 cube of PAYLOAD_SIDE, with the matching inertia; the controller is not told about it. A
 foot-sensor dropout makes the listed legs' sensors read no force (no contact) over its
-window; an IMU dropout holds the IMU's last readings over its window. A weak motor's driver gives at most torque_fraction of its torque limit.
+window; an IMU dropout holds the IMU's last readings over its window. A sensor bias is a constant offset on the gyroscope's rates [rad/s] (which the
+IMU's attitude estimate integrates in yaw, sensors/imu.py) or the accelerometer's specific
+force [m/s^2]. A weak motor's driver gives at most torque_fraction of its torque limit. A
+solver failure makes the MPC's QP (component mpc) or the WBIC's (wbic) report failure over
+its window, so that the component takes its failure path as a real failure would
+(control/safe_stand.py hands over to a safe stand when that lasts too long).
 """
 
 import dataclasses
@@ -130,8 +137,53 @@ class MotorWeakness:
             )
 
 
+BIAS_SENSORS = ("gyroscope", "accelerometer")
+"""The sensors a !SensorBias can offset."""
+
+
+@dataclasses.dataclass
+class SensorBias:
+    """A constant offset on the `sensor`'s readings: gyroscope [rad/s] or accelerometer
+    [m/s^2], per axis of the IMU's frame."""
+
+    sensor: str = "gyroscope"
+    bias: list[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0, 0.02])
+
+    def validate(self, key: str):
+        if self.sensor not in BIAS_SENSORS:
+            raise ValueError(
+                f"{key}.sensor: {self.sensor!r} (a bias of: {', '.join(BIAS_SENSORS)})"
+            )
+        _vector3(self.bias, f"{key}.bias")
+
+
+SOLVER_COMPONENTS = ("mpc", "wbic")
+"""The components whose solver a !SolverFailure can fail."""
+
+
+@dataclasses.dataclass
+class SolverFailure:
+    """The `component`'s solver (mpc or wbic) fails from start_time [s] for duration [s]."""
+
+    component: str = "mpc"
+    start_time: float = 4.0
+    duration: float = 0.3
+
+    def validate(self, key: str):
+        if self.component not in SOLVER_COMPONENTS:
+            raise ValueError(
+                f"{key}.component: {self.component!r} (a solver of: {', '.join(SOLVER_COMPONENTS)})"
+            )
+        if not self.start_time >= 0:
+            raise ValueError(f"{key}.start_time: must be >= 0 s, got {self.start_time}")
+        if not self.duration > 0:
+            raise ValueError(f"{key}.duration: must be > 0 s, got {self.duration}")
+
+
 # (typing.Union: Drake's yaml_load_typed reads the variant's !Tag from it.)
-DisturbanceVariant = typing.Union[Push, Payload, SensorDropout, MotorWeakness]  # noqa: UP007
+DisturbanceVariant = typing.Union[  # noqa: UP007
+    Push, Payload, SensorDropout, SensorBias, MotorWeakness, SolverFailure
+]
 
 
 def foot_dropouts(disturbances: list) -> list[tuple[np.ndarray, float, float]]:
@@ -149,6 +201,24 @@ def imu_dropouts(disturbances: list) -> list[tuple[float, float]]:
         (d.start_time, d.start_time + d.duration)
         for d in disturbances
         if isinstance(d, SensorDropout) and d.sensor == "imu"
+    ]
+
+
+def sensor_bias(disturbances: list, sensor: str) -> np.ndarray:
+    """The summed !SensorBias offsets (3) of `sensor` (gyroscope or accelerometer)."""
+    total = np.zeros(3)
+    for d in disturbances:
+        if isinstance(d, SensorBias) and d.sensor == sensor:
+            total += np.asarray(d.bias, dtype=float)
+    return total
+
+
+def solver_failures(disturbances: list, component: str) -> list[tuple[float, float]]:
+    """(start [s], end [s]) of each !SolverFailure of `component` (mpc or wbic)."""
+    return [
+        (d.start_time, d.start_time + d.duration)
+        for d in disturbances
+        if isinstance(d, SolverFailure) and d.component == component
     ]
 
 

@@ -9,6 +9,10 @@ Keys and what they measure:
   outcome, not a fall; the run stops there).
 - interrupted: present (true) when Ctrl-C ended the run; the report covers what ran.
 - disturbances: every disturbance applied, {kind, its keys} (a push also impulse_Ns).
+- fallbacks: every fallback the controller took (locomotion): {component, action, count}
+  for the MPC's kept plans and the WBIC's fallbacks, and {component: safe_stand, action,
+  time_s, cause, outage_s} for a handover to the safe stand (control/safe_stand.py); the
+  longest outages in safety {mpc_longest_outage_s, wbic_longest_outage_s}.
 - success: no fall, not off the terrain, not interrupted, and the terrain's goal reached. Stairs: the base beyond the last riser
   (the top step's front edge when climbing) by 0.1 m, standing. Other terrains: no fall.
 - final_base_position_W; distance_travelled_m: horizontal displacement of the base from its
@@ -46,6 +50,7 @@ from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RollPitchYaw, RotationMatrix
 
 from quad_drake.common.timing import timing_summary
+from quad_drake.control.safe_stand import handover_record
 from quad_drake.simulation.disturbances import disturbance_record
 from quad_drake.terrain.terrains import Stairs
 
@@ -121,6 +126,33 @@ def map_errors(terrain_map, terrain) -> dict:
     }
 
 
+def _fallbacks(logs, mpc: dict, wbic: dict | None) -> tuple[list, dict]:
+    """(the fallbacks list, the safety record) of a locomotion run (module docstring)."""
+    fallbacks = []
+    if mpc["failures"]:
+        fallbacks.append(
+            {"component": "mpc", "action": "kept its previous plan", "count": mpc["failures"]}
+        )
+    if wbic is not None and wbic["fallbacks"]:
+        fallbacks.append(
+            {
+                "component": "wbic",
+                "action": "the MPC's forces or the previous command",
+                "count": wbic["fallbacks"],
+            }
+        )
+    _, status = logs["safety_status"]
+    final = status[:, -1]
+    handover = handover_record(final)
+    if handover is not None:
+        fallbacks.append(handover)
+    safety = {
+        "mpc_longest_outage_s": float(final[3]),
+        "wbic_longest_outage_s": float(final[4]) if wbic is not None else None,
+    }
+    return fallbacks, safety
+
+
 def build_report(*, name, scenario, sim, logs, fall_record, wall_time_s, terrain_map=None) -> dict:
     """The report dict. logs: {name: (times, data with samples as columns)};
     terrain_map: the final ElevationMap (perception) or None."""
@@ -191,6 +223,10 @@ def build_report(*, name, scenario, sim, logs, fall_record, wall_time_s, terrain
             "saturated_ticks": int(statistics[2, -1]),
         }
 
+    fallbacks, safety = [], None
+    if locomotion:
+        fallbacks, safety = _fallbacks(logs, mpc, wbic)
+
     final = base[-1]
     fell = bool(fall_record.fell)
     left_terrain = bool(fall_record.left_terrain)
@@ -237,6 +273,8 @@ def build_report(*, name, scenario, sim, logs, fall_record, wall_time_s, terrain
         "wbic": wbic,
         "terrain_map": None if terrain_map is None else map_errors(terrain_map, scenario.terrain),
         "disturbances": [disturbance_record(d) for d in scenario.disturbances],
+        "fallbacks": fallbacks,
+        "safety": safety,
         "timing": timing,
     }
     return _clean(report)
@@ -260,6 +298,12 @@ def verdict(report: dict) -> str:
             f"({report['scenario']}, {report['robot']})"
         )
     outcome = "SUCCESS" if report["success"] else "NO FALL, GOAL NOT REACHED"
+    stood = [f for f in report.get("fallbacks", []) if f["component"] == "safe_stand"]
+    if stood:
+        outcome += (
+            f" (SAFE STAND from t={stood[0]['time_s']:.2f} s: the {stood[0]['cause']} "
+            f"failed for {stood[0]['outage_s']:.2f} s)"
+        )
     parts = [
         f"{outcome}: {report['scenario']} ({report['robot']}) for {report['sim_time_s']:.1f} s"
     ]

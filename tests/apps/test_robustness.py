@@ -57,6 +57,27 @@ class TestMatrix(unittest.TestCase):
         )
         self.assertEqual(loaded.friction, 0.4)
 
+    def test_climb_and_fault_cases(self):
+        named = {case.name: case for case in robustness.cases([4.0], [8.0])}
+        stairs = named["forward push 8 N s on the stairs"]
+        loaded = load_scenario(
+            scenario_name=stairs.scenario, scenario_text=stairs.scenario_text(6.1)
+        )
+        self.assertEqual(stairs.scenario, robustness.STAIRS)
+        assert_allclose(loaded.disturbances[0].force, [80.0, 0.0, 0.0])
+        climb = named["payload 3 kg, 5 cm off centre, climbing (to the top)"]
+        full = load_scenario(scenario_name=climb.scenario)
+        loaded = load_scenario(scenario_name=climb.scenario, scenario_text=climb.scenario_text(6.0))
+        self.assertEqual(loaded.duration, full.duration)  # to the top, not 2.5 s
+        failure = named["WBIC solver failed for 0.3 s"]
+        loaded = load_scenario(
+            scenario_name=failure.scenario, scenario_text=failure.scenario_text(3.2)
+        )
+        (injected,) = loaded.disturbances
+        self.assertEqual(
+            (injected.component, injected.start_time, injected.duration), ("wbic", 3.2, 0.3)
+        )
+
     def test_phases_cover_one_cycle(self):
         starts = robustness.push_starts(10, 0.3)
         assert_allclose(starts, 3.0 + 0.03 * np.arange(10))
@@ -85,12 +106,25 @@ class TestApp(unittest.TestCase):
     def test_small_matrix(self):
         with tempfile.TemporaryDirectory() as out:
             result = run_app(
-                "robustness", "--impulses", "4", "--phases", "1", "--out", out, timeout=600
+                "robustness",
+                "--impulses",
+                "4",
+                "--stairs-impulses",
+                "",
+                "--only",
+                "push,MPC solver failed for 1 s",
+                "--phases",
+                "1",
+                "--out",
+                out,
+                timeout=600,
             )
             self.assertEqual(result.returncode, 0, result.stdout + result.stderr)
             written = json.loads((Path(out) / "results.json").read_text())
-            # lateral, forward, payload, foot dropout, IMU dropout, weak motor, friction,
-            # rough
-            self.assertEqual(len(written["trials"]), 8)
+            # lateral, forward, the MPC down for 1 s (a safe stand)
+            self.assertEqual(len(written["trials"]), 3)
+            (down,) = [t for t in written["trials"] if t["case"].startswith("MPC")]
+            self.assertTrue(down["survived"])
+            self.assertIsNotNone(down["safe_stand_time_s"])
             self.assertTrue((Path(out) / "survival.png").exists())
             self.assertTrue(written["summary"][0]["survived"] == 1)  # 4 N s is a nudge

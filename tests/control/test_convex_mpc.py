@@ -538,6 +538,32 @@ class TestConvexMpcSystem(_StandingSetup, unittest.TestCase):
         assert_allclose(dut.statistics_output.Eval(context), [3, 2])
         assert_allclose(dut.foot_forces_output.Eval(context), plan.forces[2], atol=1e-9)
 
+    def test_injected_failure_takes_the_failure_path_in_its_window(self):
+        dut = ConvexMpc(
+            robot=self.robot,
+            params=ConvexMpcParams(),
+            force_limits=ContactForceLimits(),
+            period=CONTROL_PERIOD,
+            failures=[(0.02, 0.05)],
+        )
+        context = dut.CreateDefaultContext()
+        n = dut.problem.horizon_steps
+        dut.base_state_input.FixValue(context, self.x_standing)
+        dut.reference_trajectory_input.FixValue(context, np.tile(self.x_standing, n))
+        dut.foot_positions_input.FixValue(context, self.p_WF.reshape(12))
+        dut.contact_table_input.FixValue(context, TROT_TABLE.reshape(-1))
+        dut.contact_input.FixValue(context, TROT_TABLE[0])
+        simulator = Simulator(dut, context)
+        simulator.Initialize()
+        simulator.AdvanceTo(0.015)
+        plan = dut.predicted_trajectory_output.Eval(context).copy()
+        simulator.AdvanceTo(0.045)  # the solve at 0.03 is inside the window: it fails
+        assert_allclose(dut.statistics_output.Eval(context), [2, 1])
+        predicted = dut.predicted_trajectory_output.Eval(context).reshape(n, 12)
+        assert_allclose(predicted[:-1], plan.reshape(n, 12)[1:], atol=1e-12)
+        simulator.AdvanceTo(0.075)  # 0.06: after the window, solved again
+        assert_allclose(dut.statistics_output.Eval(context), [3, 1])
+
     def test_nan_plan_is_a_failure(self):
         """A 'successful' solution containing NaN must not reach the output."""
         dut, context = self.make_system()

@@ -826,6 +826,28 @@ class TestWholeBodyController(unittest.TestCase):
         self.assertTrue(np.all(np.isfinite(command)))
         assert_array_equal(dut.statistics_output.Eval(context), [1, 1, float(solution.saturated)])
 
+    def test_injected_failure_takes_the_fallback_in_its_window(self):
+        rng = np.random.default_rng(6)
+        dut = WholeBodyController(
+            robot=self.robot,
+            params=WholeBodyControllerParams(),
+            force_limits=ContactForceLimits(),
+            failures=[(1.0, 1.5)],
+        )
+        context = dut.CreateDefaultContext()
+        inputs = self.random_inputs(rng)
+        self.fix(dut, context, inputs)
+        context.SetTime(0.9)
+        self.assertTrue(dut.calc_solution(context).ok)
+        context.SetTime(1.2)
+        solution = dut.calc_solution(context)
+        self.assertEqual(solution.status, "fallback: injected")
+        assert_array_equal(solution.delta_a, np.zeros(6))
+        assert_allclose(solution.forces_W.reshape(12), inputs.foot_forces, atol=1e-12)
+        self.assertTrue(np.all(np.isfinite(solution.tau)))
+        context.SetTime(1.5)
+        self.assertTrue(dut.calc_solution(context).ok)
+
     def test_torque_saturation_is_counted(self):
         inputs = self.standing_inputs()
         inputs.contact = np.array([1.0, 1.0, 1.0, 0.0])

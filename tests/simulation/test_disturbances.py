@@ -212,3 +212,72 @@ class TestSensorDropoutAndWeakMotor(unittest.TestCase):
         simulator.AdvanceTo(2.15)
         after = [port.Eval(context).copy() for port in ports]
         self.assertFalse(np.allclose(after[1], later[1]))  # live again (the trot moves)
+
+
+class TestSensorBiasAndSolverFailure(unittest.TestCase):
+    def test_bad_entries_name_their_key(self):
+        for text, key in (
+            ("[!SensorBias {sensor: lidar}]", "disturbances[0].sensor"),
+            ("[!SensorBias {bias: [0, .inf, 0]}]", "disturbances[0].bias"),
+            ("[!SolverFailure {component: planner}]", "disturbances[0].component"),
+            ("[!SolverFailure {duration: -0.1}]", "disturbances[0].duration"),
+        ):
+            with self.subTest(text=text):
+                with self.assertRaises(ConfigError) as raised:
+                    load_scenario(scenario_name="stand", scenario_text=f"disturbances: {text}")
+                self.assertIn(key, str(raised.exception))
+
+    def test_a_gyroscope_bias_offsets_the_rates_and_drifts_the_yaw(self):
+        from pydrake.common.eigen_geometry import Quaternion
+        from pydrake.math import RollPitchYaw
+
+        from quad_drake.simulation.diagram_builder import make_diagram
+
+        def imu_readings(disturbances):
+            # Noise off: each Diagram's RandomSource draws its own samples.
+            scenario = load_scenario(
+                scenario_name="stand",
+                scenario_text="sensors: {imu: {accelerometer_noise: 0.0, gyroscope_noise: 0.0, "
+                f"attitude_noise: 0.0}}}}\ndisturbances: {disturbances}",
+            )
+            sim = make_diagram(scenario)
+            context = sim.diagram.CreateDefaultContext()
+            context.SetTime(2.0)
+            imu = sim.diagram.GetSubsystemByName("imu")
+            imu_context = imu.GetMyContextFromRoot(context)
+            wxyz = imu.orientation_output.Eval(imu_context)
+            yaw = RollPitchYaw(Quaternion(wxyz / np.linalg.norm(wxyz))).yaw_angle()
+            return (
+                imu.angular_velocity_output.Eval(imu_context).copy(),
+                imu.acceleration_output.Eval(imu_context).copy(),
+                yaw,
+            )
+
+        rates, acceleration, yaw = imu_readings("[]")
+        biased_rates, biased_acceleration, biased_yaw = imu_readings(
+            "[!SensorBias {sensor: gyroscope, bias: [0.01, 0.0, 0.02]}, "
+            "!SensorBias {sensor: accelerometer, bias: [0.0, 0.3, 0.0]}]"
+        )
+        assert_allclose(biased_rates - rates, [0.01, 0.0, 0.02], atol=1e-12)
+        assert_allclose(biased_acceleration - acceleration, [0.0, 0.3, 0.0], atol=1e-12)
+        self.assertAlmostEqual(biased_yaw - yaw, 0.02 * 2.0, places=9)
+
+    @pytest.mark.slow
+    def test_an_mpc_that_stays_down_hands_over_to_the_safe_stand(self):
+        from quad_drake.simulation.runner import RunOptions, run_scenario
+
+        scenario = load_scenario(
+            scenario_name="trot_flat",
+            scenario_text="disturbances: [!SolverFailure {component: mpc, start_time: 2.5, "
+            "duration: 5.0}]",
+        )
+        report = run_scenario(scenario, "trot_flat", RunOptions(duration=4.5))
+        self.assertFalse(report["fell"])
+        (stand,) = [f for f in report["fallbacks"] if f["component"] == "safe_stand"]
+        self.assertEqual(stand["cause"], "mpc")
+        bound = scenario.controller.safe_stand.max_solver_outage
+        self.assertGreater(stand["outage_s"], bound)
+        self.assertLess(stand["time_s"], 2.5 + bound + 0.05)
+        # Standing still at the end: the base's height near the stance's, no drift.
+        self.assertGreater(report["final_base_position_W"][2], 0.2)
+        self.assertTrue(any(f["component"] == "mpc" for f in report["fallbacks"]))
