@@ -1,7 +1,8 @@
 """The command-line contract every app shares (docs/architecture.md, "The apps").
 
     --scenario NAME [--scenario-file F] [--scenario-text YAML] [--duration S] [--seed N]
-    [--meshcat | --no-meshcat] [--html PATH] [--report PATH] [--logs PATH] [--quiet]
+    [--meshcat | --no-meshcat] [--html PATH] [--report PATH] [--logs PATH] [--mcap PATH]
+    [--quiet]
 
 Bad input exits with status 2 and one line naming what is wrong; no traceback.
 """
@@ -73,7 +74,14 @@ def add_scenario_arguments(
         type=Path,
         default=None,
         help="write every logged signal (state, contacts, forces, torques, "
-        "references) to this .npz",
+        "references) to this .npz, each with its column names",
+    )
+    parser.add_argument(
+        "--mcap",
+        type=Path,
+        default=None,
+        help="write the run as an MCAP file Foxglove opens (poses, joints, contacts, the "
+        "MPC's plan, footholds, terrain, the report)",
     )
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -136,7 +144,7 @@ def run_with_logs(args, scenario, *, log_period: float):
 
     import numpy as np
 
-    from quad_drake.simulation.runner import RunOptions, run_scenario
+    from quad_drake.simulation.runner import RunOptions, progress_mode, run_scenario
     from quad_drake.visualization.meshcat_server import start_meshcat
 
     meshcat = start_meshcat(announce=args.meshcat) if args.meshcat or args.html else None
@@ -149,9 +157,10 @@ def run_with_logs(args, scenario, *, log_period: float):
                 meshcat=meshcat,
                 html_path=args.html,
                 logs_path=logs_path,
+                mcap_path=args.mcap,
                 report_path=args.report,
                 log_period=log_period,
-                progress=not args.quiet and sys.stderr.isatty(),
+                progress=progress_mode(quiet=args.quiet),
             ),
         )
         with np.load(logs_path) as logs:

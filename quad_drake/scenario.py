@@ -28,6 +28,7 @@ from quad_drake.sensors.imu import ImuParams
 from quad_drake.sensors.joint_encoders import JointEncoderParams
 from quad_drake.simulation.disturbances import DisturbanceVariant, validate_disturbances
 from quad_drake.terrain.terrains import Flat, TerrainError, TerrainVariant
+from quad_drake.visualization.follow_camera import FollowCameraParams
 
 DEFAULT_SCENARIO_FILE = Path(__file__).resolve().parent.parent / "apps" / "scenarios.yaml"
 
@@ -42,9 +43,18 @@ class SensorsConfig:
 
 @dataclasses.dataclass
 class VisualizationConfig:
-    """publish_period [s]: Meshcat frame period (also the HTML replay's frame rate)."""
+    """publish_period [s]: Meshcat frame period (also the HTML replay's frame rate);
+    follow_camera: the camera that keeps the robot framed (visualization/follow_camera.py)."""
 
     publish_period: float = 1.0 / 32.0
+    follow_camera: FollowCameraParams = dataclasses.field(default_factory=FollowCameraParams)
+
+    def validate(self):
+        if not self.publish_period > 0:
+            raise ValueError(
+                f"visualization.publish_period: must be > 0 s, got {self.publish_period}"
+            )
+        self.follow_camera.validate()
 
 
 def _default_plant_config():
@@ -96,7 +106,9 @@ class Scenario:
     # What counts as a fall: the tilt and base-height limits and how often they are checked
     # (bodies touching the terrain are always one; quad_drake/monitoring/fall_monitor.py).
     fall: FallCriteria = dataclasses.field(default_factory=FallCriteria)
-    # What is done to the robot from outside: !Push and !Payload entries (disturbances.py).
+    # What is done to the robot: pushes, payloads, sensor and motor faults, solver failures
+    # (!Push, !Payload, !SensorDropout, !SensorBias, !MotorWeakness, !SolverFailure:
+    # simulation/disturbances.py).
     disturbances: list[DisturbanceVariant] = dataclasses.field(default_factory=list)
     # Drake's MultibodyPlant: time step and contact model.
     plant_config: MultibodyPlantConfig = dataclasses.field(default_factory=_default_plant_config)
@@ -119,6 +131,7 @@ class Scenario:
             self.sensors.foot_force.validate,
             self.sensors.depth_camera.validate,
             self.actuators.validate,
+            self.visualization.validate,
             lambda: validate_disturbances(self.disturbances, urdf_link_names(self.robot.name)),
         ]
         for check in checks:

@@ -5,7 +5,8 @@ import traceback
 
 
 def run_trial(task: dict) -> dict:
-    """Runs one trial. task: {row, scenario_yaml, name}. Returns the row plus
+    """Runs one trial. task: {row, scenario_yaml, name, mcap_path (optional: where its
+    MCAP log goes)}. Returns the row plus
     {success, fell, fall_reason, steps_climbed, sim_time, wall_time, error} (times in s); an
     exception is caught and reported in error, with its traceback (the trial then counts as
     an error, not a fall)."""
@@ -20,12 +21,17 @@ def run_trial(task: dict) -> dict:
         "error": None,
     }
     try:
+        from pathlib import Path
+
         from quad_drake.common.config_loading import load_typed
         from quad_drake.scenario import Scenario
         from quad_drake.simulation.runner import RunOptions, run_scenario
 
         scenario = load_typed(schema=Scenario, data=task["scenario_yaml"])
-        report = run_scenario(scenario, task["name"], RunOptions())
+        mcap_path = task.get("mcap_path")
+        report = run_scenario(
+            scenario, task["name"], RunOptions(mcap_path=Path(mcap_path) if mcap_path else None)
+        )
         outcome.update(
             success=bool(report["success"]),
             fell=bool(report["fell"]),

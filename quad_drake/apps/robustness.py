@@ -25,6 +25,7 @@ from pathlib import Path
 
 from quad_drake.analysis import robustness
 from quad_drake.analysis.process_pool import results_as_completed
+from quad_drake.analysis.progress import batch_progress
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -105,9 +106,22 @@ def main(argv: list[str] | None = None) -> int:
         results_as_completed(robustness.run_trial, tasks, workers=workers), start=1
     ):
         results.append(result)
+        outcome = (
+            "survived"
+            if result["survived"]
+            else f"fell ({result['fall_reason']})"
+            if result["fall_reason"]
+            else "missed its goal"
+        )
+        progress = batch_progress(
+            done=done,
+            total=len(tasks),
+            succeeded=sum(r["survived"] for r in results),
+            elapsed=time.perf_counter() - start,
+        )
         print(
             f"  [{done}/{len(tasks)}] {result['case']} at {result['start_time']:.3f} s: "
-            f"{'survived' if result['survived'] else 'fell (' + result['fall_reason'] + ')'}",
+            f"{outcome} | {progress}",
             flush=True,
         )
     order = {task["case"]: index for index, task in enumerate(tasks)}

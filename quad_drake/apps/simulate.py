@@ -6,11 +6,10 @@ Example:
 
 import argparse
 import json
-import sys
 
 from quad_drake.cli import INTERRUPTED, add_scenario_arguments, scenario_from_arguments
 from quad_drake.simulation.report import verdict
-from quad_drake.simulation.runner import RunOptions, run_scenario
+from quad_drake.simulation.runner import RunOptions, progress_mode, run_scenario
 from quad_drake.visualization.meshcat_server import start_meshcat
 
 
@@ -39,8 +38,9 @@ def main(argv: list[str] | None = None) -> int:
         html_path=args.html,
         report_path=args.report,
         logs_path=args.logs,
+        mcap_path=args.mcap,
         realtime_rate=1.0 if args.realtime else 0.0,
-        progress=not args.quiet and sys.stderr.isatty() and scenario.duration > 3.0,
+        progress=progress_mode(quiet=args.quiet),
     )
     report = run(scenario=scenario, name=args.scenario, options=options)
     print(verdict(report))

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from quad_drake.cli import INTERRUPTED, add_scenario_arguments, scenario_from_arguments
 from quad_drake.simulation.report import verdict
-from quad_drake.simulation.runner import RunOptions, run_scenario
+from quad_drake.simulation.runner import RunOptions, progress_mode, run_scenario
 from quad_drake.visualization.meshcat_server import start_meshcat
 
 DEFAULT_SCENARIO = "stairs_blind_15cm"
@@ -55,8 +55,9 @@ def main(argv: list[str] | None = None) -> int:
         html_path=html_path,
         report_path=report_path,
         logs_path=args.logs,
+        mcap_path=args.mcap,
         realtime_rate=0.0 if args.fast else 1.0,
-        progress=not args.quiet and sys.stderr.isatty(),
+        progress=progress_mode(quiet=args.quiet),
     )
     report = run(scenario=scenario, name=args.scenario, options=options)
     print(f"replay: {html_path}")

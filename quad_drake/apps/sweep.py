@@ -2,7 +2,7 @@
 
     python apps/sweep.py --scenario stairs_blind_15cm --step-heights 0.10,0.15 --trials N
         --configs baseline,modified[,perceptive] [--seed S] [--workers K] [--duration S]
-        [--irregular] [--scenario-file F] [--scenario-text YAML] --out DIR
+        [--irregular] [--mcap] [--scenario-file F] [--scenario-text YAML] --out DIR
 
 Configurations (controller keys; a key the ControllerConfig does not have is skipped, so the
 tool keeps working as keys are added):
@@ -66,7 +66,8 @@ import time
 from pathlib import Path
 
 from quad_drake.analysis.process_pool import results_as_completed
-from quad_drake.analysis.sweep_outputs import write_outputs, write_trial_scenarios
+from quad_drake.analysis.progress import batch_progress
+from quad_drake.analysis.sweep_outputs import trial_file_name, write_outputs, write_trial_scenarios
 from quad_drake.analysis.sweep_plan import (
     CONFIGURATION_NAMES,
     configuration_keys,
@@ -129,11 +130,13 @@ def run(
     workers: int | None = None,
     duration: float | None = None,
     irregular: bool = False,
+    mcap: bool = False,
     out: Path,
     command_line: str = "python apps/sweep.py",
 ) -> dict:
     """Plans, runs, summarizes, prints and writes the sweep (exits 2 on bad input);
-    irregular: each trial's flight its own rises and treads (trial_plan). Returns
+    irregular: each trial's flight its own rises and treads (trial_plan); mcap: each
+    trial's MCAP log in out/mcap/. Returns
     {"rows", "summary", "paths", "wall_time", "errors"} (wall_time in s)."""
     from quad_drake.cli import fail
     from quad_drake.common.config_loading import ConfigError, dump_typed, load_typed
@@ -198,6 +201,13 @@ def run(
                 "row": row,
                 "scenario_yaml": text,
                 "name": f"{scenario_name}/{row['config']}/h{row['step_height']:g}/t{row['trial']}",
+                "mcap_path": (
+                    str(
+                        Path(out) / "mcap" / trial_file_name(row).replace(".scenario.yaml", ".mcap")
+                    )
+                    if mcap
+                    else None
+                ),
             }
         )
     write_trial_scenarios(Path(out), tasks)
@@ -236,10 +246,16 @@ def run(
             if result["fell"]
             else "no goal"
         )
+        progress = batch_progress(
+            done=len(results),
+            total=len(tasks),
+            succeeded=sum(r["success"] for r in results),
+            elapsed=time.perf_counter() - wall_start,
+        )
         print(
             f"  [{len(results)}/{len(tasks)}] {result['config']} h={result['step_height']:g} "
             f"trial {result['trial']}: {status}, {result['steps_climbed']} steps, "
-            f"{result['sim_time']:.1f} s sim in {result['wall_time']:.1f} s",
+            f"{result['sim_time']:.1f} s sim in {result['wall_time']:.1f} s | {progress}",
             flush=True,
         )
     wall_time = time.perf_counter() - wall_start
@@ -319,6 +335,9 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="each trial's flight gets its own rises (step height +- 2 cm) and treads (26-32 cm)",
     )
+    parser.add_argument(
+        "--mcap", action="store_true", help="write each trial's MCAP log (Foxglove) to OUT/mcap/"
+    )
     parser.add_argument("--out", type=Path, required=True, help="output directory")
     args = parser.parse_args(argv)
     heights = parse_heights(args.step_heights)
@@ -334,6 +353,7 @@ def main(argv: list[str] | None = None) -> int:
         workers=args.workers,
         duration=args.duration,
         irregular=args.irregular,
+        mcap=args.mcap,
         out=args.out,
         command_line=shlex.join(["python", "apps/sweep.py", *argv]),
     )

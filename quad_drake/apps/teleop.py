@@ -9,12 +9,11 @@ ends or Ctrl-C, then writes the report if asked.
 """
 
 import argparse
-import sys
 
 from quad_drake.cli import add_scenario_arguments, fail, scenario_from_arguments
 from quad_drake.planning.commands import Teleop
 from quad_drake.simulation.report import verdict
-from quad_drake.simulation.runner import RunOptions, run_scenario
+from quad_drake.simulation.runner import RunOptions, progress_mode, run_scenario
 from quad_drake.visualization.meshcat_server import start_meshcat
 
 
@@ -45,8 +44,9 @@ def main(argv: list[str] | None = None) -> int:
         html_path=args.html,
         report_path=args.report,
         logs_path=args.logs,
+        mcap_path=args.mcap,
         realtime_rate=1.0,
-        progress=not args.quiet and sys.stderr.isatty(),
+        progress=progress_mode(quiet=args.quiet),
     )
     try:
         report = run(scenario=scenario, name=args.scenario, options=options)

@@ -81,7 +81,8 @@ def make_controller_diagram(
     with the ground-truth estimator. Outputs: motor_command ([q_des, v_des, kp, kd,
     tau_ff], 60); locomotion also planned_contact, swing_progress, detected_contact,
     estimated_base_state, mpc_statistics, footholds, planned_footholds, walking_plane,
-    reference_trajectory, safety_status; with WBIC wbic_statistics; with the weighing mass_scale; with
+    reference_trajectory, mpc_foot_forces, predicted_trajectory, foot_references,
+    safety_status; with WBIC wbic_statistics; with the weighing mass_scale; with
     perception terrain_map.
     """
     config = config.resolved()
@@ -346,6 +347,9 @@ def _export_outputs(builder, parts, config):
         "planned_footholds": parts.footsteps.planned_footholds_output,
         "walking_plane": parts.body.walking_plane_output,
         "reference_trajectory": parts.body.reference_trajectory_output,
+        "mpc_foot_forces": parts.mpc.foot_forces_output,
+        "predicted_trajectory": parts.mpc.predicted_trajectory_output,
+        "foot_references": parts.swing.foot_references_output,
     }
     if config.wbic:
         outputs["wbic_statistics"] = parts.legs.statistics_output

@@ -50,6 +50,7 @@ from quad_drake.simulation.disturbances import (
     torque_fractions,
 )
 from quad_drake.terrain.terrains import Stairs
+from quad_drake.visualization.follow_camera import FollowCamera
 from quad_drake.visualization.terrain_map_visualizer import TerrainMapVisualizer
 
 
@@ -68,6 +69,7 @@ class SimulationDiagram:
     fall_monitor: FallMonitor
     controller: object
     visualizer: object | None = None
+    follow_camera: object | None = None
     loggers: dict[str, object] = dataclasses.field(default_factory=dict)
     """Signal logs for the report: command, reference (first MPC row), estimate, mpc."""
 
@@ -114,8 +116,8 @@ def make_diagram(
     state_logger, loggers = _add_loggers(
         builder, controller_config, plant, sources, drivers, controller, log_period
     )
-    # Add the visualisation: the terrain-map overlay and the Meshcat visualizer.
-    visualizer = _add_visualization(
+    # Add the visualisation: the terrain-map overlay, the camera and the Meshcat visualizer.
+    visualizer, follow_camera = _add_visualization(
         builder, scenario, controller_config, plant, controller, meshcat
     )
     diagram = builder.Build()
@@ -132,6 +134,7 @@ def make_diagram(
         fall_monitor=fall_monitor,
         controller=controller,
         visualizer=visualizer,
+        follow_camera=follow_camera,
         loggers=loggers,
     )
 
@@ -336,6 +339,9 @@ def _add_loggers(
             "swing_progress",
             "detected_contact",
             "footholds",
+            "mpc_foot_forces",
+            "predicted_trajectory",
+            "foot_references",
             "safety_status",
         ]
         if config.wbic:
@@ -352,10 +358,22 @@ def _add_loggers(
 def _add_visualization(
     builder, scenario: Scenario, config: ControllerConfig, plant: _Plant, controller, meshcat
 ):
-    """The Meshcat visualizer (None without Meshcat), after the terrain-map overlay where
-    the controller perceives."""
+    """(the Meshcat visualizer, the camera that follows the robot), None without Meshcat
+    (and the camera None when turned off), after the terrain-map overlay where the
+    controller perceives."""
     if meshcat is None:
-        return None
+        return None, None
+    camera = None
+    if scenario.visualization.follow_camera.enabled:
+        camera = builder.AddSystem(
+            FollowCamera(
+                meshcat=meshcat,
+                index_maps=plant.index_maps,
+                params=scenario.visualization.follow_camera,
+                period=scenario.visualization.publish_period,
+            )
+        )
+        builder.Connect(plant.plant.get_state_output_port(), camera.plant_state_input)
     if _perceives(config):
         overlay = builder.AddSystem(TerrainMapVisualizer(meshcat=meshcat))
         builder.Connect(controller.GetOutputPort("terrain_map"), overlay.terrain_map_input)
@@ -364,7 +382,7 @@ def _add_visualization(
             controller.GetOutputPort("planned_footholds"), overlay.planned_footholds_input
         )
         builder.Connect(controller.GetOutputPort("walking_plane"), overlay.walking_plane_input)
-    return MeshcatVisualizer.AddToBuilder(
+    visualizer = MeshcatVisualizer.AddToBuilder(
         builder,
         plant.scene_graph,
         meshcat,
@@ -372,6 +390,7 @@ def _add_visualization(
             publish_period=scenario.visualization.publish_period, role=Role.kIllustration
         ),
     )
+    return visualizer, camera
 
 
 def load_heuristics(heuristics_file: str, *, robot_name: str) -> PitchRollHeuristics:

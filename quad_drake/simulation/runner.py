@@ -13,8 +13,11 @@ from quad_drake.common.timing import reset_timing
 from quad_drake.robot.initial_state import initial_configuration
 from quad_drake.scenario import Scenario, dump_scenario
 from quad_drake.simulation.diagram_builder import make_diagram
+from quad_drake.simulation.log_columns import JOINTS, signal_columns
+from quad_drake.simulation.mcap_log import write_mcap
 from quad_drake.simulation.report import SUCCESS_MARGIN_M, build_report
 from quad_drake.terrain.terrains import Stairs
+from quad_drake.visualization.follow_camera import follow_in_replay
 
 # With stop_on_success, how long the base must stay past the goal before the run ends [s].
 GOAL_HOLD_S = 1.0
@@ -29,24 +32,54 @@ class RunOptions:
     html_path: Path | None = None
     report_path: Path | None = None
     logs_path: Path | None = None
+    mcap_path: Path | None = None
     log_period: float = 0.01
     realtime_rate: float = 0.0
-    progress: bool = False
+    progress: str = "off"
+
+
+PROGRESS_MODES = ("off", "bar", "lines")
+"""How a run shows its progress on stderr: not at all, a bar redrawn in place (a terminal),
+or a line every PROGRESS_LINE_FRACTION of the simulated time (a pipe, a CI log)."""
+
+PROGRESS_LINE_FRACTION = 0.1
+
+
+def progress_mode(*, quiet: bool, stream=None) -> str:
+    """The progress mode for a run: off with --quiet, a bar on a terminal, else lines."""
+    stream = stream or sys.stderr
+    if quiet:
+        return "off"
+    return "bar" if stream.isatty() else "lines"
 
 
 class _Progress:
-    def __init__(self, duration: float, enabled: bool):
+    def __init__(self, duration: float, mode: str):
         self._duration = duration
-        self._enabled = enabled
+        self._mode = mode
         self._start = time.perf_counter()
+        self._next_line = PROGRESS_LINE_FRACTION
+        self._last_line = -1.0  # the simulated time of the last line written
 
     def update(self, sim_time: float, final: bool = False):
-        if not self._enabled:
+        if self._mode == "off":
             return
         elapsed = time.perf_counter() - self._start
         fraction = min(sim_time / self._duration, 1.0)
-        bar = "#" * int(30 * fraction) + "-" * (30 - int(30 * fraction))
         rate = sim_time / elapsed if elapsed > 0 else 0.0
+        if self._mode == "lines":
+            due = fraction + 1e-9 >= self._next_line or (final and sim_time != self._last_line)
+            if due:
+                self._last_line = sim_time
+                sys.stderr.write(
+                    f"progress: {sim_time:.1f}/{self._duration:.1f} s simulated "
+                    f"({100 * fraction:.0f} %), {rate:.1f}x real time\n"
+                )
+                sys.stderr.flush()
+                while self._next_line <= fraction + 1e-9:
+                    self._next_line += PROGRESS_LINE_FRACTION
+            return
+        bar = "#" * int(30 * fraction) + "-" * (30 - int(30 * fraction))
         sys.stderr.write(
             f"\r[{bar}] {sim_time:5.1f}/{self._duration:.1f} s sim, {rate:4.1f}x real time"
         )
@@ -118,9 +151,15 @@ def run_scenario(scenario: Scenario, name: str, options: RunOptions) -> dict:
     recording = sim.visualizer is not None and options.html_path is not None
     if recording:
         sim.visualizer.StartRecording(set_transforms_while_recording=True)
+    if options.progress not in PROGRESS_MODES:
+        raise ValueError(f"progress: one of {', '.join(PROGRESS_MODES)}, got {options.progress!r}")
     progress = _Progress(duration, options.progress)
     wall_start = time.perf_counter()
     simulator.Initialize()
+    first_camera_target = None
+    if sim.follow_camera is not None:
+        camera_context = sim.follow_camera.GetMyContextFromRoot(context)
+        first_camera_target = sim.follow_camera.target(camera_context)
     interrupted = False
     try:
         _advance(sim, scenario, simulator, duration, progress)
@@ -151,12 +190,25 @@ def run_scenario(scenario: Scenario, name: str, options: RunOptions) -> dict:
     if recording:
         sim.visualizer.StopRecording()
         sim.visualizer.PublishRecording()
+        if sim.follow_camera is not None:
+            sim.follow_camera.frame_for_replay(first_camera_target)
+        html = options.meshcat.StaticHtml()
+        if sim.follow_camera is not None:
+            html = follow_in_replay(html)
         options.html_path.parent.mkdir(parents=True, exist_ok=True)
-        options.html_path.write_text(options.meshcat.StaticHtml())
+        options.html_path.write_text(html)
         _write_scenario_next_to(options.html_path, scenario, name)
+    columns = signal_columns(
+        plant=sim.plant,
+        horizon_steps=scenario.controller.mpc.horizon_steps,
+        actuator_joints=[JOINTS[k] for k in sim.index_maps.actuator_from_project],
+    )
     if options.logs_path is not None:
-        write_logs(options.logs_path, logs)
+        write_logs(options.logs_path, logs, columns)
         _write_scenario_next_to(options.logs_path, scenario, name)
+    if options.mcap_path is not None:
+        write_mcap(options.mcap_path, sim=sim, logs=logs, report=report, log_columns=columns)
+        _write_scenario_next_to(options.mcap_path, scenario, name)
     if options.report_path is not None:
         options.report_path.parent.mkdir(parents=True, exist_ok=True)
         options.report_path.write_text(json.dumps(report, indent=2) + "\n")
@@ -164,9 +216,10 @@ def run_scenario(scenario: Scenario, name: str, options: RunOptions) -> dict:
     return report
 
 
-def write_logs(path: Path, logs: dict):
-    """Every signal log as `<name>_t` (sample times) and `<name>` (samples x size) in one
-    .npz (the plant state is `state`: Drake's [q, v] order)."""
+def write_logs(path: Path, logs: dict, columns: dict):
+    """Every signal log as `<name>_t` (sample times [s]), `<name>` (samples x size) and
+    `<name>_columns` (its column names, simulation/log_columns.py) in one .npz (the plant
+    state is `state`: Drake's [q, v] order)."""
     import numpy as np
 
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -174,6 +227,7 @@ def write_logs(path: Path, logs: dict):
     for key, log in logs.items():
         arrays[f"{key}_t"] = log.sample_times()
         arrays[key] = log.data().T
+        arrays[f"{key}_columns"] = np.array(columns[key])
     np.savez_compressed(path, **arrays)
 
 
