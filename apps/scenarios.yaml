@@ -185,6 +185,22 @@ trot_go1:
   command: !ConstantVelocity {vx: 0.5, vy: 0.0, wz: 0.0, start_time: 1.5}
   duration: 10.0
 
+trot_go2:
+  # trot_flat on the Go2, with no code change (its parameters read from its model).
+  robot: {name: go2}
+  terrain: !Flat {}
+  command: !ConstantVelocity {vx: 0.5, vy: 0.0, wz: 0.0, start_time: 1.5}
+  duration: 10.0
+
+stairs_perceptive_go2:
+  # The perceptive climb on the Go2: the A1's controller, its heuristics identified for
+  # the Go2 (models/go2/heuristics.yaml), a 15 cm x 30 cm flight.
+  robot: {name: go2}
+  terrain: !Stairs {step_height: 0.15, step_depth: 0.30, num_steps: 5, width: 1.6, start_x: 0.8}
+  command: !ConstantVelocity {vx: 0.3, vy: 0.0, wz: 0.0, start_time: 1.0}
+  controller: *perceptive_controller
+  duration: 15.0
+
 teleop:
   # Driven from the browser (apps/teleop.py): gamepad or W/S, A/D, Q/E keys.
   robot: {name: a1}

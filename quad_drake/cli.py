@@ -86,6 +86,35 @@ def add_scenario_arguments(
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
+def add_backend_arguments(parser: argparse.ArgumentParser):
+    """--backend and --address: where a batch's trials run (analysis/process_pool.py)."""
+    parser.add_argument(
+        "--backend",
+        default="pool",
+        help="pool (this machine's processes, the default) or ray (a Ray cluster: "
+        'pip install -e ".[cluster]")',
+    )
+    parser.add_argument(
+        "--address",
+        default=None,
+        help="with --backend ray: the cluster's address (auto, or HOST:PORT); default: a "
+        "local Ray of --workers CPUs",
+    )
+
+
+def backend_from_arguments(args) -> tuple[str, str | None]:
+    """(backend, address) of the arguments (exits 2 on bad input)."""
+    from quad_drake.analysis.process_pool import BACKENDS, ray_available
+
+    if args.backend not in BACKENDS:
+        fail(f"--backend: one of {', '.join(BACKENDS)}, got {args.backend!r}")
+    if args.address is not None and args.backend != "ray":
+        fail("--address: only with --backend ray")
+    if args.backend == "ray" and not ray_available():
+        fail('--backend: ray is not installed (pip install -e ".[cluster]")')
+    return args.backend, args.address
+
+
 INTERRUPTED = 130
 """The apps' exit status when Ctrl-C ended a run (the shell's 128 + SIGINT); the report
 and replay of what ran are written first."""

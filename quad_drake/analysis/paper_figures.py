@@ -6,10 +6,27 @@ from pathlib import Path
 
 import numpy as np
 
-from quad_drake.analysis.paper_comparison import comparison_run, format_value
+from quad_drake.analysis.paper_comparison import comparison_run
 
 FRONT_RIGHT = 0
 """The front-right leg's index (FR, FL, RR, RL)."""
+
+TROT_SETTLED_S = 2.0
+"""[s] Fig. 5 measures the pitch from level from here on (the trot starts at 1.5 s)."""
+
+
+def contacts_during_swing(phase_times, phase, contact_times, contact) -> list[float]:
+    """The times [s] at which a foot's contact sensor turns on while its leg swings (swing
+    phase strictly between 0 and 1 at that sample)."""
+    rising = np.flatnonzero((contact[1:] > 0.5) & (contact[:-1] <= 0.5)) + 1
+    times = []
+    for index in rising:
+        time = contact_times[index]
+        k = min(np.searchsorted(phase_times, time), len(phase) - 1)
+        previous = phase[max(k - 1, 0)]
+        if 0.05 < previous < 0.95:
+            times.append(float(time))
+    return times
 
 
 def _pitch(quaternions):
@@ -77,51 +94,62 @@ def plot_all(out: Path, logs: dict, reports: dict, torques: dict) -> None:
     ax.legend(loc="upper left", fontsize=8)
     _save(fig, None, out / "fig4_body_height.png", None)
 
-    # Fig. 5: desired vs actual pitch, heuristics off / on.
-    fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    # Fig. 5: the trunk's pitch against level (the claim: with the heuristics it stays
+    # near level), with the desired pitch (the heuristics' correction) for reference.
+    fig, axes = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True, sharey=True)
     for ax, name in zip(axes, ("heuristics_off", "heuristics_on")):
         log = logs[name]
-        reference = log["reference_trajectory"]
-        ax.plot(log["reference_trajectory_t"], reference[:, 1], "k--", label="desired pitch")
+        pitch = _pitch(log["state"][:, 0:4])
+        trotting = log["state_t"] >= TROT_SETTLED_S
+        from_level = float(np.sqrt(np.mean(pitch[trotting] ** 2)))
+        ax.axhline(0.0, color="k", lw=1.0, label="level (pitch 0)")
         ax.plot(
-            log["state_t"],
-            _pitch(log["state"][:, 0:4]),
-            color=colors[comparison_run(name).label],
-            label="actual pitch",
+            log["reference_trajectory_t"],
+            log["reference_trajectory"][:, 1],
+            color="0.5",
+            ls=":",
+            label="desired pitch (the correction)",
         )
-        command = log["command"]
+        ax.plot(
+            log["state_t"], pitch, color=colors[comparison_run(name).label], label="actual pitch"
+        )
         twin = ax.twinx()
-        twin.plot(log["command_t"], command[:, 0], color="0.6", lw=0.8)
+        twin.plot(log["command_t"], log["command"][:, 0], color="0.75", lw=0.8)
         twin.set_ylabel("commanded vx [m/s]", color="0.5")
         ax.set_ylabel("pitch [rad]")
         ax.set_title(
-            f"{comparison_run(name).label}: pitch rms error "
-            f"{format_value(reports[name]['pitch_rms_error_rad'])} rad",
+            f"{comparison_run(name).label}: actual pitch {from_level:.3f} rad rms from level "
+            f"(from {TROT_SETTLED_S:g} s)",
             fontsize=9,
         )
-        ax.legend(loc="lower left", fontsize=8)
+    axes[0].legend(loc="upper left", fontsize=8, ncol=3, bbox_to_anchor=(0.0, 1.32))
     _save(
         fig,
         axes,
         out / "fig5_pitch_heuristics.png",
-        "Fig. 5 analogue: pitch with and without the velocity heuristics",
+        "Fig. 5 analogue: how level the trunk stays, with and without the velocity heuristics",
     )
 
-    # Fig. 6: FR swing phase vs its contact sensor at the unseen platform.
-    fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    # Fig. 6: FR swing phase vs its contact sensor at the unseen platform, each contact
+    # sensed during a swing marked: the baseline swings on, early contact ends the swing.
+    fig, axes = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
     for ax, name in zip(axes, ("obstacle_baseline", "obstacle_modified")):
         log = logs[name]
         t = log["swing_progress_t"]
-        ax.plot(t, log["swing_progress"][:, FRONT_RIGHT], color="tab:red", label="FR swing phase")
-        ax.plot(
-            log["detected_contact_t"],
-            log["detected_contact"][:, FRONT_RIGHT],
-            color="tab:blue",
-            label="FR contact sensor (binarised)",
-        )
+        phase = log["swing_progress"][:, FRONT_RIGHT]
+        contact = log["detected_contact"][:, FRONT_RIGHT]
+        ax.plot(t, phase, color="tab:red", label="FR swing phase")
+        ax.plot(log["detected_contact_t"], contact, color="tab:blue", label="FR contact sensor")
+        for time in contacts_during_swing(t, phase, log["detected_contact_t"], contact):
+            ax.axvline(time, color="tab:green", lw=2.0, alpha=0.5)
+        ax.plot([], [], color="tab:green", lw=2.0, alpha=0.5, label="contact sensed mid-swing")
         ax.set_ylabel(comparison_run(name).label)
         ax.set_xlim(1.8, 3.8)
-        ax.legend(loc="upper right", fontsize=8)
+        ax.set_ylim(-0.05, 1.35)
+    notes = ("the swing runs on to 1 after contact", "the phase drops to stance at contact")
+    for ax, note in zip(axes, notes):
+        ax.text(0.01, 0.97, note, transform=ax.transAxes, fontsize=8, va="top")
+    axes[0].legend(loc="upper right", fontsize=7, ncol=3)
     _save(
         fig,
         axes,
@@ -143,7 +171,7 @@ def plot_all(out: Path, logs: dict, reports: dict, torques: dict) -> None:
         for leg, leg_name in enumerate(("FR", "FL", "RR", "RL")):
             ax.plot(log["foot_forces_t"], log["foot_forces"][:, leg], lw=0.8, label=leg_name)
         ax.set_ylabel(f"{comparison_run(name).label}: f_z [N]")
-        ax.legend(loc="upper right", fontsize=7, ncol=4)
+        ax.legend(loc="lower right", fontsize=7, ncol=4, bbox_to_anchor=(1.0, 1.0))
     _save(
         fig,
         axes,
@@ -164,7 +192,8 @@ def plot_all(out: Path, logs: dict, reports: dict, torques: dict) -> None:
                 label=comparison_run(name).label,
             )
         ax.set_ylabel(["FR hip", "FR thigh", "FR calf"][joint] + " [N m]")
-        ax.legend(loc="upper right", fontsize=8)
+    # One legend, above the panels, clear of the data.
+    axes[0].legend(loc="lower right", fontsize=8, ncol=2, bbox_to_anchor=(1.0, 1.0))
     _save(
         fig,
         axes,

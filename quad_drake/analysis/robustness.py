@@ -220,37 +220,41 @@ def run_trial(task: dict) -> dict:
 
 
 def plot(rows: list[dict], path) -> None:
-    """Survival against impulse, one line per push direction, with Wilson intervals."""
+    """Survival against impulse, one line per push direction, trotting and mid-climb, with
+    Wilson intervals."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for direction in DIRECTIONS:
-        points = [
-            row
-            for row in rows
-            if row["direction"] == direction and not row["case"].endswith("on the stairs")
-        ]
-        if not points:
-            continue
-        impulse = np.array([row["impulse_Ns"] for row in points])
-        rate = np.array([row["survival_rate"] for row in points])
-        low = rate - np.array([row["survival_ci95"][0] for row in points])
-        high = np.array([row["survival_ci95"][1] for row in points]) - rate
-        ax.errorbar(
-            impulse,
-            100 * rate,
-            yerr=100 * np.array([low, high]),
-            marker="o",
-            capsize=3,
-            label=f"{direction} push",
-        )
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    for where, suffix, style in (("trotting", "", "-"), ("mid-climb", " on the stairs", "--")):
+        for direction in DIRECTIONS:
+            points = [
+                row
+                for row in rows
+                if row["direction"] == direction
+                and row["case"].endswith("on the stairs") == bool(suffix)
+            ]
+            if not points:
+                continue
+            impulse = np.array([row["impulse_Ns"] for row in points])
+            rate = np.array([row["survival_rate"] for row in points])
+            low = rate - np.array([row["survival_ci95"][0] for row in points])
+            high = np.array([row["survival_ci95"][1] for row in points]) - rate
+            ax.errorbar(
+                impulse,
+                100 * rate,
+                yerr=100 * np.array([low, high]),
+                marker="o",
+                linestyle=style,
+                capsize=3,
+                label=f"{direction} push, {where}",
+            )
     ax.set_xlabel(f"impulse [N s] ({PUSH_DURATION:g} s pushes)")
     ax.set_ylabel("survived [%]")
     ax.set_ylim(-5, 105)
-    ax.set_title(f"Pushes while trotting at 0.5 m/s ({SCENARIO})")
+    ax.set_title(f"Pushes: trotting at 0.5 m/s ({SCENARIO}) and mid-climb ({STAIRS})", fontsize=9)
     ax.legend()
     fig.tight_layout()
     fig.savefig(path, dpi=110)

@@ -16,6 +16,7 @@ OUTCOME_FIELDS = [
     "fall_reason",
     "steps_climbed",
     "sim_time",
+    "distance",
     "wall_time",
     "error",
 ]
@@ -73,7 +74,12 @@ def write_outputs(
     paths["table"].write_text(
         "\n".join(f"{line}  " for line in header_lines) + "\n\n" + markdown_table(summary)
     )
-    write_plot(paths["plot"], summary, title=f"{name}")
+    steps = base.terrain.num_steps
+    write_plot(
+        paths["plot"],
+        summary,
+        title=f"{name}'s robot and controller on {steps}-step flights of each rise",
+    )
     for path in paths.values():
         write_scenario_next_to(path, base, name)
     return paths

@@ -7,7 +7,8 @@ import traceback
 def run_trial(task: dict) -> dict:
     """Runs one trial. task: {row, scenario_yaml, name, mcap_path (optional: where its
     MCAP log goes)}. Returns the row plus
-    {success, fell, fall_reason, steps_climbed, sim_time, wall_time, error} (times in s); an
+    {success, fell, fall_reason, steps_climbed, sim_time, distance, wall_time, error} (times
+    in s, the base's horizontal distance from its start in m); an
     exception is caught and reported in error, with its traceback (the trial then counts as
     an error, not a fall)."""
     wall_start = time.perf_counter()
@@ -17,6 +18,7 @@ def run_trial(task: dict) -> dict:
         "fall_reason": None,
         "steps_climbed": 0,
         "sim_time": 0.0,
+        "distance": 0.0,
         "wall_time": 0.0,
         "error": None,
     }
@@ -38,6 +40,7 @@ def run_trial(task: dict) -> dict:
             fall_reason=report.get("fall_reason"),
             steps_climbed=int(report.get("steps_climbed", 0)),
             sim_time=float(report.get("sim_time_s", 0.0)),
+            distance=float(report.get("distance_travelled_m", 0.0)),
         )
     except Exception as error:  # noqa: BLE001 - reported per trial, never hidden
         outcome["error"] = f"{type(error).__name__}: {error}"

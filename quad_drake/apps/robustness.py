@@ -5,7 +5,7 @@ solvers failing, a weak motor, low friction and rough ground.
 
     python apps/robustness.py [--impulses 4,8,12,16] [--stairs-impulses 8,16]
                               [--phases 10] [--only TEXT,...] [--workers K]
-                              [--out out/robustness]
+                              [--backend pool|ray [--address A]] [--out out/robustness]
 
 Each case runs --phases trials of trot_flat (0.5 m/s), or of stairs_perceptive_15cm for the
 climb's cases, the events starting at phases spread over one gait cycle (from 3 s on, or
@@ -30,7 +30,7 @@ from quad_drake.analysis.progress import batch_progress
 
 def main(argv: list[str] | None = None) -> int:
     """python apps/robustness.py (quad-robustness): 0, or 2 on bad input."""
-    from quad_drake.cli import fail, number_list
+    from quad_drake.cli import add_backend_arguments, backend_from_arguments, fail, number_list
     from quad_drake.scenario import load_scenario
 
     parser = argparse.ArgumentParser(
@@ -46,7 +46,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--workers", type=int, default=None, help="default: one per core")
     parser.add_argument("--out", type=Path, default=Path("out/robustness"))
+    add_backend_arguments(parser)
     args = parser.parse_args(argv)
+    backend, address = backend_from_arguments(args)
     impulses = number_list(
         args.impulses,
         flag="--impulses",
@@ -103,7 +105,10 @@ def main(argv: list[str] | None = None) -> int:
     start = time.perf_counter()
     results = []
     for done, result in enumerate(
-        results_as_completed(robustness.run_trial, tasks, workers=workers), start=1
+        results_as_completed(
+            robustness.run_trial, tasks, workers=workers, backend=backend, address=address
+        ),
+        start=1,
     ):
         results.append(result)
         outcome = (

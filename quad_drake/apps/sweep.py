@@ -2,7 +2,8 @@
 
     python apps/sweep.py --scenario stairs_blind_15cm --step-heights 0.10,0.15 --trials N
         --configs baseline,modified[,perceptive] [--seed S] [--workers K] [--duration S]
-        [--irregular] [--mcap] [--scenario-file F] [--scenario-text YAML] --out DIR
+        [--irregular] [--mcap] [--backend pool|ray [--address auto|HOST:PORT]]
+        [--scenario-file F] [--scenario-text YAML] --out DIR
 
 Configurations (controller keys; a key the ControllerConfig does not have is skipped, so the
 tool keeps working as keys are added):
@@ -131,12 +132,15 @@ def run(
     duration: float | None = None,
     irregular: bool = False,
     mcap: bool = False,
+    backend: str = "pool",
+    address: str | None = None,
     out: Path,
     command_line: str = "python apps/sweep.py",
 ) -> dict:
     """Plans, runs, summarizes, prints and writes the sweep (exits 2 on bad input);
     irregular: each trial's flight its own rises and treads (trial_plan); mcap: each
-    trial's MCAP log in out/mcap/. Returns
+    trial's MCAP log in out/mcap/; backend, address: where the trials run
+    (analysis/process_pool.py). Returns
     {"rows", "summary", "paths", "wall_time", "errors"} (wall_time in s)."""
     from quad_drake.cli import fail
     from quad_drake.common.config_loading import ConfigError, dump_typed, load_typed
@@ -235,7 +239,9 @@ def run(
 
     wall_start = time.perf_counter()
     results = []
-    for result in results_as_completed(run_trial, tasks, workers=workers):
+    for result in results_as_completed(
+        run_trial, tasks, workers=workers, backend=backend, address=address
+    ):
         results.append(result)
         status = (
             "ERROR " + result["error"]
@@ -295,7 +301,7 @@ def run(
 def main(argv: list[str] | None = None) -> int:
     """python apps/sweep.py (quad-sweep): 0 when every trial ran, 1 when one raised, 2 on
     bad input."""
-    from quad_drake.cli import add_scenario_selection
+    from quad_drake.cli import add_backend_arguments, add_scenario_selection, backend_from_arguments
 
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = argparse.ArgumentParser(
@@ -338,8 +344,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--mcap", action="store_true", help="write each trial's MCAP log (Foxglove) to OUT/mcap/"
     )
+    add_backend_arguments(parser)
     parser.add_argument("--out", type=Path, required=True, help="output directory")
     args = parser.parse_args(argv)
+    backend, address = backend_from_arguments(args)
     heights = parse_heights(args.step_heights)
     configs = parse_configs(args.configs)
     result = run(
@@ -354,6 +362,8 @@ def main(argv: list[str] | None = None) -> int:
         duration=args.duration,
         irregular=args.irregular,
         mcap=args.mcap,
+        backend=backend,
+        address=address,
         out=args.out,
         command_line=shlex.join(["python", "apps/sweep.py", *argv]),
     )

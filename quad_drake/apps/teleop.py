@@ -2,8 +2,9 @@
 
 Opens the Meshcat page (prints its URL). With a gamepad connected to the browser: left
 stick forward/sideways, right stick yaw. Or the keys (buttons on the page): W/S forward and
-back, A/D left and right, Q/E turn, space stops. Simulates at real time until the duration
-ends or Ctrl-C, then writes the report if asked.
+back, A/D left and right, Q/E turn, space stops. The simulation starts once the page is
+open (keys pressed before the page has its buttons would be lost, so nothing runs until
+then), at real time until the duration ends or Ctrl-C, then writes the report if asked.
 
     python apps/teleop.py [--scenario teleop] [--duration S] [--report PATH]
 """
@@ -14,7 +15,7 @@ from quad_drake.cli import add_scenario_arguments, fail, scenario_from_arguments
 from quad_drake.planning.commands import Teleop
 from quad_drake.simulation.report import verdict
 from quad_drake.simulation.runner import RunOptions, progress_mode, run_scenario
-from quad_drake.visualization.meshcat_server import start_meshcat
+from quad_drake.visualization.meshcat_server import start_meshcat, wait_for_page
 
 
 def run(*, scenario, name: str, options: RunOptions) -> dict:
@@ -36,8 +37,16 @@ def main(argv: list[str] | None = None) -> int:
             "(its command must be !Teleop)"
         )
     meshcat = start_meshcat(announce=True)
+    print(f"Waiting for the page: open {meshcat.web_url()} (Ctrl-C quits).", flush=True)
+    try:
+        wait_for_page(meshcat)
+    except KeyboardInterrupt:
+        print("\nstopped before the page opened")
+        return 0
     print(
-        "Keys: W/S forward/back, A/D left/right, Q/E turn, space stop (or a gamepad).", flush=True
+        "Page open: the robot starts. Keys (on the page): W/S forward/back, A/D left/right, "
+        "Q/E turn, space stop (or a gamepad).",
+        flush=True,
     )
     options = RunOptions(
         meshcat=meshcat,

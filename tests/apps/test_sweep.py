@@ -331,3 +331,34 @@ class TestCli(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+class TestRayBackend(unittest.TestCase):
+    @pytest.mark.slow
+    def test_ray_matches_the_pool_trial_by_trial(self):
+        def trials(*backend):
+            with tempfile.TemporaryDirectory() as out:
+                result = _app(
+                    *"--step-heights 0.15 --trials 4 --configs modified --duration 3".split(),
+                    *("--workers", "2", *backend, "--out", out),
+                    timeout=900,
+                )
+                self.assertEqual(result.returncode, 0, result.stderr)
+                with open(Path(out) / "trials.csv") as stream:
+                    return list(csv.DictReader(stream))
+
+        pool, ray = trials(), trials("--backend", "ray")
+        self.assertEqual(len(pool), 4)
+        for a, b in zip(pool, ray, strict=True):
+            for key in ("trial", "success", "fell", "fall_reason", "steps_climbed", "sim_time"):
+                self.assertEqual(a[key], b[key], key)
+            self.assertEqual(a["distance"], b["distance"])  # the same simulation, bit for bit
+        self.assertGreater(max(float(row["distance"]) for row in pool), 0.1)
+
+    def test_bad_backend_flags(self):
+        result = _app("--out", tempfile.mkdtemp(), "--backend", "slurm", timeout=60)
+        self.assertEqual(result.returncode, 2)
+        self.assertIn("--backend", result.stderr)
+        result = _app("--out", tempfile.mkdtemp(), "--address", "auto", timeout=60)
+        self.assertEqual(result.returncode, 2)
+        self.assertIn("--address", result.stderr)
