@@ -15,18 +15,22 @@ TROT_SETTLED_S = 2.0
 """[s] Fig. 5 measures the pitch from level from here on (the trot starts at 1.5 s)."""
 
 
-def contacts_during_swing(phase_times, phase, contact_times, contact) -> list[float]:
-    """The times [s] at which a foot's contact sensor turns on while its leg swings (swing
-    phase strictly between 0 and 1 at that sample)."""
-    rising = np.flatnonzero((contact[1:] > 0.5) & (contact[:-1] <= 0.5)) + 1
-    times = []
-    for index in rising:
-        time = contact_times[index]
-        k = min(np.searchsorted(phase_times, time), len(phase) - 1)
-        previous = phase[max(k - 1, 0)]
-        if 0.05 < previous < 0.95:
-            times.append(float(time))
-    return times
+DIFFERENCE_LABEL = "modified in stance (early contact), baseline still swinging"
+
+
+def swing_differences(times, baseline_phase, modified_phase) -> list[tuple[float, float]]:
+    """The (start, end) [s] spans in which the modified leg is in stance (phase 0) while the
+    baseline's still swings, on the shared sample times."""
+    n = min(len(times), len(baseline_phase), len(modified_phase))
+    differ = (np.asarray(baseline_phase[:n]) > 0.01) & (np.asarray(modified_phase[:n]) <= 0.01)
+    spans, start = [], None
+    for k in range(n):
+        if differ[k] and start is None:
+            start = times[k]
+        if start is not None and (not differ[k] or k == n - 1):
+            spans.append((float(start), float(times[k])))
+            start = None
+    return spans
 
 
 def _pitch(quaternions):
@@ -130,26 +134,37 @@ def plot_all(out: Path, logs: dict, reports: dict, torques: dict) -> None:
         "Fig. 5 analogue: how level the trunk stays, with and without the velocity heuristics",
     )
 
-    # Fig. 6: FR swing phase vs its contact sensor at the unseen platform, each contact
-    # sensed during a swing marked: the baseline swings on, early contact ends the swing.
+    # Fig. 6: FR swing phase vs its contact sensor at the unseen platform; shaded where the
+    # two controllers differ: the modified leg already in stance (early contact), the
+    # baseline's still swinging.
     fig, axes = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
-    for ax, name in zip(axes, ("obstacle_baseline", "obstacle_modified")):
+    names = ("obstacle_baseline", "obstacle_modified")
+    spans = swing_differences(
+        logs[names[0]]["swing_progress_t"],
+        logs[names[0]]["swing_progress"][:, FRONT_RIGHT],
+        logs[names[1]]["swing_progress"][:, FRONT_RIGHT],
+    )
+    for ax, name in zip(axes, names):
         log = logs[name]
-        t = log["swing_progress_t"]
-        phase = log["swing_progress"][:, FRONT_RIGHT]
-        contact = log["detected_contact"][:, FRONT_RIGHT]
-        ax.plot(t, phase, color="tab:red", label="FR swing phase")
-        ax.plot(log["detected_contact_t"], contact, color="tab:blue", label="FR contact sensor")
-        for time in contacts_during_swing(t, phase, log["detected_contact_t"], contact):
-            ax.axvline(time, color="tab:green", lw=2.0, alpha=0.5)
-        ax.plot([], [], color="tab:green", lw=2.0, alpha=0.5, label="contact sensed mid-swing")
+        for start, end in spans:
+            ax.axvspan(start, end, color="tab:green", alpha=0.25, lw=0)
+        ax.plot(
+            log["swing_progress_t"],
+            log["swing_progress"][:, FRONT_RIGHT],
+            color="tab:red",
+            label="FR swing phase",
+        )
+        ax.plot(
+            log["detected_contact_t"],
+            log["detected_contact"][:, FRONT_RIGHT],
+            color="tab:blue",
+            label="FR contact sensor",
+        )
         ax.set_ylabel(comparison_run(name).label)
         ax.set_xlim(1.8, 3.8)
-        ax.set_ylim(-0.05, 1.35)
-    notes = ("the swing runs on to 1 after contact", "the phase drops to stance at contact")
-    for ax, note in zip(axes, notes):
-        ax.text(0.01, 0.97, note, transform=ax.transAxes, fontsize=8, va="top")
-    axes[0].legend(loc="upper right", fontsize=7, ncol=3)
+        ax.set_ylim(-0.05, 1.1)
+    axes[0].fill_between([], [], color="tab:green", alpha=0.25, label=DIFFERENCE_LABEL)
+    axes[0].legend(loc="lower right", fontsize=7, ncol=3, bbox_to_anchor=(1.0, 1.0))
     _save(
         fig,
         axes,

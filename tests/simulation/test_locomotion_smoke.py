@@ -17,6 +17,7 @@ SCENARIOS = (
     "turn_in_place",
     "velocity_schedule",
     "trot_go1",
+    "trot_go2",
 )
 
 

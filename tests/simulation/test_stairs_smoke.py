@@ -37,6 +37,15 @@ class TestPaperScenarios(unittest.TestCase):
         self.assertEqual(report["mpc"]["failures"], 0)
 
     @pytest.mark.slow
+    def test_stairs_perceptive_go2_walks_to_the_stairs(self):
+        # The Go2 with the A1's perceptive controller and its own identified heuristics.
+        report = _run("stairs_perceptive_go2", 3.5)
+        self.assertEqual(report["robot"], "go2")
+        self.assertFalse(report["fell"], report["fall_reason"])
+        self.assertGreater(report["final_base_position_W"][0], 0.3)
+        self.assertEqual(report["mpc"]["failures"], 0)
+
+    @pytest.mark.slow
     def test_balance_step_puts_the_right_front_paw_on_the_block(self):
         report = _run("balance_step", 4.0)
         self.assertFalse(report["fell"], report["fall_reason"])
