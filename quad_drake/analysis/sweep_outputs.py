@@ -78,7 +78,7 @@ def write_outputs(
     write_plot(
         paths["plot"],
         summary,
-        title=f"{name}'s robot and controller on {steps}-step flights of each rise",
+        title=f"{name}'s robot and controller, {steps}-step flights of each rise",
     )
     for path in paths.values():
         write_scenario_next_to(path, base, name)
@@ -119,7 +119,7 @@ def write_plot(path: Path, summary: dict, *, title: str) -> None:
     axes.grid(True, alpha=0.3)
     axes.legend()
     axes.set_title(
-        f"{title}: {'/'.join(map(str, trials))} trials per point, 95 % intervals", fontsize=9
+        f"{title}\n{'/'.join(map(str, trials))} trials per point, 95 % intervals", fontsize=9
     )
     figure.tight_layout()
     figure.savefig(path, dpi=120)
