@@ -2,9 +2,10 @@
 
 Opens the Meshcat page (prints its URL). With a gamepad connected to the browser: left
 stick forward/sideways, right stick yaw. Or the keys (buttons on the page): W/S forward and
-back, A/D left and right, Q/E turn, space stops. The simulation starts once the page is
-open (keys pressed before the page has its buttons would be lost, so nothing runs until
-then), at real time until the duration ends or Ctrl-C, then writes the report if asked.
+back, A/D left and right, Q/E turn, space stops. The simulation starts when the page's
+Start button is clicked (or Enter pressed there): the click proves the page has loaded its
+controls, so no key press is lost to a page still loading. It then runs at real time until
+the duration ends or Ctrl-C, and writes the report if asked.
 
     python apps/teleop.py [--scenario teleop] [--duration S] [--report PATH]
 """
@@ -15,7 +16,7 @@ from quad_drake.cli import add_scenario_arguments, fail, scenario_from_arguments
 from quad_drake.planning.commands import Teleop
 from quad_drake.simulation.report import verdict
 from quad_drake.simulation.runner import RunOptions, progress_mode, run_scenario
-from quad_drake.visualization.meshcat_server import start_meshcat, wait_for_page
+from quad_drake.visualization.meshcat_server import start_meshcat, wait_for_start
 
 
 def run(*, scenario, name: str, options: RunOptions) -> dict:
@@ -37,15 +38,19 @@ def main(argv: list[str] | None = None) -> int:
             "(its command must be !Teleop)"
         )
     meshcat = start_meshcat(announce=True)
-    print(f"Waiting for the page: open {meshcat.web_url()} (Ctrl-C quits).", flush=True)
+    print(
+        f"Open {meshcat.web_url()} and click Start (or press Enter on the page) once it "
+        "has loaded; the robot waits until then (Ctrl-C quits).",
+        flush=True,
+    )
     try:
-        wait_for_page(meshcat)
+        wait_for_start(meshcat)
     except KeyboardInterrupt:
-        print("\nstopped before the page opened")
+        print("\nstopped before the start")
         return 0
     print(
-        "Page open: the robot starts. Keys (on the page): W/S forward/back, A/D left/right, "
-        "Q/E turn, space stop (or a gamepad).",
+        "Started. Keys (on the page): W/S forward/back, A/D left/right, Q/E turn, space "
+        "stop (or a gamepad).",
         flush=True,
     )
     options = RunOptions(

@@ -11,14 +11,25 @@ def start_meshcat(*, announce: bool = True, port: int = 0) -> Meshcat:
     return meshcat
 
 
-def wait_for_page(meshcat, *, poll: float = 0.2, timeout: float | None = None) -> bool:
-    """Waits until a browser has the Meshcat page open (GetNumActiveConnections() > 0),
-    polling every poll [s]; False when timeout [s] passed first (None: wait for ever)."""
+START_BUTTON = ("Start (Enter)", "Enter")
+"""The page's button (label, key) that starts a teleoperated run: a click proves the page
+has its controls, so no key press is lost to a page still loading."""
+
+
+def wait_for_start(meshcat, *, poll: float = 0.2, timeout: float | None = None) -> bool:
+    """Adds START_BUTTON to the page and waits until it is clicked (or its key pressed
+    there), polling every poll [s], then removes it; False when timeout [s] passed first
+    (None: wait for ever)."""
     import time
 
+    label, key = START_BUTTON
+    meshcat.AddButton(label, key)
     start = time.monotonic()
-    while meshcat.GetNumActiveConnections() == 0:
-        if timeout is not None and time.monotonic() - start >= timeout:
-            return False
-        time.sleep(poll)
-    return True
+    try:
+        while meshcat.GetButtonClicks(label) == 0:
+            if timeout is not None and time.monotonic() - start >= timeout:
+                return False
+            time.sleep(poll)
+        return True
+    finally:
+        meshcat.DeleteButton(label)
