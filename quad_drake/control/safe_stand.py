@@ -27,9 +27,17 @@ from quad_drake.robot.model import Robot
 CAUSES = ("", "mpc", "wbic")
 """The status output's cause codes: 0 no handover, 1 the MPC's solves, 2 the WBIC's QP."""
 
-STATUS_SIZE = 5
-"""[handover time [s] (-1: none), cause (CAUSES index), the outage at handover [s], the
-longest MPC outage [s], the longest WBIC outage [s]]."""
+STATUS_NAMES = (
+    "handover_time",
+    "cause",
+    "outage_at_handover",
+    "mpc_longest_outage",
+    "wbic_longest_outage",
+)
+"""The status output: [handover time [s] (-1: none), cause (CAUSES index), the outage at
+handover [s], the longest MPC outage [s], the longest WBIC outage [s]]."""
+
+STATUS_SIZE = len(STATUS_NAMES)
 
 
 @dataclasses.dataclass
@@ -83,7 +91,7 @@ class SafeStandSupervisor(LeafSystem):
     joint_positions (12): project order. mpc_statistics (2): [solves, failures] of
     ConvexMpc; wbic_statistics (3): [ticks, fallbacks, saturated] of WholeBodyController
     (unconnected: not watched). motor_command (60): the locomotion command, or after the
-    handover the stand's. status (STATUS_SIZE): see STATUS_SIZE.
+    handover the stand's. status (STATUS_SIZE): see STATUS_NAMES.
     """
 
     def __init__(

@@ -50,6 +50,13 @@ def _vector3(value, key: str):
         raise ValueError(f"{key}: must be finite, got {value}")
 
 
+def _window(start_time: float, duration: float, key: str):
+    if not start_time >= 0:
+        raise ValueError(f"{key}.start_time: must be >= 0 s, got {start_time}")
+    if not duration > 0:
+        raise ValueError(f"{key}.duration: must be > 0 s, got {duration}")
+
+
 @dataclasses.dataclass
 class Push:
     """A force [N] in the world frame on `body` (a URDF link of the robot; empty: its
@@ -61,10 +68,7 @@ class Push:
     body: str = ""
 
     def validate(self, key: str):
-        if not self.start_time >= 0:
-            raise ValueError(f"{key}.start_time: must be >= 0 s, got {self.start_time}")
-        if not self.duration > 0:
-            raise ValueError(f"{key}.duration: must be > 0 s, got {self.duration}")
+        _window(self.start_time, self.duration, key)
         _vector3(self.force, f"{key}.force")
         if np.linalg.norm(self.force) > 2000.0:
             raise ValueError(f"{key}.force: at most 2000 N, got {np.linalg.norm(self.force):.0f}")
@@ -112,10 +116,7 @@ class SensorDropout:
         unknown = [leg for leg in self.legs if leg not in LEG_NAMES]
         if self.sensor == "foot_force" and (unknown or not self.legs):
             raise ValueError(f"{key}.legs: from {', '.join(LEG_NAMES)}, got {self.legs}")
-        if not self.start_time >= 0:
-            raise ValueError(f"{key}.start_time: must be >= 0 s, got {self.start_time}")
-        if not self.duration > 0:
-            raise ValueError(f"{key}.duration: must be > 0 s, got {self.duration}")
+        _window(self.start_time, self.duration, key)
 
 
 @dataclasses.dataclass
@@ -174,10 +175,7 @@ class SolverFailure:
             raise ValueError(
                 f"{key}.component: {self.component!r} (a solver of: {', '.join(SOLVER_COMPONENTS)})"
             )
-        if not self.start_time >= 0:
-            raise ValueError(f"{key}.start_time: must be >= 0 s, got {self.start_time}")
-        if not self.duration > 0:
-            raise ValueError(f"{key}.duration: must be > 0 s, got {self.duration}")
+        _window(self.start_time, self.duration, key)
 
 
 # (typing.Union: Drake's yaml_load_typed reads the variant's !Tag from it.)

@@ -6,7 +6,7 @@ Names follow the ports' docstrings: legs FR, FL, RR, RL; joints `<leg>_<hip|thig
 world-frame vectors `_x`, `_y`, `_z`; the MPC's state [roll, pitch, yaw, com, w, v].
 """
 
-from quad_drake.control.safe_stand import STATUS_SIZE
+from quad_drake.control.safe_stand import STATUS_NAMES
 from quad_drake.robot.model import JOINT_KINDS, LEG_NAMES
 
 MPC_STATE_NAMES = (
@@ -64,13 +64,7 @@ def signal_columns(*, plant, horizon_steps: int, actuator_joints) -> dict[str, l
             for leg in LEG_NAMES
             for axis in xyz
         ],
-        "safety_status": [
-            "handover_time",
-            "cause",
-            "outage_at_handover",
-            "mpc_longest_outage",
-            "wbic_longest_outage",
-        ][:STATUS_SIZE],
+        "safety_status": list(STATUS_NAMES),
         "wbic_statistics": ["ticks", "fallbacks", "saturated_ticks"],
         "mass_scale": ["mass_scale"],
     }

@@ -23,6 +23,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+from pydrake.common.eigen_geometry import Quaternion
 from pydrake.geometry import Box, Capsule, Cylinder, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
 
@@ -33,6 +34,7 @@ ROBOT_COLOR = (0.85, 0.55, 0.15, 1.0)
 TERRAIN_COLOR = (0.6, 0.6, 0.65, 1.0)
 FOOTHOLD_RADIUS = 0.02
 """[m] The footholds' spheres."""
+FOOTHOLD_COLOR = (0.1, 0.6, 0.9, 1.0)
 
 
 def _ns(seconds: float) -> int:
@@ -53,6 +55,26 @@ def _vector_and_quaternion(messages, X: RigidTransform):
 def _pose(messages, X: RigidTransform):
     position, orientation = _vector_and_quaternion(messages, X)
     return messages.Pose(position=position, orientation=orientation)
+
+
+def _position_pose(messages, p):
+    """A Pose at point p [m] (world) with no rotation."""
+    return messages.Pose(
+        position=messages.Vector3(x=p[0], y=p[1], z=p[2]),
+        orientation=messages.Quaternion(x=0.0, y=0.0, z=0.0, w=1.0),
+    )
+
+
+def _frame_transform(messages, time: float, child: str, X_WC: RigidTransform):
+    """The FrameTransform world -> child at time [s]."""
+    translation, rotation = _vector_and_quaternion(messages, X_WC)
+    return messages.FrameTransform(
+        timestamp=_stamp(messages, time),
+        parent_frame_id="world",
+        child_frame_id=child,
+        translation=translation,
+        rotation=rotation,
+    )
 
 
 def _color(messages, rgba):
@@ -138,22 +160,11 @@ def _terrain_scene(messages, terrain):
 
 def _body_transforms(messages, sim, q_row, context, time: float):
     sim.plant.SetPositions(context, q_row)
-    transforms = []
-    for index in sim.plant.GetBodyIndices(sim.model_instance):
-        body = sim.plant.get_body(index)
-        translation, rotation = _vector_and_quaternion(
-            messages, sim.plant.EvalBodyPoseInWorld(context, body)
-        )
-        transforms.append(
-            messages.FrameTransform(
-                timestamp=_stamp(messages, time),
-                parent_frame_id="world",
-                child_frame_id=body.name(),
-                translation=translation,
-                rotation=rotation,
-            )
-        )
-    return transforms
+    bodies = [sim.plant.get_body(index) for index in sim.plant.GetBodyIndices(sim.model_instance)]
+    return [
+        _frame_transform(messages, time, body.name(), sim.plant.EvalBodyPoseInWorld(context, body))
+        for body in bodies
+    ]
 
 
 def _legs(values, width: int) -> dict:
@@ -252,6 +263,7 @@ def _write_controller(foxglove, messages, logs, context, tf, trajectory, foothol
     forces_channel = foxglove.Channel("/mpc/forces", context=context)
     swing_channel = foxglove.Channel("/swing", context=context)
     reference_channel = foxglove.Channel("/body_reference", context=context)
+    diameter = 2 * FOOTHOLD_RADIUS
     times = logs["estimated_base_state"].sample_times()
     estimate = logs["estimated_base_state"].data().T
     data = {
@@ -266,19 +278,11 @@ def _write_controller(foxglove, messages, logs, context, tf, trajectory, foothol
     }
     for k, time in enumerate(times):
         stamp = _ns(time)
-        w, x, y, z = estimate[k, 0:4]
-        p = estimate[k, 4:7]
+        wxyz, p = estimate[k, 0:4], estimate[k, 4:7]
+        X_WB = RigidTransform(Quaternion(wxyz / np.linalg.norm(wxyz)), p)
         tf.log(
             messages.FrameTransforms(
-                transforms=[
-                    messages.FrameTransform(
-                        timestamp=_stamp(messages, time),
-                        parent_frame_id="world",
-                        child_frame_id="base_estimate",
-                        translation=messages.Vector3(x=p[0], y=p[1], z=p[2]),
-                        rotation=messages.Quaternion(x=x, y=y, z=z, w=w),
-                    )
-                ]
+                transforms=[_frame_transform(messages, time, "base_estimate", X_WB)]
             ),
             log_time=stamp,
         )
@@ -291,13 +295,7 @@ def _write_controller(foxglove, messages, logs, context, tf, trajectory, foothol
             messages.PosesInFrame(
                 timestamp=_stamp(messages, time),
                 frame_id="world",
-                poses=[
-                    messages.Pose(
-                        position=messages.Vector3(x=row[3], y=row[4], z=row[5]),
-                        orientation=messages.Quaternion(x=0.0, y=0.0, z=0.0, w=1.0),
-                    )
-                    for row in predicted
-                ],
+                poses=[_position_pose(messages, row[3:6]) for row in predicted],
             ),
             log_time=stamp,
         )
@@ -310,16 +308,9 @@ def _write_controller(foxglove, messages, logs, context, tf, trajectory, foothol
                         id="footholds",
                         spheres=[
                             messages.SpherePrimitive(
-                                pose=messages.Pose(
-                                    position=messages.Vector3(x=f[0], y=f[1], z=f[2]),
-                                    orientation=messages.Quaternion(x=0.0, y=0.0, z=0.0, w=1.0),
-                                ),
-                                size=messages.Vector3(
-                                    x=2 * FOOTHOLD_RADIUS,
-                                    y=2 * FOOTHOLD_RADIUS,
-                                    z=2 * FOOTHOLD_RADIUS,
-                                ),
-                                color=messages.Color(r=0.1, g=0.6, b=0.9, a=1.0),
+                                pose=_position_pose(messages, f),
+                                size=messages.Vector3(x=diameter, y=diameter, z=diameter),
+                                color=_color(messages, FOOTHOLD_COLOR),
                             )
                             for f in data["footholds"][k].reshape(4, 3)
                         ],

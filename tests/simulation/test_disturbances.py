@@ -13,6 +13,20 @@ from quad_drake.scenario import load_scenario
 from quad_drake.simulation.disturbances import Payload, Push, push_force
 
 
+def _initialized(scenario_name: str, disturbances: str):
+    """(sim, simulator) of the scenario with these disturbances, initialized."""
+    from quad_drake.simulation.diagram_builder import make_diagram
+    from quad_drake.simulation.runner import prepare_simulator
+
+    scenario = load_scenario(
+        scenario_name=scenario_name, scenario_text=f"disturbances: {disturbances}"
+    )
+    sim = make_diagram(scenario)
+    simulator = prepare_simulator(scenario, sim)
+    simulator.Initialize()
+    return sim, simulator
+
+
 class TestPushWindow(unittest.TestCase):
     def test_force_only_inside_its_window(self):
         pushes = [Push(start_time=1.0, duration=0.1, force=[0.0, 80.0, 0.0])]
@@ -125,17 +139,9 @@ class TestSensorDropoutAndWeakMotor(unittest.TestCase):
         assert_allclose(fractions, expected)
 
     def test_a_lost_foot_sensor_reads_no_force(self):
-        from quad_drake.simulation.diagram_builder import make_diagram
-        from quad_drake.simulation.runner import prepare_simulator
-
-        scenario = load_scenario(
-            scenario_name="stand",
-            scenario_text="disturbances: [!SensorDropout {legs: [FL], start_time: 0.6, "
-            "duration: 0.1}]",
+        sim, simulator = _initialized(
+            "stand", "[!SensorDropout {legs: [FL], start_time: 0.6, duration: 0.1}]"
         )
-        sim = make_diagram(scenario)
-        simulator = prepare_simulator(scenario, sim)
-        simulator.Initialize()
         sensors = sim.diagram.GetSubsystemByName("foot_force_sensors")
         context = sensors.GetMyContextFromRoot(simulator.get_context())
         simulator.AdvanceTo(0.65)
@@ -189,17 +195,9 @@ class TestSensorDropoutAndWeakMotor(unittest.TestCase):
         self.assertEqual(torques[3], 1.0)
 
     def test_a_lost_imu_holds_its_last_readings(self):
-        from quad_drake.simulation.diagram_builder import make_diagram
-        from quad_drake.simulation.runner import prepare_simulator
-
-        scenario = load_scenario(
-            scenario_name="trot_flat",
-            scenario_text="disturbances: [!SensorDropout {sensor: imu, start_time: 2.0, "
-            "duration: 0.1}]",
+        sim, simulator = _initialized(
+            "trot_flat", "[!SensorDropout {sensor: imu, start_time: 2.0, duration: 0.1}]"
         )
-        sim = make_diagram(scenario)
-        simulator = prepare_simulator(scenario, sim)
-        simulator.Initialize()
         imu = sim.diagram.GetSubsystemByName("imu")
         context = imu.GetMyContextFromRoot(simulator.get_context())
         ports = (imu.orientation_output, imu.angular_velocity_output, imu.acceleration_output)
