@@ -25,24 +25,29 @@ stairs_blind_15cm:
   command: !ConstantVelocity {vx: 0.3, vy: 0.0, wz: 0.0, start_time: 1.0}
   controller: &stairs_controller
     gait: trot
-    wbic: true
     early_contact: true
     walking_plane: true
     pitch_roll_heuristics: true
-    global_height_heuristic: false
-    # A slower trot (0.25 s swings) with a 20 cm swing: blind, every riser must be cleared
-    # from any lift-off; a foot that still hits one restarts its swing upwards (stub).
-    # Footholds 3 cm inside the shoulders along the body (the feet of a side span fewer
-    # treads), and a foot counts as lifted only after 10 ticks under the sensor's off
-    # threshold (an impact bounce is no lift-off). Measured: docs/stairs.md.
-    schedule: {cycle_duration: 0.5, early_contact_min_progress: 0.65}
-    swing: {height: 0.20, stub_distance: 0.05}
-    footstep: {follow_the_leader: true, foothold_height: liftoff, longitudinal_inset: 0.03}
-    contact: {debounce_off_ticks: 10}
-    # The position reference leads the estimate by at most 5 cm, not MIT's 10: the walking
-    # plane's height is taken at the reference's position, so on a flight every cm of lead
-    # is half a cm of height.
-    body: {height_offset: 0.03, max_position_error: 0.05}
+    # The flight learnt from the feet (the stair model): risers from where the feet stood
+    # and stubbed, a regular flight extrapolated ahead, given to the footstep planner as
+    # the elevation map a camera would give (beyond what it knows, the blind swing).
+    stair_model: {enabled: true}
+    # A contact while a swing still rises (a foot meeting a riser after a stumble restart)
+    # is no touchdown, nor is one where the map puts the ground more than 5 cm below the
+    # sole (a foot caught on a step's nose); a foot lifting off against a mapped riser
+    # rises over its nose before it moves. The height reference comes down until no foot
+    # is farther than 90 % of the leg's reach from its shoulder (a hind foot on the lower
+    # tread had its leg straight at the knee's limit). A 0.35 s trot with an 18 cm swing
+    # apex where the map has no riser, 5 cm over the mapped ones. Where the map shows
+    # steps the robot takes them at 0.2 m/s at most, and it weighs itself while it stands,
+    # before the trot. Measured: docs/stairs.md (round 44) and docs/perception.md.
+    mass: {enabled: true}
+    schedule: {cycle_duration: 0.35, early_contact_min_progress: 0.65,
+               touchdown_only_descending: true, touchdown_on_mapped_ground: true}
+    swing: {height: 0.18, stub_distance: 0.05}
+    footstep: {foothold_height: liftoff, step_lift_fraction_at_riser: 0.35}
+    body: {height_offset: 0.03, max_leg_extension: 0.90}
+    speed_limit: {max_speed: 0.20}
   duration: 15.0
 
 stairs_blind_10cm:
@@ -61,7 +66,8 @@ stairs_down_15cm:
                     descending: true}
   command: !ConstantVelocity {vx: 0.3, vy: 0.0, wz: 0.0, start_time: 1.0}
   controller:
-    # The climbing controller, with the swing a descent needs: an 8 cm apex (there is no
+    # The blind climber of rounds 25-43 (docs/stairs.md: a 0.5 s trot, follow-the-leader
+    # footholds, no stair model) with the swing a descent needs: an 8 cm apex (there is no
     # riser to clear going down) whose reference ends 5 cm below the foothold (the foot
     # keeps going down into the lower tread instead of stopping in the air), the walking
     # plane's pitch bounded at 0.35 rad (the front feet a tread lower pitched the trunk
@@ -105,31 +111,15 @@ stairs_perceptive_15cm:
   # F5: the 15 cm flight with the head depth camera's elevation map: footholds moved off the
   # step edges to the nearest steppable cell (Fig. 7), swing apex 5 cm over the mapped
   # steps, and a swing with a riser just ahead of its lift-off rises before it moves.
+  # Measured: docs/perception.md.
   robot: {name: a1}
   terrain: !Stairs {step_height: 0.15, step_depth: 0.30, num_steps: 5, width: 1.6, start_x: 0.8}
   command: !ConstantVelocity {vx: 0.3, vy: 0.0, wz: 0.0, start_time: 1.0}
   controller: &perceptive_controller
-    gait: trot
-    early_contact: true
-    walking_plane: true
-    pitch_roll_heuristics: true
+    # The blind climber's controller, its map from the head camera instead of the feet.
+    <<: *stairs_controller
     perception: true
-    # A contact while a swing still rises (a foot meeting a riser after a stumble restart)
-    # is no touchdown, nor is one where the map puts the ground more than 5 cm below the
-    # sole (a foot caught on a step's nose); a foot lifting off against a mapped riser
-    # rises over its nose before it moves. The height reference comes down until no foot
-    # is farther than 90 % of the leg's reach from its shoulder (a hind foot on the lower
-    # tread had its leg straight at the knee's limit). A 0.35 s trot, not the blind one's
-    # 0.5 s: seeing the risers, the swing need not clear one from any lift-off. Where the
-    # map shows steps the robot takes them at 0.2 m/s at most, and it weighs itself while
-    # it stands, before the trot. Measured: docs/perception.md.
-    mass: {enabled: true}
-    schedule: {cycle_duration: 0.35, early_contact_min_progress: 0.65,
-               touchdown_only_descending: true, touchdown_on_mapped_ground: true}
-    swing: {height: 0.18, stub_distance: 0.05}
-    footstep: {foothold_height: liftoff, step_lift_fraction_at_riser: 0.35}
-    body: {height_offset: 0.03, max_leg_extension: 0.90}
-    speed_limit: {max_speed: 0.20}
+    stair_model: {enabled: false}
   duration: 15.0
 
 stairs_perceptive_18cm:

@@ -10,7 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from quad_drake.common.config_loading import ConfigError
+from quad_drake.common.config_loading import ConfigError, load_typed
+from quad_drake.control.controller_config import ControllerConfig
 from quad_drake.robot.model import RobotConfig
 from quad_drake.scenario import (
     DEFAULT_SCENARIO_FILE,
@@ -86,6 +87,48 @@ class TestNamedScenarios(unittest.TestCase):
         # Unset keys keep the dataclass defaults.
         self.assertEqual(_comparable(dut.plant_config), _comparable(Scenario().plant_config))
         self.assertEqual(dut.plant_config.discrete_contact_approximation, "similar")
+
+    def test_perceptive_climber_is_the_blind_one_with_the_camera(self):
+        """stairs_perceptive_15cm's controller merges the blind climber's (`<<:`): the same
+        keys, its map from the camera instead of the feet."""
+        blind = load_scenario(scenario_name="stairs_blind_15cm").controller
+        perceptive = load_scenario(scenario_name="stairs_perceptive_15cm").controller
+        self.assertTrue(blind.stair_model.enabled and not blind.perception)
+        self.assertTrue(perceptive.perception and not perceptive.stair_model.enabled)
+        self.assertEqual(
+            dataclasses.replace(perceptive, perception=False, stair_model=blind.stair_model), blind
+        )
+
+
+class TestMergeKeys(unittest.TestCase):
+    """YAML merge keys (`<<: *anchor`) load as PyYAML reads them, checked key by key."""
+
+    def test_a_key_beside_the_merge_wins(self):
+        text = (
+            "first: &shared {early_contact: false, swing: {height: 0.12}}\n"
+            "second:\n  <<: *shared\n  swing: {height: 0.2}\n"
+        )
+
+        @dataclasses.dataclass
+        class Two:
+            first: ControllerConfig = dataclasses.field(default_factory=ControllerConfig)
+            second: ControllerConfig = dataclasses.field(default_factory=ControllerConfig)
+
+        dut = load_typed(schema=Two, data=text)
+        self.assertFalse(dut.second.early_contact)
+        self.assertEqual(dut.second.swing.height, 0.2)
+        self.assertEqual(dut.first.swing.height, 0.12)
+
+    def test_an_unknown_key_in_a_merged_mapping_is_named(self):
+        text = "first: &shared {no_such_key: 1}\nsecond: {<<: *shared}\n"
+
+        @dataclasses.dataclass
+        class Two:
+            first: dict = dataclasses.field(default_factory=dict)
+            second: ControllerConfig = dataclasses.field(default_factory=ControllerConfig)
+
+        with self.assertRaisesRegex(ConfigError, r"^second\.no_such_key: unknown key"):
+            load_typed(schema=Two, data=text)
 
 
 class TestScenarioText(unittest.TestCase):

@@ -215,3 +215,58 @@ def plot_all(out: Path, logs: dict, reports: dict, torques: dict) -> None:
         out / "fig9_torques.png",
         "Fig. 9 analogue: front-right leg joint torques, balance case",
     )
+
+
+def plot_stair_model(path: Path, log: dict, terrain) -> bool:
+    """The blind stair model over a climb (F8): each riser's station along the flight as
+    the model held it (found: solid; predicted: dotted) against the true risers moved into
+    the estimator's frame (the frame the model and the controller live in), and the front
+    feet, against time. Writes path; False (nothing written) without a flight log."""
+    if "flight" not in log:
+        return False
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from quad_drake.analysis.stair_model_accuracy import true_risers
+    from quad_drake.terrain.stair_model import FLIGHT_RISERS
+
+    t, flight = log["flight_t"], log["flight"]
+    direction = flight[-1, 0:2]
+    estimate = log["estimated_base_state"][:, 4:6]
+    true_xy = log["state"][:, 4:6]
+    drift = (estimate - true_xy[: len(estimate)]) @ direction
+    stations, _ = true_risers(terrain, direction)
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    for k, station in enumerate(stations):
+        ax.plot(t, station + drift, color="0.3", lw=1.0, label="true risers" if k == 0 else None)
+    model = flight[:, 7 : 7 + FLIGHT_RISERS]
+    found = flight[:, 2]
+    for k in range(FLIGHT_RISERS):
+        known = found > k
+        ahead = ~known & np.isfinite(model[:, k])
+        if known.any():
+            ax.plot(
+                t,
+                np.where(known, model[:, k], np.nan),
+                color="tab:blue",
+                lw=1.6,
+                label="found" if k == 0 else None,
+            )
+        if ahead.any():
+            ax.plot(
+                t,
+                np.where(ahead, model[:, k], np.nan),
+                ":",
+                color="tab:orange",
+                lw=1.6,
+                label="predicted" if k == 1 else None,
+            )
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("station along the flight [m]")
+    ax.set_ylim(stations.min() - 0.4, stations.max() + 0.6)
+    ax.legend(loc="upper left", fontsize=8)
+    ax.set_title("The blind stair model: risers found and predicted against the truth")
+    _save(fig, None, path, None)
+    return True

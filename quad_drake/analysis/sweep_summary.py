@@ -1,6 +1,7 @@
 """The stairs sweep's summary: success rates with their intervals and the falls by cause,
 per configuration and step height, and its Markdown table."""
 
+from quad_drake.analysis.stair_model_accuracy import summary_by_touchdowns
 from quad_drake.analysis.statistics import wilson_interval
 from quad_drake.analysis.sweep_plan import height_key
 
@@ -15,7 +16,8 @@ def summarize(rows) -> dict:
     errors, mean_steps_climbed, fall_causes}}}, in the order the rows come. success_rate =
     successes / trials (errored trials count as trials without success; see errors); None
     for no trials; success_rate_ci95 = wilson_interval; fall_causes = {fall_cause: count}
-    over the falls (monitoring/fall_monitor.py), ranked."""
+    over the falls (monitoring/fall_monitor.py), ranked; with the blind stair model,
+    stair_model_by_front_touchdowns (analysis/stair_model_accuracy.summary_by_touchdowns)."""
     from quad_drake.monitoring.fall_monitor import fall_cause
 
     summary = {}
@@ -42,6 +44,16 @@ def summarize(rows) -> dict:
         if row.get("fell"):
             cause = fall_cause(row.get("fall_reason"))
             cell["fall_causes"][cause] = cell["fall_causes"].get(cause, 0) + 1
+    runs = {}
+    for row in rows:
+        if row.get("stair_model"):
+            key = (row["config"], height_key(row["step_height"]))
+            runs.setdefault(key, []).append(row["stair_model"])
+    for (config, height), model_runs in runs.items():
+        # The blind stair model's accuracy (analysis/stair_model_accuracy.py).
+        summary[config][height]["stair_model_by_front_touchdowns"] = summary_by_touchdowns(
+            model_runs
+        )
     for cells in summary.values():
         for cell in cells.values():
             cell["fall_causes"] = ranked(cell["fall_causes"])

@@ -42,6 +42,8 @@ def run_trial(task: dict) -> dict:
             sim_time=float(report.get("sim_time_s", 0.0)),
             distance=float(report.get("distance_travelled_m", 0.0)),
         )
+        if report.get("stair_model"):
+            outcome["stair_model"] = report["stair_model"]["by_front_touchdown"]
     except Exception as error:  # noqa: BLE001 - reported per trial, never hidden
         outcome["error"] = f"{type(error).__name__}: {error}"
         outcome["traceback"] = traceback.format_exc()

@@ -16,7 +16,8 @@ no early contact, walking plane, pitch/roll heuristics, global height heuristic,
 stairs additions; "modified" is the scenario as written.
 
 Writes in DIR: fig4_body_height.png, fig5_pitch_heuristics.png, fig6_early_contact.png,
-fig8_balance.png, fig9_torques.png, metrics.md and metrics.json (pitch/roll RMS error, COM
+fig8_balance.png, fig9_torques.png, with the blind stair model on the climb
+fig_stair_model.png (its risers found and predicted against the true ones), metrics.md and metrics.json (pitch/roll RMS error, COM
 height RMS error against the controller's reference (which lives in the estimator's frame,
 so it includes the Kalman filter's height drift) and the base height above the terrain
 against the nominal (ground truth), peak hip torque, falls, per run), and
@@ -34,12 +35,14 @@ import numpy as np
 
 from quad_drake.analysis.paper_comparison import (
     COMPARISON_RUNS,
+    comparison_run,
     joint_torques,
     metrics_markdown,
     metrics_row,
     run_one,
 )
-from quad_drake.analysis.paper_figures import plot_all
+from quad_drake.analysis.paper_figures import plot_all, plot_stair_model
+from quad_drake.scenario import load_scenario
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -83,6 +86,11 @@ def main(argv: list[str] | None = None) -> int:
         for run in COMPARISON_RUNS
     }
     plot_all(args.out, logs, reports, torques)
+    plot_stair_model(
+        args.out / "fig_stair_model.png",
+        logs["stairs_modified"],
+        load_scenario(scenario_name=comparison_run("stairs_modified").scenario).terrain,
+    )
     rows = [metrics_row(name, reports[name], torques[name]) for name in names]
     table = metrics_markdown(rows)
     (args.out / "metrics.md").write_text(table)

@@ -6,8 +6,9 @@ one-line verdict. Interactive: keeps the page served until Enter or Ctrl-C; not 
 exits when done.
 
 The default scenario is stairs_blind_15cm: the A1 trots at 0.3 m/s onto five 15 cm steps
-blind, with the paper's modifications and ours (docs/stairs.md); the run ends a second
-after the robot stands past the top step (success) or at a fall. Compare MIT's baseline with
+and climbs them blind, on the flight its feet have found, with the paper's modifications
+and ours (docs/stairs.md); the run ends a second after the robot stands past the top step
+(success) or at a fall. Compare MIT's baseline with
 --scenario-text "controller: {baseline: true}".
 
     python apps/stairs.py [--scenario NAME] [--out DIR] [--fast] [other simulate flags]

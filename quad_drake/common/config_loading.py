@@ -77,6 +77,22 @@ def _spell_floats(node):
             _spell_floats(value)
 
 
+def _expand_merge_keys(node):
+    """Expands YAML merge keys (`<<: *anchor`) in place, as PyYAML's constructor does (a key
+    beside the merge wins), so the checker sees the keys the loader will read."""
+    if isinstance(node, yaml.SequenceNode):
+        for child in node.value:
+            _expand_merge_keys(child)
+    elif isinstance(node, yaml.MappingNode):
+        YamlLoader("").flatten_mapping(node)
+        merged = {}
+        for key_node, value_node in node.value:
+            merged[key_node.value] = (key_node, value_node)
+        node.value = list(merged.values())
+        for _, value_node in node.value:
+            _expand_merge_keys(value_node)
+
+
 _SCALAR_KINDS = {
     "tag:yaml.org,2002:int": "int",
     "tag:yaml.org,2002:float": "float",
@@ -167,6 +183,7 @@ def load_typed(*, schema, data: str, defaults=None, path: str = ""):
         raise ConfigError(f"{path or 'yaml'}: not valid YAML ({error.problem})") from None
     if root is None:
         return defaults if defaults is not None else schema()
+    _expand_merge_keys(root)
     _spell_floats(root)
     _check_mapping(root, schema, defaults, path)
     text = yaml.serialize(root, Dumper=yaml.SafeDumper)

@@ -11,3 +11,4 @@ footstep: {follow_the_leader: false, foothold_height: stance_mean, blocked_dista
 swing: {stub_distance: 0.0, lift_fraction: 0.0}
 speed_limit: {max_speed: 0.0}
 mass: {enabled: false}
+stair_model: {enabled: false}

@@ -23,6 +23,7 @@ from quad_drake.planning.body_reference import BodyReferenceParams
 from quad_drake.planning.footstep_planner import FootstepPlannerParams
 from quad_drake.planning.pitch_roll_heuristics import PitchRollHeuristics
 from quad_drake.planning.speed_limit import SpeedLimitParams
+from quad_drake.terrain.stair_model import StairModelParams
 from quad_drake.terrain.terrain_map import TerrainMapParams
 
 CONTROLLER_MODES = ("locomotion", "stand")
@@ -80,6 +81,7 @@ class ControllerConfig:
     estimator: kalman (from the sensors) or ground_truth (the plant's state; ablations).
     perception: the head depth camera's elevation map (`terrain_map`) and foothold
         adaptation (paper 3.6-3.7, Fig. 7); with speed_limit.max_speed, slower on steps.
+    stair_model: blind, the flight learnt from the feet, as the same map (ours, F8).
     baseline: MIT's controller as the paper compares against: control/baseline.yaml is laid
         over the other keys (`resolved`).
     force_limits: the contact force limits the MPC and the WBIC share.
@@ -116,6 +118,7 @@ class ControllerConfig:
     speed_limit: SpeedLimitParams = dataclasses.field(default_factory=SpeedLimitParams)
     mass: MassEstimatorParams = dataclasses.field(default_factory=MassEstimatorParams)
     safe_stand: SafeStandParams = dataclasses.field(default_factory=SafeStandParams)
+    stair_model: StairModelParams = dataclasses.field(default_factory=StairModelParams)
 
     def validate(self):
         if self.mode not in CONTROLLER_MODES:
@@ -145,6 +148,7 @@ class ControllerConfig:
             self.speed_limit,
             self.mass,
             self.safe_stand,
+            self.stair_model,
         ):
             part.validate()
         horizon = self.mpc.horizon_steps * self.mpc.dt
@@ -154,12 +158,22 @@ class ControllerConfig:
                 f"(horizon_steps x dt = {horizon:g} s; past it the kept plan has no rows), "
                 f"got {self.safe_stand.max_solver_outage:g}"
             )
-        if self.speed_limit.enabled and not self.perception:
+        if self.speed_limit.enabled and not self.maps_terrain:
             raise ValueError(
-                "controller.speed_limit.max_speed: needs controller.perception "
-                "(the limit reads the elevation map)"
+                "controller.speed_limit.max_speed: needs controller.perception or "
+                "controller.stair_model.enabled (the limit reads the elevation map)"
+            )
+        if self.perception and self.stair_model.enabled:
+            raise ValueError(
+                "controller.stair_model.enabled: the map comes from the camera "
+                "(controller.perception) or from the feet, not both"
             )
         self.schedule_params().validate()
+
+    @property
+    def maps_terrain(self) -> bool:
+        """Whether the planner has a terrain map: the camera's, or the stair model's."""
+        return self.perception or self.stair_model.enabled
 
     def resolved(self) -> "ControllerConfig":
         """The configuration that runs: itself, or with `baseline` the keys of

@@ -26,6 +26,7 @@ from quad_drake.planning.body_reference import BodyReference
 from quad_drake.planning.footstep_planner import FootstepPlanner
 from quad_drake.planning.global_height import GlobalHeightLine
 from quad_drake.planning.speed_limit import TerrainSpeedLimit
+from quad_drake.terrain.stair_model import StairModel
 from quad_drake.terrain.terrain_mapper import TerrainMapper
 
 SENSOR_INPUTS = (
@@ -51,6 +52,8 @@ class _Parts:
     body: object = None
     footsteps: object = None
     mapper: object = None
+    stairs: object = None
+    terrain_map: object = None  # the map's output port (the mapper's or the stair model's)
     mpc: object = None
     weighing: object = None
     swing: object = None
@@ -83,7 +86,7 @@ def make_controller_diagram(
     estimated_base_state, mpc_statistics, footholds, planned_footholds, walking_plane,
     reference_trajectory, mpc_foot_forces, predicted_trajectory, foot_references,
     safety_status; with WBIC wbic_statistics; with the weighing mass_scale; with
-    perception terrain_map.
+    perception terrain_map; with the stair model terrain_map and flight.
     """
     config = config.resolved()
     builder = DiagramBuilder()
@@ -98,6 +101,7 @@ def make_controller_diagram(
         parts = _Parts()
         _add_contact_and_gait(builder, parts, robot, config)
         _add_estimator(builder, parts, robot, config, start, ground_truth_estimator)
+        _add_terrain_map(builder, parts, robot, config, camera)
         _add_body_reference(builder, parts, robot, config, global_height_line)
         _add_footsteps(builder, parts, robot, config, camera)
         _add_mpc(builder, parts, robot, config, failures.get("mpc", ()))
@@ -168,12 +172,15 @@ def _add_body_reference(builder, parts, robot, config, global_height_line):
 
 
 def _add_footsteps(builder, parts, robot, config, camera):
-    """Where the swing feet land (Raibert, eq. 10); with perception, moved off the mapped
-    edges (Fig. 7) by the head camera's elevation map."""
+    """Where the swing feet land (Raibert, eq. 10); with a terrain map (the head camera's,
+    or the blind stair model's), moved off the mapped edges (Fig. 7)."""
     connect = builder.Connect
     footsteps = parts.footsteps = builder.AddSystem(
         FootstepPlanner(
-            robot=robot, params=config.footstep, terrain_map=config.perception, period=config.period
+            robot=robot,
+            params=config.footstep,
+            terrain_map=config.maps_terrain,
+            period=config.period,
         )
     )
     connect(parts.estimator.GetOutputPort("base_state"), footsteps.base_state_input)
@@ -182,21 +189,54 @@ def _add_footsteps(builder, parts, robot, config, camera):
     connect(parts.gait.swing_progress_output, footsteps.swing_progress_input)
     connect(parts.gait.swing_duration_output, footsteps.swing_duration_input)
     connect(parts.gait.stance_duration_output, footsteps.stance_duration_input)
-    if not config.perception:
+    terrain_map = parts.terrain_map
+    if terrain_map is None:
         return
-    mapper = parts.mapper = builder.AddSystem(
-        TerrainMapper(camera=camera, params=config.terrain_map)
-    )
-    connect(parts.estimator.GetOutputPort("base_state"), mapper.base_state_input)
-    connect(parts.estimator.GetOutputPort("foot_positions"), mapper.foot_positions_input)
-    connect(mapper.terrain_map_output, footsteps.terrain_map_input)
+    connect(terrain_map, footsteps.terrain_map_input)
     if config.early_contact and config.schedule.touchdown_on_mapped_ground:
         connect(footsteps.touchdown_gate_output, parts.gait.touchdown_gate_input)
     if config.speed_limit.enabled:
         # Slower where the map shows steps.
         parts.speed_limit = builder.AddSystem(TerrainSpeedLimit(params=config.speed_limit))
         connect(parts.estimator.GetOutputPort("base_state"), parts.speed_limit.base_state_input)
-        connect(mapper.terrain_map_output, parts.speed_limit.terrain_map_input)
+        connect(terrain_map, parts.speed_limit.terrain_map_input)
+
+
+def _add_terrain_map(builder, parts, robot, config, camera):
+    """The terrain map, where the controller has one: the head camera's elevation map, or
+    the blind stair model's."""
+    if config.perception:
+        parts.terrain_map = _add_terrain_mapper(builder, parts, config, camera)
+    elif config.stair_model.enabled:
+        parts.terrain_map = _add_stair_model(builder, parts, robot, config)
+
+
+def _add_terrain_mapper(builder, parts, config, camera):
+    """The head camera's elevation map (paper 3.6); returns its terrain_map port."""
+    mapper = parts.mapper = builder.AddSystem(
+        TerrainMapper(camera=camera, params=config.terrain_map)
+    )
+    builder.Connect(parts.estimator.GetOutputPort("base_state"), mapper.base_state_input)
+    builder.Connect(parts.estimator.GetOutputPort("foot_positions"), mapper.foot_positions_input)
+    return mapper.terrain_map_output
+
+
+def _add_stair_model(builder, parts, robot, config):
+    """Blind: the flight learnt from the feet, as a terrain map (ours, F8); returns its
+    terrain_map port."""
+    stairs = parts.stairs = builder.AddSystem(
+        StairModel(
+            robot=robot,
+            params=config.stair_model,
+            map_params=config.terrain_map,
+            period=config.period,
+        )
+    )
+    builder.Connect(parts.estimator.GetOutputPort("base_state"), stairs.base_state_input)
+    builder.Connect(parts.estimator.GetOutputPort("foot_positions"), stairs.foot_positions_input)
+    builder.Connect(parts.gait.contact_output, stairs.contact_input)
+    builder.Connect(parts.contact.contact_output, stairs.detected_contact_input)
+    return stairs.terrain_map_output
 
 
 def _add_mpc(builder, parts, robot, config, failures):
@@ -357,5 +397,8 @@ def _export_outputs(builder, parts, config):
         outputs["mass_scale"] = parts.weighing.mass_scale_output
     if parts.mapper is not None:
         outputs["terrain_map"] = parts.mapper.terrain_map_output
+    if parts.stairs is not None:
+        outputs["terrain_map"] = parts.stairs.terrain_map_output
+        outputs["flight"] = parts.stairs.flight_output
     for name, port in outputs.items():
         builder.ExportOutput(port, name)

@@ -195,6 +195,16 @@ def path_clearance(terrain, start, end, clearance, samples: int = 12, foot_radiu
     return np.maximum(highest + foot_radius - ends, 0.0) + clearance
 
 
+def path_guessed(terrain, start, end, samples: int = 12) -> np.ndarray:
+    """Per leg, whether the straight segment start -> end (N x 3) crosses a cell the map
+    only guesses (terrain_map.GUESSED_VARIANCE): a swing into what the map does not know."""
+    start = np.asarray(start, dtype=float).reshape(-1, 3)
+    end = np.asarray(end, dtype=float).reshape(-1, 3)
+    s = np.linspace(0.0, 1.0, samples)
+    path = start[:, None, :2] + s[None, :, None] * (end - start)[:, None, :2]
+    return terrain.guessed_at(path).any(axis=1)
+
+
 def riser_distance(terrain, start, end, *, samples: int = 16, foot_radius=0.0, threshold=0.03):
     """Per leg, the horizontal distance [m] from the lift-off point (foot centres) to the
     first point of the segment start -> end where the map rises more than threshold [m]

@@ -41,6 +41,7 @@ from quad_drake.planning.footholds import (
     adapt_footholds,
     follow_the_leader,
     path_clearance,
+    path_guessed,
     raibert_footholds,
     riser_distance,
 )
@@ -275,7 +276,8 @@ class FootstepPlanner(LeafSystem):
             ground = terrain.height_at(feet[:, :2])
             above = feet[:, 2] - self._foot_radius - ground
             swing = self.contact_input.Eval(context) < 0.5
-            gate[swing & np.isfinite(above) & (above > TOUCHDOWN_TOLERANCE)] = 0.0
+            measured = np.isfinite(above) & ~terrain.guessed_at(feet[:, :2])
+            gate[swing & measured & (above > TOUCHDOWN_TOLERANCE)] = 0.0
         output.SetFromVector(gate)
 
     def _calc_planned_footholds(self, context, output: BasicVector):
@@ -398,6 +400,8 @@ class FootstepPlanner(LeafSystem):
             heights[legs] = path_clearance(
                 terrain, start, end, MAP_CLEARANCE, foot_radius=self._foot_radius
             )
+            # Into what the map only guesses, the blind swing (the leg controller's height).
+            heights[legs[path_guessed(terrain, start, end)]] = -1.0
             output.SetFromVector(heights)
             return
         if self._params.follow_the_leader:

@@ -348,6 +348,8 @@ def _add_loggers(
             names.append("wbic_statistics")
         if config.mass.enabled:
             names.append("mass_scale")
+        if config.stair_model.enabled:
+            names.append("flight")
         for name in names:
             loggers[name] = LogVectorOutput(controller.GetOutputPort(name), builder, log_period)
     for name, logger in loggers.items():
@@ -360,7 +362,7 @@ def _add_visualization(
 ):
     """(the Meshcat visualizer, the camera that follows the robot), None without Meshcat
     (and the camera None when turned off), after the terrain-map overlay where the
-    controller perceives."""
+    controller has a map (the camera's, or the stair model's from the feet)."""
     if meshcat is None:
         return None, None
     camera = None
@@ -374,7 +376,7 @@ def _add_visualization(
             )
         )
         builder.Connect(plant.plant.get_state_output_port(), camera.plant_state_input)
-    if _perceives(config):
+    if config.mode == "locomotion" and config.maps_terrain:
         overlay = builder.AddSystem(TerrainMapVisualizer(meshcat=meshcat))
         builder.Connect(controller.GetOutputPort("terrain_map"), overlay.terrain_map_input)
         builder.Connect(controller.GetOutputPort("footholds"), overlay.footholds_input)

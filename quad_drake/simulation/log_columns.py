@@ -8,6 +8,7 @@ world-frame vectors `_x`, `_y`, `_z`; the MPC's state [roll, pitch, yaw, com, w,
 
 from quad_drake.control.safe_stand import STATUS_NAMES
 from quad_drake.robot.model import JOINT_KINDS, LEG_NAMES
+from quad_drake.terrain.stair_model import FLIGHT_RISERS
 
 MPC_STATE_NAMES = (
     "roll",
@@ -67,4 +68,8 @@ def signal_columns(*, plant, horizon_steps: int, actuator_joints) -> dict[str, l
         "safety_status": list(STATUS_NAMES),
         "wbic_statistics": ["ticks", "fallbacks", "saturated_ticks"],
         "mass_scale": ["mass_scale"],
+        "flight": ["direction_x", "direction_y", "risers_found", "frontier", "rise", "tread"]
+        + ["ground"]
+        + [f"riser{k}_station" for k in range(FLIGHT_RISERS)]
+        + [f"riser{k}_level" for k in range(FLIGHT_RISERS)],
     }

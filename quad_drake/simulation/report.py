@@ -49,6 +49,7 @@ import numpy as np
 from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RollPitchYaw, RotationMatrix
 
+from quad_drake.analysis import stair_model_accuracy
 from quad_drake.common.timing import timing_summary
 from quad_drake.control.safe_stand import handover_record
 from quad_drake.simulation.disturbances import disturbance_record
@@ -226,6 +227,16 @@ def build_report(*, name, scenario, sim, logs, fall_record, wall_time_s, terrain
     fallbacks, safety = [], None
     if locomotion:
         fallbacks, safety = _fallbacks(logs, mpc, wbic)
+    stair_model = None
+    if "flight" in logs and isinstance(scenario.terrain, Stairs):
+        # The blind stair model against the true flight, at each front touchdown.
+        _, flight = logs["flight"]
+        _, detected = logs["detected_contact"]
+        _, estimate = logs["estimated_base_state"]
+        rows = stair_model_accuracy.run_rows(
+            times, flight.T, detected.T, estimate.T[:, 4:7], base, scenario.terrain
+        )
+        stair_model = {"risers_found": int(flight[2, -1]), "by_front_touchdown": rows}
 
     final = base[-1]
     fell = bool(fall_record.fell)
@@ -275,6 +286,7 @@ def build_report(*, name, scenario, sim, logs, fall_record, wall_time_s, terrain
         "disturbances": [disturbance_record(d) for d in scenario.disturbances],
         "fallbacks": fallbacks,
         "safety": safety,
+        "stair_model": stair_model,
         "timing": timing,
     }
     return _clean(report)

@@ -32,6 +32,11 @@ import numpy as np
 
 from quad_drake.common.parameters import parameter, validate_fields
 
+GUESSED_VARIANCE = 1.0
+"""[m^2] A cell with at least this variance holds a guess, not a measurement (the blind
+stair model's map beyond what it knows): the planner keeps its blind swing over it and
+the touchdown gate ignores it."""
+
 
 @dataclasses.dataclass
 class TerrainMapParams:
@@ -116,6 +121,17 @@ class ElevationMap:
 
     def known(self) -> np.ndarray:
         return np.isfinite(self.variance)
+
+    def guessed_at(self, xy) -> np.ndarray:
+        """Whether the cells at world points (..., 2) hold a guess (variance at least
+        GUESSED_VARIANCE; false where unknown or outside)."""
+        cells = self.cell_of(xy)
+        n = self.params.cells
+        inside = np.all((cells >= 0) & (cells < n), axis=-1)
+        i = np.clip(cells[..., 0], 0, n - 1)
+        j = np.clip(cells[..., 1], 0, n - 1)
+        variance = self.variance[i, j]
+        return inside & np.isfinite(variance) & (variance >= GUESSED_VARIANCE)
 
     # ----- updates -------------------------------------------------------------------------
 

@@ -18,11 +18,13 @@ def _run(name, duration):
 class TestPaperScenarios(unittest.TestCase):
     @pytest.mark.slow
     def test_stairs_blind_15cm_walks_to_the_stairs(self):
-        # 3.5 s: the rise, the start of the slow trot and the first strides towards the
-        # first riser (0.8 m ahead), every modification on.
+        # 3.5 s: the rise, the weighing, the start of the trot and the first strides
+        # towards the first riser (0.8 m ahead), every modification on; the stair model has
+        # found no riser on the level ground.
         report = _run("stairs_blind_15cm", 3.5)
         self.assertFalse(report["fell"], report["fall_reason"])
         self.assertGreater(report["final_base_position_W"][0], 0.3)
+        self.assertEqual(report["stair_model"]["risers_found"], 0)
         self.assertEqual(report["mpc"]["failures"], 0)
         self.assertEqual(report["wbic"]["fallbacks"], 0)
 
@@ -75,6 +77,12 @@ class TestBaselineSwitch(unittest.TestCase):
         self.assertFalse(resolved.footstep.follow_the_leader)
         self.assertEqual(resolved.footstep.foothold_height, "stance_mean")
         self.assertGreater(modified.swing.stub_distance, 0.0)
+        # The blind climber's own parts: the stair model, the speed limit on its steps and
+        # the weighing.
+        self.assertTrue(modified.stair_model.enabled and modified.speed_limit.enabled)
+        self.assertTrue(modified.mass.enabled)
+        self.assertFalse(resolved.stair_model.enabled or resolved.speed_limit.enabled)
+        self.assertFalse(resolved.mass.enabled)
         self.assertEqual(resolved.swing.stub_distance, 0.0)
         self.assertEqual(resolved.swing.lift_fraction, 0.0)
         balance = load_scenario(
