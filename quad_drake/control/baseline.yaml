@@ -6,8 +6,7 @@ early_contact: false
 walking_plane: false
 pitch_roll_heuristics: false
 global_height_heuristic: false
-footstep: {follow_the_leader: false, foothold_height: stance_mean, blocked_distance: 0.0,
-           longitudinal_inset: 0.0}
+footstep: {follow_the_leader: false, foothold_height: stance_mean, blocked_distance: 0.0}
 swing: {stub_distance: 0.0, lift_fraction: 0.0}
 speed_limit: {max_speed: 0.0}
 mass: {enabled: false}

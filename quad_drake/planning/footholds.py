@@ -64,7 +64,6 @@ def raibert_footholds(
         np.ascontiguousarray(swing_remaining, dtype=float),
         np.ascontiguousarray(stance_duration, dtype=float),
         float(height),
-        float(params.longitudinal_inset),
         float(params.velocity_gain),
         float(max_step),
     )
@@ -80,7 +79,6 @@ def _raibert_rows(
     swing_remaining,
     stance_duration,
     height,
-    inset,
     velocity_gain,
     max_step,
 ):
@@ -98,8 +96,6 @@ def _raibert_rows(
         yaw_touchdown = yaw + command[2] * remaining
         ct, st = np.cos(yaw_touchdown), np.sin(yaw_touchdown)
         x, y = p_BH_shoulders[leg, 0], p_BH_shoulders[leg, 1]
-        if inset > 0:
-            x -= np.sign(x) * inset
         hip_x = p_WB[0] + remaining * v_desired_x + (ct * x - st * y)
         hip_y = p_WB[1] + remaining * v_desired_y + (st * x + ct * y)
         half_stance = stance_duration[leg] / 2

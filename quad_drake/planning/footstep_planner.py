@@ -102,8 +102,6 @@ class FootstepPlannerParams:
     fraction of a foot lifting off against a mapped riser, interpolated linearly to
     STEP_LIFT_FRACTION at STEP_LIFT_DISTANCE. blocked_distance [m] (0 = off): a swing that
     touches down this far short of its foothold met something unseen (module docstring).
-    longitudinal_inset [m] (0 = MIT's): each front foothold this far behind its shoulder
-    and each hind one this far ahead, along the body (a shorter stance spans fewer treads).
     """
 
     velocity_gain: float = parameter(0.03, minimum=0.0, unit="s")
@@ -112,7 +110,6 @@ class FootstepPlannerParams:
     follow_the_leader: bool = False
     step_lift_fraction_at_riser: float = parameter(0.2, minimum=0.0, less_than=0.5)
     blocked_distance: float = parameter(0.0, minimum=0.0, unit="m")
-    longitudinal_inset: float = parameter(0.0, minimum=0.0, less_than=0.15, unit="m")
 
     def validate(self, prefix: str = "controller.footstep."):
         validate_fields(self, prefix)

@@ -120,7 +120,6 @@ class TestTrialScenario(unittest.TestCase):
                 for key in MODIFICATION_KEYS:
                     self.assertIs(getattr(resolved, key), False, key)
                 # MIT's footholds: under the shoulders, at the stance feet's mean height.
-                self.assertEqual(resolved.footstep.longitudinal_inset, 0.0)
                 self.assertEqual(resolved.footstep.foothold_height, "stance_mean")
             else:
                 self.assertFalse(scenario.controller.baseline)

@@ -1,5 +1,5 @@
 """The compiled Raibert footholds against the numpy ones they replaced, on random states and
-commands (turning, fast enough to hit the step clamp, with and without the inset)."""
+commands (turning, fast enough to hit the step clamp)."""
 
 import unittest
 
@@ -14,8 +14,8 @@ class RaibertParityTest(unittest.TestCase):
     def test_random_states(self):
         rng = np.random.default_rng(5)
         clamped = 0
-        for trial in range(2000):
-            params = FootstepPlannerParams(longitudinal_inset=0.05 if trial % 2 else 0.0)
+        params = FootstepPlannerParams()
+        for _ in range(2000):
             inputs = dict(
                 p_BH_shoulders=rng.uniform([-0.2, -0.15, -0.05], [0.2, 0.15, 0.05], (4, 3)),
                 p_WB=rng.uniform(-2.0, 2.0, 3),

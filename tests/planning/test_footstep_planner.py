@@ -54,16 +54,6 @@ class TestRaibertFootholds(unittest.TestCase):
         steps = np.linalg.norm(footholds[:, :2] - hips, axis=1)
         assert_allclose(steps, 0.35 * self.robot.max_leg_reach, rtol=1e-12)
 
-    def test_longitudinal_inset_shortens_the_stance(self):
-        """With an inset the front footholds move back and the hind ones forward, along
-        the body (here yawed 90 deg), by the inset; lateral positions are unchanged."""
-        plain = self.footholds(yaw=np.pi / 2)
-        self.params = FootstepPlannerParams(longitudinal_inset=0.06)
-        inset = self.footholds(yaw=np.pi / 2)
-        forward = np.where(self.shoulders[:, 0] > 0, -0.06, 0.06)
-        assert_allclose(inset[:, 1] - plain[:, 1], forward, atol=1e-12)
-        assert_allclose(inset[:, 0], plain[:, 0], atol=1e-12)
-
     def test_yaw_rotates_the_hips(self):
         yawed = self.footholds(yaw=np.pi / 2)
         assert_allclose(

@@ -63,10 +63,6 @@ def raibert_footholds(
     # Hips at touchdown: moved by the commanded velocity, turned by the yaw rate.
     yaw_touchdown = yaw + command[2] * remaining
     ct, st = np.cos(yaw_touchdown), np.sin(yaw_touchdown)
-    inset = params.longitudinal_inset
-    if inset > 0:
-        p_BH_shoulders = np.array(p_BH_shoulders, dtype=float)
-        p_BH_shoulders[:, 0] -= np.sign(p_BH_shoulders[:, 0]) * inset
     hip_x = ct * p_BH_shoulders[:, 0] - st * p_BH_shoulders[:, 1]
     hip_y = st * p_BH_shoulders[:, 0] + ct * p_BH_shoulders[:, 1]
     p_hip = p_WB[:2] + np.outer(remaining, v_desired) + np.stack([hip_x, hip_y], axis=1)
