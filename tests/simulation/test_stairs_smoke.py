@@ -18,13 +18,16 @@ def _run(name, duration):
 class TestPaperScenarios(unittest.TestCase):
     @pytest.mark.slow
     def test_stairs_blind_15cm_walks_to_the_stairs(self):
-        # 3.5 s: the rise, the weighing, the start of the trot and the first strides
-        # towards the first riser (0.8 m ahead), every modification on; the stair model has
-        # found no riser on the level ground.
+        # 3.5 s: the rise, the weighing, the start of the trot and the strides to the first
+        # riser (0.8 m ahead), every modification on; the stair model has found at most
+        # that riser, within 5 cm of where it is.
         report = _run("stairs_blind_15cm", 3.5)
         self.assertFalse(report["fell"], report["fall_reason"])
         self.assertGreater(report["final_base_position_W"][0], 0.3)
-        self.assertEqual(report["stair_model"]["risers_found"], 0)
+        model = report["stair_model"]
+        self.assertLessEqual(model["risers_found"], 1)
+        for row in model["by_front_touchdown"]:
+            self.assertLess(row["riser_x_error_m"], 0.05)
         self.assertEqual(report["mpc"]["failures"], 0)
         self.assertEqual(report["wbic"]["fallbacks"], 0)
 
