@@ -8,7 +8,7 @@ import time
 
 import numpy as np
 
-from quad_drake.analysis.dispatch_floor import dispatch_floor
+from quad_drake.analysis.dispatch_floor import dispatch_floor, loop_timing
 
 PARTS = {
     "wbic_dynamics": "whole_body_controller",
@@ -121,12 +121,7 @@ def closed_loop(sim_seconds: float, repeats: int, scenario_name: str) -> dict:
         1e3 * sim_seconds / f / (sim_seconds / scenario.plant_config.time_step) for f in factors
     ]
     return {
-        "median_ms": float(np.median(step_ms)),
-        "p99_ms": float(np.percentile(step_ms, 99)),
-        "count": repeats,
-        "realtime_factor": float(np.median(factors)),
-        "realtime_factor_all": [float(f) for f in factors],
-        "cpu_s_per_sim_s": float(np.median(cpu_per_sim)),
+        **loop_timing(step_ms, factors, cpu_per_sim),
         "controller_cpu_s_per_sim_s": float(np.median(systems_cpu_per_sim)),
         "scenario": scenario_name,
         "what": f"closed loop '{scenario_name}', wall time per 1 ms plant step",

@@ -60,6 +60,20 @@ def no_op_callbacks():
             setattr(LeafSystem, name, original)
 
 
+def loop_timing(step_ms, factors, cpu_per_sim) -> dict:
+    """A closed loop's timing row over its repeats: per repeat the wall time per 1 ms plant
+    step [ms], the real-time factor and the CPU seconds per simulated second; medians (and
+    the step's p99, every factor)."""
+    return {
+        "median_ms": float(np.median(step_ms)),
+        "p99_ms": float(np.percentile(step_ms, 99)),
+        "count": len(factors),
+        "realtime_factor": float(np.median(factors)),
+        "realtime_factor_all": [float(f) for f in factors],
+        "cpu_s_per_sim_s": float(np.median(cpu_per_sim)),
+    }
+
+
 def dispatch_floor(sim_seconds: float, repeats: int, scenario_name: str) -> dict:
     """The floor of a scenario's closed loop under its design: the same Diagram, every
     Python callback a no-op (so the plant, Drake's events and systems, and each Python
@@ -84,12 +98,7 @@ def dispatch_floor(sim_seconds: float, repeats: int, scenario_name: str) -> dict
         cpu_per_sim.append(cpu / sim_seconds)
         step_ms.append(1e3 * wall / (sim_seconds / scenario.plant_config.time_step))
     return {
-        "median_ms": float(np.median(step_ms)),
-        "p99_ms": float(np.percentile(step_ms, 99)),
-        "count": repeats,
-        "realtime_factor": float(np.median(factors)),
-        "realtime_factor_all": [float(f) for f in factors],
-        "cpu_s_per_sim_s": float(np.median(cpu_per_sim)),
+        **loop_timing(step_ms, factors, cpu_per_sim),
         "python_callbacks_per_tick": python_callbacks_per_tick(scenario_name),
         **binding_costs(),
         "scenario": scenario_name,

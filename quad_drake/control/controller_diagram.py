@@ -103,7 +103,7 @@ def make_controller_diagram(
         _add_estimator(builder, parts, robot, config, start, ground_truth_estimator)
         _add_terrain_map(builder, parts, robot, config, camera)
         _add_body_reference(builder, parts, robot, config, global_height_line)
-        _add_footsteps(builder, parts, robot, config, camera)
+        _add_footsteps(builder, parts, robot, config)
         _add_mpc(builder, parts, robot, config, failures.get("mpc", ()))
         _add_swing_and_legs(builder, parts, robot, config, failures.get("wbic", ()))
         _add_safe_stand(builder, parts, robot, config)
@@ -171,7 +171,7 @@ def _add_body_reference(builder, parts, robot, config, global_height_line):
     builder.Connect(parts.gait.contact_output, parts.body.contact_input)
 
 
-def _add_footsteps(builder, parts, robot, config, camera):
+def _add_footsteps(builder, parts, robot, config):
     """Where the swing feet land (Raibert, eq. 10); with a terrain map (the head camera's,
     or the blind stair model's), moved off the mapped edges (Fig. 7)."""
     connect = builder.Connect

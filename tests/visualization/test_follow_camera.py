@@ -26,6 +26,19 @@ from quad_drake.visualization.meshcat_server import start_meshcat
 from tests.a1_plant import a1_plant
 
 
+def _trot_replay(meshcat, duration, scenario_text=""):
+    """The HTML replay of trot_flat (with scenario_text) run for duration [s]."""
+    scenario = load_scenario(scenario_name="trot_flat", scenario_text=scenario_text)
+    with tempfile.TemporaryDirectory() as tmp:
+        html_path = Path(tmp) / "trot.html"
+        run_scenario(
+            scenario,
+            "trot_flat",
+            RunOptions(duration=duration, meshcat=meshcat, html_path=html_path),
+        )
+        return html_path.read_text(encoding="utf-8")
+
+
 class _Recording:
     def __init__(self):
         self.transforms = []
@@ -97,15 +110,7 @@ class TestReplay(unittest.TestCase):
         import re
 
         meshcat = start_meshcat(announce=False)
-        scenario = load_scenario(scenario_name="trot_flat")
-        with tempfile.TemporaryDirectory() as tmp:
-            html_path = Path(tmp) / "trot.html"
-            run_scenario(
-                scenario,
-                "trot_flat",
-                RunOptions(duration=2.0, meshcat=meshcat, html_path=html_path),
-            )
-            html = html_path.read_text(encoding="utf-8")
+        html = _trot_replay(meshcat, 2.0)
         blobs = re.findall(
             r'fetch\("data:application/octet-binary;base64,([A-Za-z0-9+/=]*)"\)', html
         )
@@ -114,15 +119,7 @@ class TestReplay(unittest.TestCase):
         self.assertIn(TARGET_PATH.encode(), animation[0])
         self.assertIn('find(["follow_camera_target"])', html)
         # Turned off: no camera node, no script.
-        scenario = load_scenario(
-            scenario_name="trot_flat",
-            scenario_text="visualization: {follow_camera: {enabled: false}}",
+        html = _trot_replay(
+            meshcat, 0.5, scenario_text="visualization: {follow_camera: {enabled: false}}"
         )
-        with tempfile.TemporaryDirectory() as tmp:
-            html_path = Path(tmp) / "trot.html"
-            run_scenario(
-                scenario,
-                "trot_flat",
-                RunOptions(duration=0.5, meshcat=meshcat, html_path=html_path),
-            )
-            self.assertNotIn("follow_camera_target", html_path.read_text(encoding="utf-8"))
+        self.assertNotIn("follow_camera_target", html)
